@@ -1,0 +1,399 @@
+//! Typed publish/subscribe over iceoryx2 shared memory.
+//!
+//! Each topic is one iceoryx2 service named `robotx/<topic>` under the run's prefix. Every
+//! sample carries an [`Envelope`] in its user header (publisher id, sequence number, publish
+//! stamp), which is how a subscriber such as the recorder counts what it missed. Slice topics
+//! carry their metadata in the user header too, next to the envelope, and the elements in the
+//! loaned slice: a 1 MiB image is written once, into shared memory, and read in place.
+
+use crate::{BusConfig, BusError};
+use iceoryx2::port::publisher::Publisher as IoxPublisher;
+use iceoryx2::port::subscriber::Subscriber as IoxSubscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
+use robotx_msgs::{SliceTopic, Stamp, Topic};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Per-sample metadata written by every bus publisher.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
+#[repr(C)]
+pub struct Envelope {
+    /// Random id of the publishing port.
+    pub publisher: u64,
+    /// Samples this publisher sent before this one.
+    pub seq: u64,
+    /// The publisher's clock when it sent, ns.
+    pub stamp: Stamp,
+}
+
+/// User header of a slice topic: the envelope plus the topic's metadata.
+#[derive(Debug, Default, Clone, Copy)]
+#[repr(C)]
+pub struct SliceHeader<M> {
+    /// Envelope.
+    pub envelope: Envelope,
+    /// Topic metadata.
+    pub meta: M,
+}
+
+// SAFETY: repr(C) of two ZeroCopySend fields; no pointers.
+unsafe impl<M: ZeroCopySend> ZeroCopySend for SliceHeader<M> {}
+
+/// Subscriber queue depth for fixed-size topics.
+pub const FIXED_BUFFER: usize = 64;
+/// Subscriber queue depth for slice topics (each sample can be megabytes).
+pub const SLICE_BUFFER: usize = 4;
+const MAX_SUBSCRIBERS: usize = 16;
+const MAX_PUBLISHERS: usize = 8;
+const MAX_NODES: usize = 32;
+
+fn service_name(topic: &str) -> Result<ServiceName, BusError> {
+    ServiceName::new(&format!("robotx/{topic}")).map_err(|e| BusError::ipc(format!("service name {topic}"), e))
+}
+
+fn event_name(topic: &str) -> Result<ServiceName, BusError> {
+    ServiceName::new(&format!("robotx/{topic}/wake")).map_err(|e| BusError::ipc(format!("event name {topic}"), e))
+}
+
+fn new_publisher_id() -> u64 {
+    static N: AtomicU64 = AtomicU64::new(1);
+    let t =
+        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0);
+    // splitmix64 of (pid, counter, time): unique enough to tell publishers apart in a log.
+    let mut z = (std::process::id() as u64) << 32 ^ N.fetch_add(1, Ordering::Relaxed) ^ t;
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// One participant's connection to the run's bus: an iceoryx2 node. Not `Send` (iceoryx2's
+/// `ipc` ports are bound to their thread): make one per thread.
+pub struct Bus {
+    node: iceoryx2::node::Node<ipc::Service>,
+    config: BusConfig,
+}
+
+impl core::fmt::Debug for Bus {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Bus").field("prefix", &self.config.prefix).finish()
+    }
+}
+
+impl Bus {
+    /// Joins the run named by `config`.
+    pub fn new(config: &BusConfig, name: &str) -> Result<Self, BusError> {
+        let cfg = config.iceoryx()?;
+        let node_name = NodeName::new(name).map_err(|e| BusError::ipc(format!("node name {name}"), e))?;
+        let node = NodeBuilder::new()
+            .config(&cfg)
+            .name(&node_name)
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| BusError::ipc("node", e))?;
+        Ok(Self { node, config: config.clone() })
+    }
+
+    /// The run's config.
+    pub fn config(&self) -> &BusConfig {
+        &self.config
+    }
+
+    /// The iceoryx2 node, for raw use (benchmarks compare against it).
+    pub fn iceoryx_node(&self) -> &iceoryx2::node::Node<ipc::Service> {
+        &self.node
+    }
+
+    fn fixed_service<T: Topic>(&self) -> Result<PortFactory<ipc::Service, T::Msg, Envelope>, BusError> {
+        self.node
+            .service_builder(&service_name(T::NAME)?)
+            .publish_subscribe::<T::Msg>()
+            .user_header::<Envelope>()
+            .enable_safe_overflow(true)
+            .subscriber_max_buffer_size(FIXED_BUFFER)
+            .history_size(1)
+            .max_subscribers(MAX_SUBSCRIBERS)
+            .max_publishers(MAX_PUBLISHERS)
+            .max_nodes(MAX_NODES)
+            .open_or_create()
+            .map_err(|e| BusError::ipc(format!("service {}", T::NAME), e))
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn slice_service<T: SliceTopic>(
+        &self,
+    ) -> Result<PortFactory<ipc::Service, [T::Elem], SliceHeader<T::Meta>>, BusError> {
+        self.node
+            .service_builder(&service_name(T::NAME)?)
+            .publish_subscribe::<[T::Elem]>()
+            .user_header::<SliceHeader<T::Meta>>()
+            .enable_safe_overflow(true)
+            .subscriber_max_buffer_size(SLICE_BUFFER)
+            .history_size(0)
+            .max_subscribers(MAX_SUBSCRIBERS)
+            .max_publishers(MAX_PUBLISHERS)
+            .max_nodes(MAX_NODES)
+            .open_or_create()
+            .map_err(|e| BusError::ipc(format!("service {}", T::NAME), e))
+    }
+
+    fn notifier(&self, topic: &str) -> Result<iceoryx2::port::notifier::Notifier<ipc::Service>, BusError> {
+        self.node
+            .service_builder(&event_name(topic)?)
+            .event()
+            .max_listeners(MAX_SUBSCRIBERS)
+            .max_notifiers(MAX_PUBLISHERS)
+            .open_or_create()
+            .map_err(|e| BusError::ipc(format!("event {topic}"), e))?
+            .notifier_builder()
+            .create()
+            .map_err(|e| BusError::ipc(format!("notifier {topic}"), e))
+    }
+
+    /// A listener woken by every publish on `topic` from a publisher made with `notify(true)`.
+    pub fn listener(&self, topic: &str) -> Result<iceoryx2::port::listener::Listener<ipc::Service>, BusError> {
+        self.node
+            .service_builder(&event_name(topic)?)
+            .event()
+            .max_listeners(MAX_SUBSCRIBERS)
+            .max_notifiers(MAX_PUBLISHERS)
+            .open_or_create()
+            .map_err(|e| BusError::ipc(format!("event {topic}"), e))?
+            .listener_builder()
+            .create()
+            .map_err(|e| BusError::ipc(format!("listener {topic}"), e))
+    }
+
+    /// A publisher on a fixed-size topic. With `notify`, every send also wakes listeners.
+    pub fn publisher<T: Topic>(&self, notify: bool) -> Result<Publisher<T>, BusError> {
+        let port = self
+            .fixed_service::<T>()?
+            .publisher_builder()
+            .create()
+            .map_err(|e| BusError::ipc(format!("publisher {}", T::NAME), e))?;
+        let notifier = if notify { Some(self.notifier(T::NAME)?) } else { None };
+        Ok(Publisher { port, notifier, id: new_publisher_id(), seq: 0 })
+    }
+
+    /// A subscriber on a fixed-size topic.
+    pub fn subscriber<T: Topic>(&self) -> Result<Subscriber<T>, BusError> {
+        let port = self
+            .fixed_service::<T>()?
+            .subscriber_builder()
+            .buffer_size(FIXED_BUFFER)
+            .create()
+            .map_err(|e| BusError::ipc(format!("subscriber {}", T::NAME), e))?;
+        Ok(Subscriber { port, gaps: GapCounter::default() })
+    }
+
+    /// A publisher on a slice topic.
+    pub fn slice_publisher<T: SliceTopic>(&self, notify: bool) -> Result<SlicePublisher<T>, BusError> {
+        let port = self
+            .slice_service::<T>()?
+            .publisher_builder()
+            .initial_max_slice_len(T::INITIAL_LEN)
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .create()
+            .map_err(|e| BusError::ipc(format!("publisher {}", T::NAME), e))?;
+        let notifier = if notify { Some(self.notifier(T::NAME)?) } else { None };
+        Ok(SlicePublisher { port, notifier, id: new_publisher_id(), seq: 0 })
+    }
+
+    /// A subscriber on a slice topic.
+    pub fn slice_subscriber<T: SliceTopic>(&self) -> Result<SliceSubscriber<T>, BusError> {
+        let port = self
+            .slice_service::<T>()?
+            .subscriber_builder()
+            .buffer_size(SLICE_BUFFER)
+            .create()
+            .map_err(|e| BusError::ipc(format!("subscriber {}", T::NAME), e))?;
+        Ok(SliceSubscriber { port, gaps: GapCounter::default() })
+    }
+}
+
+/// Counts samples a subscriber never saw, from gaps in each publisher's sequence numbers.
+#[derive(Debug, Default)]
+pub(crate) struct GapCounter {
+    next: Vec<(u64, u64)>,
+    missed: u64,
+}
+
+impl GapCounter {
+    pub(crate) fn observe(&mut self, e: &Envelope) {
+        match self.next.iter_mut().find(|(p, _)| *p == e.publisher) {
+            Some((_, next)) => {
+                if e.seq > *next {
+                    self.missed += e.seq - *next;
+                }
+                *next = e.seq + 1;
+            }
+            None => self.next.push((e.publisher, e.seq + 1)),
+        }
+    }
+}
+
+/// Publishes a fixed-size topic.
+pub struct Publisher<T: Topic> {
+    port: IoxPublisher<ipc::Service, T::Msg, Envelope>,
+    notifier: Option<iceoryx2::port::notifier::Notifier<ipc::Service>>,
+    id: u64,
+    seq: u64,
+}
+
+impl<T: Topic> Publisher<T> {
+    /// Writes `msg` into a loaned shared-memory sample and sends it, stamped `now`.
+    pub fn send(&mut self, now: Stamp, msg: &T::Msg) -> Result<(), BusError> {
+        let mut sample = self.port.loan_uninit().map_err(|e| BusError::ipc(format!("loan {}", T::NAME), e))?;
+        *sample.user_header_mut() = Envelope { publisher: self.id, seq: self.seq, stamp: now };
+        let sample = sample.write_payload(*msg);
+        sample.send().map_err(|e| BusError::ipc(format!("send {}", T::NAME), e))?;
+        self.seq += 1;
+        self.wake()
+    }
+
+    /// Loans a default-initialised sample, lets `fill` write it in place, and sends it: for
+    /// large messages that should not be built on the stack first.
+    pub fn send_with(&mut self, now: Stamp, fill: impl FnOnce(&mut T::Msg)) -> Result<(), BusError> {
+        let mut sample = self.port.loan_uninit().map_err(|e| BusError::ipc(format!("loan {}", T::NAME), e))?;
+        *sample.user_header_mut() = Envelope { publisher: self.id, seq: self.seq, stamp: now };
+        let mut sample = sample.write_payload(T::Msg::default());
+        fill(sample.payload_mut());
+        sample.send().map_err(|e| BusError::ipc(format!("send {}", T::NAME), e))?;
+        self.seq += 1;
+        self.wake()
+    }
+
+    fn wake(&self) -> Result<(), BusError> {
+        if let Some(n) = &self.notifier {
+            n.notify().map_err(|e| BusError::ipc(format!("notify {}", T::NAME), e))?;
+        }
+        Ok(())
+    }
+}
+
+/// Receives a fixed-size topic.
+pub struct Subscriber<T: Topic> {
+    port: IoxSubscriber<ipc::Service, T::Msg, Envelope>,
+    gaps: GapCounter,
+}
+
+impl<T: Topic> Subscriber<T> {
+    /// Calls `f` on every waiting message, in place in shared memory; returns how many.
+    pub fn drain(&mut self, mut f: impl FnMut(&Envelope, &T::Msg)) -> Result<usize, BusError> {
+        let mut n = 0;
+        while let Some(s) = self.port.receive().map_err(|e| BusError::ipc(format!("receive {}", T::NAME), e))? {
+            self.gaps.observe(s.user_header());
+            f(s.user_header(), s.payload());
+            n += 1;
+        }
+        Ok(n)
+    }
+
+    /// The next waiting message, copied out.
+    pub fn next(&mut self) -> Result<Option<(Envelope, T::Msg)>, BusError> {
+        let s = self.port.receive().map_err(|e| BusError::ipc(format!("receive {}", T::NAME), e))?;
+        Ok(s.map(|s| {
+            self.gaps.observe(s.user_header());
+            (*s.user_header(), *s.payload())
+        }))
+    }
+
+    /// Samples this subscriber missed (overwritten while its queue was full), counted from its
+    /// first sample of each publisher.
+    pub fn missed(&self) -> u64 {
+        self.gaps.missed
+    }
+}
+
+/// Publishes a slice topic.
+pub struct SlicePublisher<T: SliceTopic> {
+    port: IoxPublisher<ipc::Service, [T::Elem], SliceHeader<T::Meta>>,
+    notifier: Option<iceoryx2::port::notifier::Notifier<ipc::Service>>,
+    id: u64,
+    seq: u64,
+}
+
+impl<T: SliceTopic> SlicePublisher<T> {
+    /// Loans `len` elements in shared memory, zeroed, lets `fill` write them, and sends.
+    pub fn send_with(
+        &mut self,
+        now: Stamp,
+        meta: &T::Meta,
+        len: usize,
+        fill: impl FnOnce(&mut [T::Elem]),
+    ) -> Result<(), BusError> {
+        let mut sample =
+            self.port.loan_slice_uninit(len).map_err(|e| BusError::ipc(format!("loan {} x{len}", T::NAME), e))?;
+        *sample.user_header_mut() =
+            SliceHeader { envelope: Envelope { publisher: self.id, seq: self.seq, stamp: now }, meta: *meta };
+        let mut sample = sample.write_from_fn(|_| <T::Elem as bytemuck::Zeroable>::zeroed());
+        fill(sample.payload_mut());
+        sample.send().map_err(|e| BusError::ipc(format!("send {}", T::NAME), e))?;
+        self.seq += 1;
+        self.wake()
+    }
+
+    /// Loans `len` elements and writes element `i` as `f(i)`, in one pass, then sends.
+    pub fn send_from_fn(
+        &mut self,
+        now: Stamp,
+        meta: &T::Meta,
+        len: usize,
+        f: impl FnMut(usize) -> T::Elem,
+    ) -> Result<(), BusError> {
+        let mut sample =
+            self.port.loan_slice_uninit(len).map_err(|e| BusError::ipc(format!("loan {} x{len}", T::NAME), e))?;
+        *sample.user_header_mut() =
+            SliceHeader { envelope: Envelope { publisher: self.id, seq: self.seq, stamp: now }, meta: *meta };
+        let sample = sample.write_from_fn(f);
+        sample.send().map_err(|e| BusError::ipc(format!("send {}", T::NAME), e))?;
+        self.seq += 1;
+        self.wake()
+    }
+
+    /// Copies `data` into a loaned slice and sends it.
+    pub fn send(&mut self, now: Stamp, meta: &T::Meta, data: &[T::Elem]) -> Result<(), BusError> {
+        let mut sample = self
+            .port
+            .loan_slice_uninit(data.len())
+            .map_err(|e| BusError::ipc(format!("loan {} x{}", T::NAME, data.len()), e))?;
+        *sample.user_header_mut() =
+            SliceHeader { envelope: Envelope { publisher: self.id, seq: self.seq, stamp: now }, meta: *meta };
+        let sample = sample.write_from_slice(data);
+        sample.send().map_err(|e| BusError::ipc(format!("send {}", T::NAME), e))?;
+        self.seq += 1;
+        self.wake()
+    }
+
+    fn wake(&self) -> Result<(), BusError> {
+        if let Some(n) = &self.notifier {
+            n.notify().map_err(|e| BusError::ipc(format!("notify {}", T::NAME), e))?;
+        }
+        Ok(())
+    }
+}
+
+/// Receives a slice topic.
+pub struct SliceSubscriber<T: SliceTopic> {
+    port: IoxSubscriber<ipc::Service, [T::Elem], SliceHeader<T::Meta>>,
+    gaps: GapCounter,
+}
+
+impl<T: SliceTopic> SliceSubscriber<T> {
+    /// Calls `f` on every waiting sample, reading the slice in place; returns how many.
+    pub fn drain(&mut self, mut f: impl FnMut(&Envelope, &T::Meta, &[T::Elem])) -> Result<usize, BusError> {
+        let mut n = 0;
+        while let Some(s) = self.port.receive().map_err(|e| BusError::ipc(format!("receive {}", T::NAME), e))? {
+            let h = s.user_header();
+            self.gaps.observe(&h.envelope);
+            f(&h.envelope, &h.meta, s.payload());
+            n += 1;
+        }
+        Ok(n)
+    }
+
+    /// Samples this subscriber missed.
+    pub fn missed(&self) -> u64 {
+        self.gaps.missed
+    }
+}

@@ -1,0 +1,359 @@
+//! `Realtime`: each node in its own thread with its own iceoryx2 node, woken by a WaitSet.
+//!
+//! A node's period becomes a WaitSet interval, each waking input a notification, each watched
+//! input a deadline. Ticks are stamped from the wall clock (UTC ns); a tick that starts later
+//! than the node's deadline after it was due is a deadline miss. Every node's counters are
+//! published once a second on `system/health`.
+
+use crate::ipc::{Bus, Publisher, SlicePublisher, SliceSubscriber, Subscriber};
+use crate::node::{
+    Backend, Context, InPort, Node, NodeSpec, NodeStats, OutPort, Setup, SliceInPort, SliceOutPort, TickCause, Trigger,
+};
+use crate::{BusConfig, BusError, ExecConfig};
+use iceoryx2::port::listener::Listener;
+use iceoryx2::prelude::*;
+use robotx_msgs::{FixedStr, NodeHealth, SliceTopic, Stamp, Topic, topic};
+use std::any::Any;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// UTC now, ns: the Realtime clock. Only executors read it; nodes get it from their context.
+pub fn wall_clock() -> Stamp {
+    let ns =
+        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos() as i64).unwrap_or(0);
+    Stamp(ns)
+}
+
+/// A Realtime thread's ports.
+pub struct IpcPorts {
+    bus: Bus,
+    listeners: Vec<(usize, Listener<ipc::Service>, Trigger)>,
+}
+
+impl IpcPorts {
+    fn listen(&mut self, port: usize, topic: &str, trig: Trigger) -> Result<(), BusError> {
+        if trig != Trigger::Poll {
+            let l = self.bus.listener(topic)?;
+            self.listeners.push((port, l, trig));
+        }
+        Ok(())
+    }
+
+    pub(crate) fn fixed_in<T: Topic>(&mut self, port: usize, trig: Trigger) -> Result<Box<dyn Any>, BusError> {
+        let sub = self.bus.subscriber::<T>()?;
+        self.listen(port, T::NAME, trig)?;
+        let p: Box<dyn InPort<T::Msg>> = Box::new(IpcIn::<T> { sub, reported: 0 });
+        Ok(Box::new(p))
+    }
+
+    pub(crate) fn fixed_out<T: Topic>(&mut self) -> Result<Box<dyn Any>, BusError> {
+        let p: Box<dyn OutPort<T::Msg>> = Box::new(IpcOut::<T>(self.bus.publisher::<T>(true)?));
+        Ok(Box::new(p))
+    }
+
+    pub(crate) fn slice_in<T: SliceTopic>(&mut self, port: usize, trig: Trigger) -> Result<Box<dyn Any>, BusError> {
+        let sub = self.bus.slice_subscriber::<T>()?;
+        self.listen(port, T::NAME, trig)?;
+        let p: Box<dyn SliceInPort<T::Meta, T::Elem>> = Box::new(IpcSliceIn::<T> { sub, reported: 0 });
+        Ok(Box::new(p))
+    }
+
+    pub(crate) fn slice_out<T: SliceTopic>(&mut self) -> Result<Box<dyn Any>, BusError> {
+        let p: Box<dyn SliceOutPort<T::Meta, T::Elem>> =
+            Box::new(IpcSliceOut::<T>(self.bus.slice_publisher::<T>(true)?));
+        Ok(Box::new(p))
+    }
+}
+
+struct IpcIn<T: Topic> {
+    sub: Subscriber<T>,
+    reported: u64,
+}
+impl<T: Topic> InPort<T::Msg> for IpcIn<T> {
+    fn drain(&mut self, f: &mut dyn FnMut(&T::Msg)) -> Result<usize, BusError> {
+        self.sub.drain(|_, m| f(m))
+    }
+    fn take_missed(&mut self) -> u64 {
+        let m = self.sub.missed();
+        let d = m - self.reported;
+        self.reported = m;
+        d
+    }
+}
+
+struct IpcOut<T: Topic>(Publisher<T>);
+impl<T: Topic> OutPort<T::Msg> for IpcOut<T> {
+    fn send(&mut self, now: Stamp, m: &T::Msg) -> Result<(), BusError> {
+        self.0.send(now, m)
+    }
+}
+
+struct IpcSliceIn<T: SliceTopic> {
+    sub: SliceSubscriber<T>,
+    reported: u64,
+}
+impl<T: SliceTopic> SliceInPort<T::Meta, T::Elem> for IpcSliceIn<T> {
+    fn drain(&mut self, f: &mut dyn FnMut(&T::Meta, &[T::Elem])) -> Result<usize, BusError> {
+        self.sub.drain(|_, h, d| f(h, d))
+    }
+    fn take_missed(&mut self) -> u64 {
+        let m = self.sub.missed();
+        let d = m - self.reported;
+        self.reported = m;
+        d
+    }
+}
+
+struct IpcSliceOut<T: SliceTopic>(SlicePublisher<T>);
+impl<T: SliceTopic> SliceOutPort<T::Meta, T::Elem> for IpcSliceOut<T> {
+    fn send_with(
+        &mut self,
+        now: Stamp,
+        h: &T::Meta,
+        len: usize,
+        fill: &mut dyn FnMut(&mut [T::Elem]),
+    ) -> Result<(), BusError> {
+        self.0.send_with(now, h, len, fill)
+    }
+}
+
+/// The multi-threaded executor on shared memory.
+pub struct Realtime {
+    bus: BusConfig,
+    exec: ExecConfig,
+    nodes: Vec<Box<dyn Node>>,
+}
+
+/// A running [`Realtime`] executor.
+pub struct RealtimeHandle {
+    stop: Arc<AtomicBool>,
+    threads: Vec<(String, JoinHandle<NodeStats>)>,
+}
+
+/// How long a node thread sleeps at most before checking for a stop request.
+const STOP_POLL: Duration = Duration::from_millis(50);
+/// Stack of node threads: messages are plain data and some are large.
+const NODE_STACK: usize = 16 << 20;
+
+impl Realtime {
+    /// An executor on the run `bus`, with per-node overrides `exec`.
+    pub fn new(bus: BusConfig, exec: ExecConfig) -> Self {
+        Self { bus, exec, nodes: Vec::new() }
+    }
+
+    /// Adds a node.
+    pub fn add(&mut self, node: impl Node + 'static) {
+        self.nodes.push(Box::new(node));
+    }
+
+    /// Adds a boxed node.
+    pub fn add_boxed(&mut self, node: Box<dyn Node>) {
+        self.nodes.push(node);
+    }
+
+    /// Starts a thread per node; returns once every node's setup has succeeded (or the first
+    /// failure, after stopping the others).
+    pub fn start(self) -> Result<RealtimeHandle, BusError> {
+        let stop = Arc::new(AtomicBool::new(false));
+        let mut threads = Vec::new();
+        let (ready_tx, ready_rx) = std::sync::mpsc::channel::<Result<(), BusError>>();
+        for node in self.nodes {
+            let name = node.name().to_string();
+            let (bus, exec, stop2, ready) = (self.bus.clone(), self.exec.clone(), stop.clone(), ready_tx.clone());
+            let h = std::thread::Builder::new()
+                .name(name.clone())
+                .stack_size(NODE_STACK)
+                .spawn(move || run_node(node, &bus, &exec, &stop2, ready))?;
+            threads.push((name, h));
+        }
+        drop(ready_tx);
+        let handle = RealtimeHandle { stop, threads };
+        for _ in 0..handle.threads.len() {
+            match ready_rx.recv() {
+                Ok(Ok(())) => {}
+                Ok(Err(e)) => {
+                    handle.stop();
+                    return Err(e);
+                }
+                Err(_) => {
+                    handle.stop();
+                    return Err(BusError::Node { node: "realtime".into(), what: "a node thread died in setup".into() });
+                }
+            }
+        }
+        Ok(handle)
+    }
+}
+
+impl RealtimeHandle {
+    /// Asks every node to stop, waits, and returns each node's counters.
+    pub fn stop(self) -> Vec<(String, NodeStats)> {
+        self.stop.store(true, Ordering::Relaxed);
+        self.threads
+            .into_iter()
+            .map(|(n, h)| {
+                let s = h.join().unwrap_or_default();
+                (n, s)
+            })
+            .collect()
+    }
+
+    /// A flag that stops the executor when set (for signal handlers).
+    pub fn stop_flag(&self) -> Arc<AtomicBool> {
+        self.stop.clone()
+    }
+}
+
+fn health(name: &str, s: &NodeStats, now: Stamp, max_ns: u64, last_ns: u64) -> NodeHealth {
+    NodeHealth {
+        stamp: now,
+        node: FixedStr::truncated(name),
+        ticks: s.ticks,
+        deadline_misses: s.deadline_misses,
+        input_timeouts: s.input_timeouts,
+        errors: s.errors,
+        dropped: s.dropped,
+        max_tick_ns: max_ns,
+        last_tick_ns: last_ns,
+    }
+}
+
+fn run_node(
+    mut node: Box<dyn Node>,
+    bus_cfg: &BusConfig,
+    exec: &ExecConfig,
+    stop: &AtomicBool,
+    ready: std::sync::mpsc::Sender<Result<(), BusError>>,
+) -> NodeStats {
+    let name = node.name().to_string();
+    let mut setup = || -> Result<_, BusError> {
+        let bus = Bus::new(bus_cfg, &name)?;
+        let health_pub = bus.publisher::<topic::Health>(false)?;
+        let mut ports = IpcPorts { bus, listeners: Vec::new() };
+        let mut port_vec = Vec::new();
+        let mut spec = NodeSpec::default();
+        node.setup(&mut Setup { backend: Backend::Ipc(&mut ports), ports: &mut port_vec, spec: &mut spec })
+            .map_err(|e| BusError::Node { node: name.clone(), what: e.to_string() })?;
+        exec.apply(&name, &mut spec);
+        let waitset = WaitSetBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| BusError::ipc("waitset", e))?;
+        Ok((ports, port_vec, spec, waitset, health_pub))
+    };
+    let (ports, mut port_vec, spec, waitset, mut health_pub) = match setup() {
+        Ok(v) => {
+            let _ = ready.send(Ok(()));
+            v
+        }
+        Err(e) => {
+            let _ = ready.send(Err(e));
+            return NodeStats::default();
+        }
+    };
+    drop(ready);
+
+    let mut stats = NodeStats::default();
+    let period_guard = match spec.period.map(|p| waitset.attach_interval(p)) {
+        Some(Ok(g)) => Some(g),
+        Some(Err(e)) => {
+            tracing::error!(node = %name, error = ?e, "cannot attach the period; the node will only wake on inputs");
+            None
+        }
+        None => None,
+    };
+    let mut guards = Vec::new();
+    for (port, l, trig) in &ports.listeners {
+        let g = match trig.timeout() {
+            Some(d) => waitset.attach_deadline(l, d),
+            None => waitset.attach_notification(l),
+        };
+        match g {
+            Ok(g) => guards.push((*port, *trig, g, l)),
+            Err(e) => tracing::error!(node = %name, port, error = ?e, "cannot attach an input"),
+        }
+    }
+
+    let deadline = spec.deadline.or(spec.period);
+    let start = Instant::now();
+    let mut next_due = spec.period.map(|p| start + p);
+    let mut next_tick: Option<Stamp> = spec.first_tick;
+    let mut dropped = 0u64;
+    let (mut max_ns, mut last_ns) = (0u64, 0u64);
+    let mut last_health = Instant::now();
+
+    while !stop.load(Ordering::Relaxed) {
+        let mut cause: Option<TickCause> = None;
+        let timeout = match next_tick {
+            Some(t) => Duration::from_nanos((t.0 - wall_clock().0).max(0) as u64).min(STOP_POLL),
+            None => STOP_POLL,
+        };
+        let r = waitset.wait_and_process_once_with_timeout(
+            |id| {
+                if period_guard.as_ref().is_some_and(|g| id.has_event_from(g)) {
+                    cause.get_or_insert(TickCause::Period);
+                }
+                for (port, trig, g, _) in &guards {
+                    if id.has_missed_deadline(g) {
+                        stats.input_timeouts += 1;
+                        cause = Some(TickCause::InputTimeout(*port));
+                    } else if id.has_event_from(g) && trig.wakes() && cause.is_none() {
+                        cause = Some(TickCause::Input);
+                    }
+                }
+                CallbackProgression::Continue
+            },
+            timeout,
+        );
+        if let Err(e) = r {
+            tracing::error!(node = %name, error = ?e, "waitset failed");
+            stats.errors += 1;
+            std::thread::sleep(STOP_POLL);
+        }
+        for (_, _, _, l) in &guards {
+            let _ = l.try_wait(|_| {});
+        }
+        let now = wall_clock();
+        if cause.is_none() && next_tick.is_some_and(|t| t <= now) {
+            cause = Some(TickCause::Scheduled);
+        }
+        let Some(cause) = cause else { continue };
+        if next_tick.is_some_and(|t| t <= now) {
+            next_tick = None;
+        }
+        if cause == TickCause::Period
+            && let (Some(due), Some(p)) = (next_due.as_mut(), spec.period)
+        {
+            let late = Instant::now().saturating_duration_since(*due);
+            if deadline.is_some_and(|d| late > d) {
+                stats.deadline_misses += 1;
+            }
+            while *due <= Instant::now() {
+                *due += p;
+            }
+        }
+        let t0 = Instant::now();
+        let mut ctx =
+            Context { now, cause, ports: &mut port_vec, dropped: &mut dropped, next_tick: &mut next_tick, node: &name };
+        stats.ticks += 1;
+        if let Err(e) = node.tick(&mut ctx) {
+            stats.errors += 1;
+            tracing::warn!(node = %name, error = %e, "tick failed");
+        }
+        last_ns = t0.elapsed().as_nanos() as u64;
+        max_ns = max_ns.max(last_ns);
+        stats.dropped = dropped;
+        if last_health.elapsed() >= Duration::from_secs(1) {
+            last_health = Instant::now();
+            let h = health(&name, &stats, now, max_ns, last_ns);
+            if health_pub.send(now, &h).is_err() {
+                dropped += 1;
+            }
+        }
+    }
+    stats.dropped = dropped;
+    let _ = health_pub.send(wall_clock(), &health(&name, &stats, wall_clock(), max_ns, last_ns));
+    stats
+}

@@ -1,0 +1,82 @@
+//! Topics for the bus's own tests and benchmarks (`test/*`), and the peer process they talk to
+//! (`robotx-bus-peer`). They are not part of the stack's topic list and are never recorded.
+
+use iceoryx2::prelude::ZeroCopySend;
+use robotx_msgs::{SliceTopic, Topic};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+/// A 16-byte probe: sequence number and checksum of the payload (the send time travels in the
+/// bus envelope).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub struct Probe {
+    /// Sequence number.
+    pub seq: u64,
+    /// FNV-1a of the payload bytes.
+    pub checksum: u64,
+}
+
+/// 1-byte elements, for raw byte payloads.
+pub type Byte = u8;
+
+/// Parent to peer, fixed-size.
+#[derive(Debug)]
+pub struct PingFixed;
+impl Topic for PingFixed {
+    const NAME: &'static str = "test/ping_fixed";
+    type Msg = Probe;
+}
+
+/// Peer to parent, fixed-size.
+#[derive(Debug)]
+pub struct PongFixed;
+impl Topic for PongFixed {
+    const NAME: &'static str = "test/pong_fixed";
+    type Msg = Probe;
+}
+
+/// Parent to peer, a byte slice.
+#[derive(Debug)]
+pub struct PingSlice;
+impl SliceTopic for PingSlice {
+    const NAME: &'static str = "test/ping_slice";
+    type Meta = Probe;
+    type Elem = Byte;
+    const INITIAL_LEN: usize = 1 << 20;
+}
+
+/// Peer to parent, a byte slice.
+#[derive(Debug)]
+pub struct PongSlice;
+impl SliceTopic for PongSlice {
+    const NAME: &'static str = "test/pong_slice";
+    type Meta = Probe;
+    type Elem = Byte;
+    const INITIAL_LEN: usize = 1 << 20;
+}
+
+/// FNV-1a 64 of `b`: cheap, good enough to catch a corrupted or stale buffer.
+pub fn fnv1a(b: &[u8]) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    for &x in b {
+        h ^= x as u64;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    h
+}
+
+/// A deterministic test pattern of `len` bytes for sequence `seq`.
+pub fn pattern(seq: u64) -> impl Fn(usize) -> u8 {
+    move |i| ((i as u64).wrapping_mul(2_654_435_761) ^ seq.wrapping_mul(0x9E37_79B9)) as u8
+}
+
+/// Raw iceoryx2 service names used by the latency benchmark's baseline.
+pub mod raw {
+    /// 16-byte pings.
+    pub const PING16: &str = "raw/ping16";
+    /// Byte-slice pings.
+    pub const PING_SLICE: &str = "raw/ping_slice";
+    /// 16-byte pongs.
+    pub const PONG: &str = "raw/pong";
+}

@@ -1,0 +1,116 @@
+//! The helm's decisions and the thrust commands.
+
+use crate::fixed::{FixedStr, FixedVec};
+use crate::time::Stamp;
+use iceoryx2_bb_derive_macros::ZeroCopySend;
+use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+/// What the helm is doing.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub enum HelmMode {
+    /// No objective: thrust zero.
+    #[default]
+    Idle,
+    /// Multi-objective optimisation over (course, speed) (paper 5.1).
+    Autonomy,
+    /// Pose keeping on an observation point, bypassing the optimisation (paper 5.2).
+    Observation,
+    /// Every option was unsafe or an input was stale: all stop, see `reason`.
+    AllStop,
+}
+
+/// One behavior's part in a decision.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub struct BehaviorState {
+    /// Instance name, e.g. `avoid_17` or `waypoint`.
+    pub name: FixedStr<24>,
+    /// Priority weight applied to its objective function.
+    pub weight: f32,
+    /// Its utility at the chosen (course, speed), 0..100.
+    pub utility: f32,
+}
+
+/// The helm's output on `helm/decision`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub struct HelmDecision {
+    /// Time, ns.
+    pub stamp: Stamp,
+    /// Mode.
+    pub mode: HelmMode,
+    /// Desired ENU yaw, rad.
+    pub heading: f64,
+    /// Desired speed through the water, m/s.
+    pub speed: f64,
+    /// Weighted utility of the choice.
+    pub utility: f32,
+    /// Behaviors that produced an objective function this tick.
+    pub behaviors: FixedVec<BehaviorState, 32>,
+    /// Why (always set for `AllStop`).
+    pub reason: FixedStr<96>,
+}
+
+/// Metadata of the combined objective grid on `helm/grid`; `courses * speeds` f32 utilities
+/// follow, row-major `[course][speed]`, course `i` = ENU yaw `i * 2pi / courses`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub struct HelmGridMeta {
+    /// Time, ns.
+    pub stamp: Stamp,
+    /// Course samples over a full turn.
+    pub courses: u16,
+    /// Speed samples from 0 to `speed_max`.
+    pub speeds: u16,
+    /// Highest speed of the grid, m/s.
+    pub speed_max: f32,
+    /// Index of the chosen course.
+    pub best_course: u16,
+    /// Index of the chosen speed.
+    pub best_speed: u16,
+}
+
+/// Who issued a thrust command.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub enum ThrustSource {
+    /// The autonomy stack.
+    #[default]
+    Auto,
+    /// A human (OCU or shore console).
+    Manual,
+    /// The e-stop chain: always zero thrust.
+    EStop,
+}
+
+/// Differential thrust for the two motors, on `control/thrust*`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub struct ThrustCommand {
+    /// Time, ns.
+    pub stamp: Stamp,
+    /// Port motor, -1 (full reverse) .. 1 (full forward).
+    pub left: f32,
+    /// Starboard motor, -1 .. 1.
+    pub right: f32,
+    /// Who issued it.
+    pub source: ThrustSource,
+}
+
+impl ThrustCommand {
+    /// Zero thrust from `source`.
+    pub fn zero(stamp: Stamp, source: ThrustSource) -> Self {
+        Self { stamp, left: 0.0, right: 0.0, source }
+    }
+
+    /// The command with both sides clamped to -1..1 (NaN becomes 0).
+    pub fn clamped(mut self) -> Self {
+        let c = |v: f32| if v.is_nan() { 0.0 } else { v.clamp(-1.0, 1.0) };
+        self.left = c(self.left);
+        self.right = c(self.right);
+        self
+    }
+}

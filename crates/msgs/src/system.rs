@@ -1,0 +1,92 @@
+//! System health: heartbeats, the e-stop chain, executor statistics.
+
+use crate::fixed::FixedStr;
+use crate::time::Stamp;
+use iceoryx2_bb_derive_macros::ZeroCopySend;
+use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+/// The vehicle's control state (as the judges' heartbeat reports it).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub enum VehicleState {
+    /// E-stopped: motors off.
+    #[default]
+    Killed,
+    /// Under manual control.
+    Manual,
+    /// Autonomous.
+    Auto,
+}
+
+/// A liveness message, on `system/heartbeat` (the shore link's and each process's).
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub struct Heartbeat {
+    /// Time, ns.
+    pub stamp: Stamp,
+    /// Monotonic counter of the sender.
+    pub seq: u64,
+    /// Sender.
+    pub source: FixedStr<32>,
+    /// Vehicle state as the sender sees it.
+    pub state: VehicleState,
+}
+
+/// Where an e-stop came from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub enum EStopSource {
+    /// Not engaged / unknown.
+    #[default]
+    None,
+    /// A button on the boat.
+    Onboard,
+    /// The operator control unit's radio.
+    Ocu,
+    /// The shore console.
+    Shore,
+    /// A watchdog (lost heartbeat or commands).
+    Watchdog,
+    /// Software (a node detected a fault).
+    Software,
+}
+
+/// E-stop state, on `system/estop`: published on every change and at 2 Hz.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub struct EStop {
+    /// Time, ns.
+    pub stamp: Stamp,
+    /// True = motors must be off.
+    pub engaged: bool,
+    /// Who engaged it.
+    pub source: EStopSource,
+    /// Why.
+    pub reason: FixedStr<64>,
+}
+
+/// An executor's statistics for one node, on `system/health`, once a second per node.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub struct NodeHealth {
+    /// Time, ns.
+    pub stamp: Stamp,
+    /// Node name.
+    pub node: FixedStr<32>,
+    /// Ticks run.
+    pub ticks: u64,
+    /// Ticks that started later than the node's deadline after they were due.
+    pub deadline_misses: u64,
+    /// Times a watched input stayed silent past its deadline.
+    pub input_timeouts: u64,
+    /// Ticks that returned an error.
+    pub errors: u64,
+    /// Messages dropped (publish failures, full queues, decode errors).
+    pub dropped: u64,
+    /// Longest tick, ns.
+    pub max_tick_ns: u64,
+    /// Last tick's duration, ns.
+    pub last_tick_ns: u64,
+}
