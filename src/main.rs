@@ -1,1 +1,195 @@
-fn main() {}
+//! `robotx`: the onboard binary. It only wires the workspace's libraries together.
+
+use anyhow::{Context as _, Result, bail};
+use clap::{Parser, Subcommand};
+use robotx_bus::log::{Log, Pace, Recorder, RecorderOptions, record_bus, replay_to_bus};
+use robotx_bus::{Bus, BusConfig};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+#[derive(Parser)]
+#[command(name = "robotx", version, about = "Real-time autonomy stack for RobotX-class autonomous surface vehicles")]
+struct Cli {
+    /// Bus prefix of the run to join (default: $ROBOTX_BUS_PREFIX, else "robotx_").
+    #[arg(long, global = true)]
+    prefix: Option<String>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Record every topic of a running stack to an MCAP file until Ctrl-C (or --duration).
+    Record {
+        /// Output file.
+        #[arg(short, long, default_value = "robotx.mcap")]
+        out: PathBuf,
+        /// Stop after this many seconds.
+        #[arg(long)]
+        duration: Option<f64>,
+    },
+    /// Republish a log onto the bus.
+    Replay {
+        /// The MCAP file.
+        file: PathBuf,
+        /// Speed relative to the recording (2 = twice as fast).
+        #[arg(long, default_value_t = 1.0)]
+        rate: f64,
+        /// As fast as possible.
+        #[arg(long, conflicts_with = "rate")]
+        fast: bool,
+        /// Replay only these topics (repeatable).
+        #[arg(long = "topic")]
+        topics: Vec<String>,
+    },
+    /// Summarise a log: topics, schemas, counts, time span.
+    Info {
+        /// The MCAP file.
+        file: PathBuf,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+extern "C" fn on_signal(_: libc::c_int) {
+    STOP.store(true, Ordering::Relaxed);
+}
+
+fn install_stop_handler() {
+    // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
+    unsafe {
+        libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
+        libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
+    }
+}
+
+fn bus_config(prefix: &Option<String>) -> Result<BusConfig> {
+    Ok(match prefix {
+        Some(p) => BusConfig::with_prefix(p)?,
+        None => BusConfig::from_env()?,
+    })
+}
+
+fn main() -> Result<()> {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Record { out, duration } => record(&bus_config(&cli.prefix)?, &out, duration),
+        Command::Replay { file, rate, fast, topics } => {
+            if !(rate.is_finite() && rate > 0.0) {
+                bail!("--rate must be a positive number, got {rate}");
+            }
+            let pace = if fast { Pace::Fast } else { Pace::Recorded(rate) };
+            replay(&bus_config(&cli.prefix)?, &file, pace, &topics)
+        }
+        Command::Info { file, json } => info(&file, json),
+    }
+}
+
+fn record(cfg: &BusConfig, out: &Path, duration: Option<f64>) -> Result<()> {
+    install_stop_handler();
+    let bus = Bus::new(cfg, "recorder").context("joining the bus")?;
+    let rec = Recorder::create(out, RecorderOptions::default())?;
+    let sink = rec.sink();
+    if let Some(d) = duration {
+        if !(d.is_finite() && d > 0.0) {
+            bail!("--duration must be a positive number of seconds, got {d}");
+        }
+        std::thread::spawn(move || {
+            std::thread::sleep(Duration::from_secs_f64(d));
+            STOP.store(true, Ordering::Relaxed);
+        });
+    }
+    let stop = Arc::new(AtomicBool::new(false));
+    let stop2 = stop.clone();
+    let watcher = std::thread::spawn(move || {
+        while !STOP.load(Ordering::Relaxed) {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        stop2.store(true, Ordering::Relaxed);
+    });
+    tracing::info!(file = %out.display(), prefix = %cfg.prefix, "recording");
+    let seen = record_bus(&bus, &sink, &stop)?;
+    let _ = watcher.join();
+    drop(sink);
+    let s = rec.finish()?;
+    eprintln!(
+        "recorded {} of {} messages ({} dropped, {} failed to encode) to {}",
+        s.written,
+        seen,
+        s.dropped,
+        s.encode_errors,
+        out.display()
+    );
+    Ok(())
+}
+
+fn replay(cfg: &BusConfig, file: &Path, pace: Pace, topics: &[String]) -> Result<()> {
+    let log = Log::read(file)?;
+    if let Some(why) = &log.truncated {
+        eprintln!(
+            "note: {} ends early ({why}); replaying its {} complete messages",
+            file.display(),
+            log.messages.len()
+        );
+    }
+    for t in topics {
+        if !robotx_bus::log::is_known_topic(t) {
+            bail!("--topic {t:?} is not a topic of the stack");
+        }
+    }
+    let bus = Bus::new(cfg, "replay").context("joining the bus")?;
+    let only = if topics.is_empty() { None } else { Some(topics) };
+    let (ok, refused) = replay_to_bus(&bus, &log, pace, only)?;
+    eprintln!("replayed {ok} messages ({refused} refused)");
+    Ok(())
+}
+
+fn info(file: &Path, json: bool) -> Result<()> {
+    let log = Log::read(file)?;
+    let mut topics: std::collections::BTreeMap<&str, (u64, u64, u64, u64)> = Default::default();
+    for m in &log.messages {
+        let e = topics.entry(m.topic.as_str()).or_insert((0, u64::MAX, 0, 0));
+        e.0 += 1;
+        e.1 = e.1.min(m.log_time);
+        e.2 = e.2.max(m.log_time);
+        e.3 += m.data.len() as u64;
+    }
+    if json {
+        let v: Vec<serde_json::Value> = topics
+            .iter()
+            .map(|(t, (n, a, b, bytes))| {
+                serde_json::json!({
+                    "topic": t, "schema": log.schemas.get(*t), "messages": n,
+                    "first_ns": a, "last_ns": b, "json_bytes": bytes,
+                })
+            })
+            .collect();
+        let out = serde_json::json!({ "file": file, "messages": log.messages.len(), "truncated": log.truncated, "topics": v });
+        println!("{out}");
+        return Ok(());
+    }
+    println!(
+        "{}: {} messages{}",
+        file.display(),
+        log.messages.len(),
+        if log.truncated.is_some() { " (ends early)" } else { "" }
+    );
+    println!("{:<28} {:<24} {:>9} {:>10}", "topic", "schema", "messages", "span s");
+    for (t, (n, a, b, _)) in &topics {
+        let schema = log.schemas.get(*t).map(String::as_str).unwrap_or("?");
+        println!("{t:<28} {schema:<24} {n:>9} {:>10.3}", (*b - *a) as f64 * 1e-9);
+    }
+    Ok(())
+}

@@ -43,7 +43,7 @@ unsafe impl<M: ZeroCopySend> ZeroCopySend for SliceHeader<M> {}
 pub const FIXED_BUFFER: usize = 64;
 /// Subscriber queue depth for slice topics (each sample can be megabytes).
 pub const SLICE_BUFFER: usize = 4;
-const MAX_SUBSCRIBERS: usize = 16;
+const MAX_SUBSCRIBERS: usize = 12;
 const MAX_PUBLISHERS: usize = 8;
 const MAX_NODES: usize = 32;
 
@@ -111,7 +111,7 @@ impl Bus {
             .user_header::<Envelope>()
             .enable_safe_overflow(true)
             .subscriber_max_buffer_size(FIXED_BUFFER)
-            .history_size(1)
+            .history_size(0)
             .max_subscribers(MAX_SUBSCRIBERS)
             .max_publishers(MAX_PUBLISHERS)
             .max_nodes(MAX_NODES)
@@ -279,7 +279,20 @@ pub struct Subscriber<T: Topic> {
 
 impl<T: Topic> Subscriber<T> {
     /// Calls `f` on every waiting message, in place in shared memory; returns how many.
-    pub fn drain(&mut self, mut f: impl FnMut(&Envelope, &T::Msg)) -> Result<usize, BusError> {
+    ///
+    /// The envelope is not read: it sits on another cache line than a small payload, and
+    /// fetching it from the publisher's core costs about as much as the hand-over itself.
+    pub fn drain(&mut self, mut f: impl FnMut(&T::Msg)) -> Result<usize, BusError> {
+        let mut n = 0;
+        while let Some(s) = self.port.receive().map_err(|e| BusError::ipc(format!("receive {}", T::NAME), e))? {
+            f(s.payload());
+            n += 1;
+        }
+        Ok(n)
+    }
+
+    /// Like [`Self::drain`], with each sample's envelope; counts gaps (see [`Self::missed`]).
+    pub fn drain_with_envelope(&mut self, mut f: impl FnMut(&Envelope, &T::Msg)) -> Result<usize, BusError> {
         let mut n = 0;
         while let Some(s) = self.port.receive().map_err(|e| BusError::ipc(format!("receive {}", T::NAME), e))? {
             self.gaps.observe(s.user_header());
@@ -290,7 +303,13 @@ impl<T: Topic> Subscriber<T> {
     }
 
     /// The next waiting message, copied out.
-    pub fn next(&mut self) -> Result<Option<(Envelope, T::Msg)>, BusError> {
+    pub fn take(&mut self) -> Result<Option<T::Msg>, BusError> {
+        let s = self.port.receive().map_err(|e| BusError::ipc(format!("receive {}", T::NAME), e))?;
+        Ok(s.map(|s| *s.payload()))
+    }
+
+    /// The next waiting message and its envelope, copied out; counts gaps.
+    pub fn take_with_envelope(&mut self) -> Result<Option<(Envelope, T::Msg)>, BusError> {
         let s = self.port.receive().map_err(|e| BusError::ipc(format!("receive {}", T::NAME), e))?;
         Ok(s.map(|s| {
             self.gaps.observe(s.user_header());
@@ -299,7 +318,7 @@ impl<T: Topic> Subscriber<T> {
     }
 
     /// Samples this subscriber missed (overwritten while its queue was full), counted from its
-    /// first sample of each publisher.
+    /// first sample of each publisher, over the samples read with their envelope.
     pub fn missed(&self) -> u64 {
         self.gaps.missed
     }
@@ -351,6 +370,28 @@ impl<T: SliceTopic> SlicePublisher<T> {
         self.wake()
     }
 
+    /// Loans `len` elements, writes element `i` as `f(i)`, and returns the sample unsent: the
+    /// data is in shared memory and [`Self::send_loaned`] hands it over without a copy.
+    pub fn loan_from_fn(
+        &mut self,
+        meta: &T::Meta,
+        len: usize,
+        f: impl FnMut(usize) -> T::Elem,
+    ) -> Result<LoanedSlice<T>, BusError> {
+        let mut sample =
+            self.port.loan_slice_uninit(len).map_err(|e| BusError::ipc(format!("loan {} x{len}", T::NAME), e))?;
+        *sample.user_header_mut() = SliceHeader { envelope: Envelope::default(), meta: *meta };
+        Ok(LoanedSlice(sample.write_from_fn(f)))
+    }
+
+    /// Sends a sample prepared with [`Self::loan_from_fn`], stamped `now`.
+    pub fn send_loaned(&mut self, now: Stamp, mut sample: LoanedSlice<T>) -> Result<(), BusError> {
+        sample.0.user_header_mut().envelope = Envelope { publisher: self.id, seq: self.seq, stamp: now };
+        sample.0.send().map_err(|e| BusError::ipc(format!("send {}", T::NAME), e))?;
+        self.seq += 1;
+        self.wake()
+    }
+
     /// Copies `data` into a loaned slice and sends it.
     pub fn send(&mut self, now: Stamp, meta: &T::Meta, data: &[T::Elem]) -> Result<(), BusError> {
         let mut sample = self
@@ -373,6 +414,16 @@ impl<T: SliceTopic> SlicePublisher<T> {
     }
 }
 
+/// A slice sample written in shared memory and not yet sent.
+pub struct LoanedSlice<T: SliceTopic>(iceoryx2::sample_mut::SampleMut<ipc::Service, [T::Elem], SliceHeader<T::Meta>>);
+
+impl<T: SliceTopic> LoanedSlice<T> {
+    /// The elements, in shared memory.
+    pub fn data_mut(&mut self) -> &mut [T::Elem] {
+        self.0.payload_mut()
+    }
+}
+
 /// Receives a slice topic.
 pub struct SliceSubscriber<T: SliceTopic> {
     port: IoxSubscriber<ipc::Service, [T::Elem], SliceHeader<T::Meta>>,
@@ -380,8 +431,21 @@ pub struct SliceSubscriber<T: SliceTopic> {
 }
 
 impl<T: SliceTopic> SliceSubscriber<T> {
-    /// Calls `f` on every waiting sample, reading the slice in place; returns how many.
-    pub fn drain(&mut self, mut f: impl FnMut(&Envelope, &T::Meta, &[T::Elem])) -> Result<usize, BusError> {
+    /// Calls `f` on every waiting sample's metadata and slice, in place; returns how many.
+    pub fn drain(&mut self, mut f: impl FnMut(&T::Meta, &[T::Elem])) -> Result<usize, BusError> {
+        let mut n = 0;
+        while let Some(s) = self.port.receive().map_err(|e| BusError::ipc(format!("receive {}", T::NAME), e))? {
+            f(&s.user_header().meta, s.payload());
+            n += 1;
+        }
+        Ok(n)
+    }
+
+    /// Like [`Self::drain`], with each sample's envelope; counts gaps.
+    pub fn drain_with_envelope(
+        &mut self,
+        mut f: impl FnMut(&Envelope, &T::Meta, &[T::Elem]),
+    ) -> Result<usize, BusError> {
         let mut n = 0;
         while let Some(s) = self.port.receive().map_err(|e| BusError::ipc(format!("receive {}", T::NAME), e))? {
             let h = s.user_header();
@@ -392,7 +456,7 @@ impl<T: SliceTopic> SliceSubscriber<T> {
         Ok(n)
     }
 
-    /// Samples this subscriber missed.
+    /// Samples this subscriber missed, over the samples read with their envelope.
     pub fn missed(&self) -> u64 {
         self.gaps.missed
     }

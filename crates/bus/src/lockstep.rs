@@ -181,8 +181,10 @@ impl<M: Copy + 'static> OutPort<M> for LsOut<M> {
     }
 }
 
+type SliceQueue<H, E> = Rc<RefCell<VecDeque<(H, Vec<E>)>>>;
+
 struct LsSliceIn<H, E> {
-    queue: Rc<RefCell<VecDeque<(H, Vec<E>)>>>,
+    queue: SliceQueue<H, E>,
     overflow: Rc<Cell<u64>>,
 }
 
@@ -236,7 +238,7 @@ impl Watch {
             Some(t) if t > self.armed_at => t,
             _ => self.armed_at,
         };
-        since.add(self.timeout)
+        since + self.timeout
     }
 }
 
@@ -388,9 +390,9 @@ impl LockStep {
             && p <= t
         {
             cause = TickCause::Period;
-            let mut next = p.add(period);
+            let mut next = p + period;
             while next <= t {
-                next = next.add(period);
+                next = next + period;
             }
             s.next_period = Some(next);
         }
@@ -440,7 +442,7 @@ impl LockStep {
 
     /// Runs for `d` of simulated time.
     pub fn run_for(&mut self, d: Duration) {
-        let until = self.now.add(d);
+        let until = self.now + d;
         self.run_until(until);
     }
 

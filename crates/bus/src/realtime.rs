@@ -73,7 +73,7 @@ struct IpcIn<T: Topic> {
 }
 impl<T: Topic> InPort<T::Msg> for IpcIn<T> {
     fn drain(&mut self, f: &mut dyn FnMut(&T::Msg)) -> Result<usize, BusError> {
-        self.sub.drain(|_, m| f(m))
+        self.sub.drain_with_envelope(|_, m| f(m))
     }
     fn take_missed(&mut self) -> u64 {
         let m = self.sub.missed();
@@ -96,7 +96,7 @@ struct IpcSliceIn<T: SliceTopic> {
 }
 impl<T: SliceTopic> SliceInPort<T::Meta, T::Elem> for IpcSliceIn<T> {
     fn drain(&mut self, f: &mut dyn FnMut(&T::Meta, &[T::Elem])) -> Result<usize, BusError> {
-        self.sub.drain(|_, h, d| f(h, d))
+        self.sub.drain_with_envelope(|_, h, d| f(h, d))
     }
     fn take_missed(&mut self) -> u64 {
         let m = self.sub.missed();

@@ -50,7 +50,7 @@ fn two_processes_exchange_one_mebibyte_slices() {
         ping.send_with(wall_clock(), &probe, LEN, |d| d.copy_from_slice(&buf)).unwrap();
         let got = wait_for(Duration::from_secs(10), || {
             let mut r = None;
-            pong.drain(|_, p, data| r = Some((*p, data.len(), fnv1a(data)))).unwrap();
+            pong.drain_with_envelope(|_, p, data| r = Some((*p, data.len(), fnv1a(data)))).unwrap();
             r
         })
         .expect("no echo within 10 s");
@@ -60,8 +60,8 @@ fn two_processes_exchange_one_mebibyte_slices() {
         assert_eq!(got.2, probe.checksum, "the echo came back corrupted");
     }
     ping_f.send(wall_clock(), &Probe { seq: 99, checksum: 7 }).unwrap();
-    let p = wait_for(Duration::from_secs(10), || pong_f.next().unwrap()).expect("fixed echo");
-    assert_eq!(p.1, Probe { seq: 99, checksum: 7 });
+    let p = wait_for(Duration::from_secs(10), || pong_f.take().unwrap()).expect("fixed echo");
+    assert_eq!(p, Probe { seq: 99, checksum: 7 });
     assert_eq!(pong.missed(), 0);
     let status = child.wait().unwrap();
     assert!(status.success());
@@ -80,10 +80,10 @@ fn prefixes_isolate_runs_and_cleanup_removes_their_files() {
         let nav =
             NavState { stamp: Stamp(1), pose: Pose2 { x: 3.0, y: 4.0, yaw: 0.5 }, valid: true, ..Default::default() };
         pa.send(Stamp(1), &nav).unwrap();
-        let got = sa.next().unwrap().expect("same run receives");
+        let got = sa.take_with_envelope().unwrap().expect("same run receives");
         assert_eq!(got.1, nav);
         assert_eq!(got.0.stamp, Stamp(1));
-        assert!(sb.next().unwrap().is_none(), "another run must not see it");
+        assert!(sb.take().unwrap().is_none(), "another run must not see it");
         let shm_a = std::fs::read_dir("/dev/shm")
             .unwrap()
             .flatten()
@@ -130,14 +130,14 @@ fn a_full_subscriber_queue_drops_the_oldest_and_counts_it() {
     let mut s = bus.subscriber::<topic::Heartbeat>().unwrap();
     // Gaps count from a subscriber's first contact with a publisher.
     p.send(Stamp(0), &robotx_msgs::Heartbeat::default()).unwrap();
-    assert_eq!(s.drain(|_, _| {}).unwrap(), 1);
+    assert_eq!(s.drain_with_envelope(|_, _| {}).unwrap(), 1);
     let n = robotx_bus::ipc::FIXED_BUFFER as u64 + 10;
     for i in 1..=n {
         let hb = robotx_msgs::Heartbeat { stamp: Stamp(i as i64), seq: i, ..Default::default() };
         p.send(Stamp(i as i64), &hb).unwrap();
     }
     let mut seqs = Vec::new();
-    s.drain(|_, m| seqs.push(m.seq)).unwrap();
+    s.drain_with_envelope(|_, m| seqs.push(m.seq)).unwrap();
     assert_eq!(seqs.len(), robotx_bus::ipc::FIXED_BUFFER);
     assert_eq!(seqs.first(), Some(&11), "the oldest were overwritten");
     assert_eq!(s.missed(), 10);

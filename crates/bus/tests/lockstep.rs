@@ -11,6 +11,9 @@ use std::rc::Rc;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
+/// A recorded output: topic, log time, JSON bytes.
+type Output = (String, u64, Vec<u8>);
+
 fn run_pipeline(path: &std::path::Path, seed: u64, secs: u64) {
     let mut ls = LockStep::new();
     ls.add(Source::new(seed)).unwrap();
@@ -51,7 +54,7 @@ fn a_log_fed_through_a_node_reproduces_its_outputs_bit_for_bit() {
     let replay = ReplayNode::new("replay", &log, &[topic::NavState::NAME, topic::LidarScan::NAME]).unwrap();
     ls.add(replay).unwrap();
     ls.add(Filter::new()).unwrap();
-    let outputs: Rc<RefCell<Vec<(String, u64, Vec<u8>)>>> = Rc::default();
+    let outputs: Rc<RefCell<Vec<Output>>> = Rc::default();
     let o1 = outputs.clone();
     ls.tap::<topic::Heading>(move |t, m| {
         let mut b = Vec::new();
@@ -68,7 +71,7 @@ fn a_log_fed_through_a_node_reproduces_its_outputs_bit_for_bit() {
     .unwrap();
     ls.run_for(Duration::from_secs(21));
 
-    let recorded: Vec<(String, u64, Vec<u8>)> = log
+    let recorded: Vec<Output> = log
         .messages
         .iter()
         .filter(|m| m.topic == topic::Heading::NAME || m.topic == topic::LidarFeatures::NAME)

@@ -56,16 +56,17 @@ fn sample_scan(n: usize) -> (LidarScanMeta, Vec<LidarPoint>) {
     (meta, pts)
 }
 
-fn write_sample(
-    path: &Path,
-) -> (
+/// What `write_sample` wrote: one message of each kind.
+type Sample = (
     GpsFix,
     ObstacleList,
     NavState,
     (LidarScanMeta, Vec<LidarPoint>),
     (CameraFrameMeta, Vec<u8>),
     (HydrophoneBlockMeta, Vec<i16>),
-) {
+);
+
+fn write_sample(path: &Path) -> Sample {
     let rec = Recorder::create(path, RecorderOptions::deterministic()).unwrap();
     let sink = rec.sink();
     let fix = GpsFix {

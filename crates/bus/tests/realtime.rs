@@ -47,10 +47,10 @@ fn nodes_run_on_shared_memory_with_wakeups_timeouts_and_health() {
     let mut reports: Vec<NodeHealth> = Vec::new();
     let t0 = std::time::Instant::now();
     while t0.elapsed() < Duration::from_millis(2500) {
-        got_heading += headings.drain(|_, _| {}).unwrap();
+        got_heading += headings.drain(|_| {}).unwrap();
         // Read while the nodes live: a publisher's samples go with it.
-        health.drain(|_, h| reports.push(*h)).unwrap();
-        if let Some((_, e)) = estop.next().unwrap() {
+        health.drain(|h| reports.push(*h)).unwrap();
+        if let Some(e) = estop.take().unwrap() {
             engaged = Some(e);
         }
         std::thread::sleep(Duration::from_millis(5));

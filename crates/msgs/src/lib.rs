@@ -54,7 +54,7 @@ mod tests {
         let mut obs = ObstacleList { stamp: Stamp(5), ..Default::default() };
         let mut o = Obstacle { id: 3, feature_id: 9, buffer_m: 1.5, colour: Colour::Red, ..Default::default() };
         for k in 0..6 {
-            let a = k as f64 * 1.0471975511965976;
+            let a = k as f64 * std::f64::consts::FRAC_PI_3;
             o.polygon.push(Point2 { x: 10.0 + a.cos() * 0.1234567890123, y: -3.0 + a.sin() / 3.0 }).unwrap();
         }
         obs.obstacles.push(o).unwrap();
@@ -62,7 +62,7 @@ mod tests {
         round_trip(NavState {
             stamp: Stamp(123_456_789),
             origin: GeoOrigin { lat_deg: -33.724223, lon_deg: 150.679736, alt_m: 1.0 },
-            pose: Pose2 { x: 0.1, y: 1e-300, yaw: -3.141592653589793 },
+            pose: Pose2 { x: 0.1, y: 1e-300, yaw: -std::f64::consts::PI },
             vx: 1.0 / 3.0,
             valid: true,
             ..Default::default()

@@ -45,9 +45,12 @@ impl Stamp {
     pub fn secs_since(self, earlier: Stamp) -> f64 {
         (self.0 - earlier.0) as f64 * 1e-9
     }
+}
 
+impl core::ops::Add<core::time::Duration> for Stamp {
+    type Output = Stamp;
     /// This stamp plus a duration, saturating.
-    pub fn add(self, d: core::time::Duration) -> Stamp {
+    fn add(self, d: core::time::Duration) -> Stamp {
         Stamp(self.0.saturating_add(d.as_nanos().min(i64::MAX as u128) as i64))
     }
 }

@@ -2,8 +2,8 @@
 //!
 //! - `echo PREFIX N`: answers N pings: a slice ping is checked and echoed whole, a fixed ping is
 //!   answered with its probe. Exits after N, or after 20 s without a ping.
-//! - `pong PREFIX bus|raw`: answers every ping (16 B or slice) with a 16-byte pong, busy-polling,
-//!   through the bus or through raw iceoryx2 services; exits after 20 s without a ping.
+//! - `pong PREFIX bus|raw|both`: answers every ping (16 B or slice) with a 16-byte pong,
+//!   busy-polling, through the bus, raw iceoryx2 services, or both; exits after 20 s idle.
 //! - `record FILE`: records synthetic navigation and lidar messages to FILE until killed.
 
 use iceoryx2::prelude::*;
@@ -21,7 +21,7 @@ fn main() {
         Some("echo") => echo(&args),
         Some("pong") => pong(&args),
         Some("record") => record(&args),
-        _ => Err("usage: robotx-bus-peer echo PREFIX N | pong PREFIX bus|raw | record FILE".into()),
+        _ => Err("usage: robotx-bus-peer echo PREFIX N | pong PREFIX bus|raw|both | record FILE".into()),
     };
     if let Err(e) = r {
         eprintln!("robotx-bus-peer: {e}");
@@ -31,7 +31,7 @@ fn main() {
 
 type R = Result<(), Box<dyn std::error::Error>>;
 
-fn arg<'a>(args: &'a [String], i: usize) -> Result<&'a str, String> {
+fn arg(args: &[String], i: usize) -> Result<&str, String> {
     args.get(i).map(String::as_str).ok_or_else(|| format!("missing argument {i}"))
 }
 
@@ -48,7 +48,7 @@ fn echo(args: &[String]) -> R {
     while done < n && last.elapsed() < IDLE {
         let mut got = false;
         let mut replies: Vec<(Probe, Vec<u8>)> = Vec::new();
-        ping_s.drain(|_, p, data| {
+        ping_s.drain(|p, data| {
             let ok = fnv1a(data) == p.checksum;
             let reply = Probe { seq: p.seq, checksum: if ok { p.checksum } else { 0 } };
             replies.push((reply, data.to_vec()));
@@ -58,7 +58,7 @@ fn echo(args: &[String]) -> R {
             done += 1;
             got = true;
         }
-        while let Some((_, p)) = ping_f.next()? {
+        while let Some(p) = ping_f.take()? {
             pong_f.send(wall_clock(), &p)?;
             done += 1;
             got = true;
@@ -74,52 +74,59 @@ fn echo(args: &[String]) -> R {
 
 fn pong(args: &[String]) -> R {
     let cfg = BusConfig::with_prefix(arg(args, 2)?)?;
-    match arg(args, 3)? {
-        "bus" => {
-            let bus = Bus::new(&cfg, "pong")?;
-            let mut ping_f = bus.subscriber::<PingFixed>()?;
-            let mut ping_s = bus.slice_subscriber::<PingSlice>()?;
-            let mut pong = bus.publisher::<PongFixed>(false)?;
-            println!("ready");
-            let mut last = Instant::now();
-            while last.elapsed() < IDLE {
-                let mut reply = None;
-                ping_f.drain(|_, p| reply = Some(*p))?;
-                ping_s.drain(|_, p, _| reply = Some(*p))?;
-                if let Some(p) = reply {
-                    pong.send(Stamp::ZERO, &p)?;
-                    last = Instant::now();
-                }
+    let mode = arg(args, 3)?;
+    let (use_bus, use_raw) = match mode {
+        "bus" => (true, false),
+        "raw" => (false, true),
+        "both" => (true, true),
+        other => return Err(format!("pong: want bus, raw or both, got {other}").into()),
+    };
+    // The bus side.
+    let bus = Bus::new(&cfg, "pong")?;
+    let mut bus_ports = if use_bus {
+        Some((bus.subscriber::<PingFixed>()?, bus.slice_subscriber::<PingSlice>()?, bus.publisher::<PongFixed>(false)?))
+    } else {
+        None
+    };
+    // The raw iceoryx2 side, on services of its own.
+    let node = NodeBuilder::new().config(&raw_config(&cfg)?).create::<ipc::Service>()?;
+    let raw_ports = if use_raw {
+        let ping16 = node.service_builder(&raw::PING16.try_into()?).publish_subscribe::<[u64; 2]>().open_or_create()?;
+        let pings = node.service_builder(&raw::PING_SLICE.try_into()?).publish_subscribe::<[u8]>().open_or_create()?;
+        let pongs = node.service_builder(&raw::PONG.try_into()?).publish_subscribe::<[u64; 2]>().open_or_create()?;
+        Some((
+            ping16.subscriber_builder().create()?,
+            pings.subscriber_builder().create()?,
+            pongs.publisher_builder().create()?,
+        ))
+    } else {
+        None
+    };
+    println!("ready");
+    let mut last = Instant::now();
+    while last.elapsed() < IDLE {
+        if let Some((ping_f, ping_s, pong)) = bus_ports.as_mut() {
+            let mut reply = None;
+            ping_f.drain(|p| reply = Some(*p))?;
+            ping_s.drain(|p, _| reply = Some(*p))?;
+            if let Some(p) = reply {
+                pong.send(Stamp::ZERO, &p)?;
+                last = Instant::now();
             }
         }
-        "raw" => {
-            let node = NodeBuilder::new().config(&raw_config(&cfg)?).create::<ipc::Service>()?;
-            let ping16 =
-                node.service_builder(&raw::PING16.try_into()?).publish_subscribe::<[u64; 2]>().open_or_create()?;
-            let pings =
-                node.service_builder(&raw::PING_SLICE.try_into()?).publish_subscribe::<[u8]>().open_or_create()?;
-            let pongs =
-                node.service_builder(&raw::PONG.try_into()?).publish_subscribe::<[u64; 2]>().open_or_create()?;
-            let sub16 = ping16.subscriber_builder().create()?;
-            let subs = pings.subscriber_builder().create()?;
-            let publ = pongs.publisher_builder().create()?;
-            println!("ready");
-            let mut last = Instant::now();
-            while last.elapsed() < IDLE {
-                let mut reply = None;
-                while let Some(s) = sub16.receive()? {
-                    reply = Some(*s.payload());
-                }
-                while let Some(s) = subs.receive()? {
-                    reply = Some([s.payload().len() as u64, 0]);
-                }
-                if let Some(p) = reply {
-                    publ.loan_uninit()?.write_payload(p).send()?;
-                    last = Instant::now();
-                }
+        if let Some((sub16, subs, publ)) = raw_ports.as_ref() {
+            let mut reply = None;
+            while let Some(s) = sub16.receive()? {
+                reply = Some(*s.payload());
+            }
+            while let Some(s) = subs.receive()? {
+                reply = Some([s.payload().len() as u64, 0]);
+            }
+            if let Some(p) = reply {
+                publ.loan_uninit()?.write_payload(p).send()?;
+                last = Instant::now();
             }
         }
-        other => return Err(format!("pong: want bus or raw, got {other}").into()),
     }
     Ok(())
 }
@@ -150,7 +157,7 @@ fn record(args: &[String]) -> R {
             ..Default::default()
         };
         sink.record::<topic::NavState>(t, t, &nav);
-        if k % 10 == 0 {
+        if k.is_multiple_of(10) {
             let meta = LidarScanMeta { stamp: t, seq: k / 10, points: points.len() as u32, ..Default::default() };
             sink.record_slice::<topic::LidarScan>(t, t, &meta, &points);
         }

@@ -31,8 +31,9 @@ pub enum Backpressure {
 /// Recorder settings.
 #[derive(Debug, Clone)]
 pub struct RecorderOptions {
-    /// zstd level (1 = fastest).
-    pub zstd_level: u32,
+    /// zstd level: 1..=22, or negative for zstd's fast modes (-3 keeps a core's worth of
+    /// point clouds flowing at well over 100 MB/s on the boat's computers).
+    pub zstd_level: i32,
     /// Uncompressed bytes per chunk.
     pub chunk_size: u64,
     /// Longest time a message waits in an open chunk (`None`: chunks close by size only, so
@@ -55,7 +56,7 @@ impl RecorderOptions {
 impl Default for RecorderOptions {
     fn default() -> Self {
         Self {
-            zstd_level: 1,
+            zstd_level: -3,
             chunk_size: 4 << 20,
             flush_interval: Some(Duration::from_millis(500)),
             max_pending_bytes: 256 << 20,
@@ -240,7 +241,9 @@ impl Recorder {
         let file = File::create(path).map_err(|e| log_err(e.to_string()))?;
         let writer = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
-            .compression_level(opts.zstd_level)
+            // mcap takes the level as u32 and hands it to zstd `as i32`: the two's complement
+            // round trip carries negative (fast) levels through.
+            .compression_level(opts.zstd_level as u32)
             .compression_threads(0)
             .chunk_size(Some(opts.chunk_size))
             .profile("")

@@ -127,7 +127,7 @@ pub fn record_bus(bus: &Bus, sink: &RecordSink, stop: &std::sync::atomic::Atomic
             let mut missed = 0;
             polls.push(Box::new(move || {
                 let now = crate::wall_clock();
-                let n = sub.drain(|e, m| {
+                let n = sub.drain_with_envelope(|e, m| {
                     s.record::<$t>(now, e.stamp, m);
                 })?;
                 let m = sub.missed();
@@ -142,7 +142,7 @@ pub fn record_bus(bus: &Bus, sink: &RecordSink, stop: &std::sync::atomic::Atomic
             let mut missed = 0;
             polls.push(Box::new(move || {
                 let now = crate::wall_clock();
-                let n = sub.drain(|e, h, d| {
+                let n = sub.drain_with_envelope(|e, h, d| {
                     s.record_slice::<$t>(now, e.stamp, h, d);
                 })?;
                 let m = sub.missed();
@@ -153,6 +153,7 @@ pub fn record_bus(bus: &Bus, sink: &RecordSink, stop: &std::sync::atomic::Atomic
         }};
     }
     for_each_topic!(sub);
+    tracing::info!(topics = polls.len(), "subscribed");
     let mut total = 0u64;
     while !stop.load(std::sync::atomic::Ordering::Relaxed) {
         let mut n = 0;
@@ -206,7 +207,7 @@ pub fn replay_to_bus(bus: &Bus, log: &Log, pace: Pace, only: Option<&[String]>) 
     let t0 = Instant::now();
     let first = log.messages.first().map(|m| m.log_time).unwrap_or(0);
     for m in &log.messages {
-        if only.is_some_and(|o| !o.iter().any(|t| *t == m.topic)) {
+        if only.is_some_and(|o| !o.contains(&m.topic)) {
             continue;
         }
         if let Pace::Recorded(rate) = pace {

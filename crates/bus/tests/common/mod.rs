@@ -61,7 +61,7 @@ impl Node for Source {
         if let Some(o) = &self.nav {
             ctx.publish(o, &nav);
         }
-        if self.k % 5 == 0
+        if self.k.is_multiple_of(5)
             && let Some(o) = &self.scan
         {
             let n = 500 + (self.rng.next_f64() * 500.0) as usize;

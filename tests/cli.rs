@@ -1,0 +1,115 @@
+//! The `robotx` binary end to end: record a live bus to MCAP, inspect it, replay it.
+
+use robotx_bus::{Bus, BusConfig, CleanupGuard, wall_clock};
+use robotx_msgs::{Heading, NavState, Pose2, topic};
+use std::io::{BufRead, BufReader, Read};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn robotx() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_robotx"))
+}
+
+#[test]
+fn version_and_help_list_only_working_commands() {
+    let out = robotx().arg("--version").output().unwrap();
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).starts_with("robotx "));
+    let help = String::from_utf8_lossy(&robotx().arg("--help").output().unwrap().stdout).into_owned();
+    for c in ["record", "replay", "info"] {
+        assert!(help.contains(c), "{help}");
+    }
+}
+
+#[test]
+fn record_info_and_replay_a_live_run() {
+    let cfg = BusConfig::unique();
+    let _clean = CleanupGuard(cfg.clone());
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("run.mcap");
+    let bus = Bus::new(&cfg, "test").unwrap();
+    let mut nav_pub = bus.publisher::<topic::NavState>(false).unwrap();
+    let mut hdg_pub = bus.publisher::<topic::Heading>(false).unwrap();
+
+    let mut rec = robotx()
+        .args(["--prefix", &cfg.prefix, "record", "--duration", "2.5", "--out"])
+        .arg(&file)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Publish only once the recorder has subscribed to every topic.
+    let mut stderr = BufReader::new(rec.stderr.take().unwrap());
+    let mut err = String::new();
+    loop {
+        let mut line = String::new();
+        assert!(stderr.read_line(&mut line).unwrap() > 0, "recorder exited early: {err}");
+        err.push_str(&line);
+        if line.contains("subscribed") {
+            break;
+        }
+    }
+    let t0 = Instant::now();
+    let mut sent = 0u64;
+    while t0.elapsed() < Duration::from_millis(1000) {
+        let now = wall_clock();
+        let nav = NavState {
+            stamp: now,
+            pose: Pose2 { x: sent as f64, y: 2.0, yaw: 0.5 },
+            valid: true,
+            ..Default::default()
+        };
+        nav_pub.send(now, &nav).unwrap();
+        hdg_pub.send(now, &Heading { stamp: now, yaw: 0.5, ..Default::default() }).unwrap();
+        sent += 1;
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let status = rec.wait().unwrap();
+    stderr.read_to_string(&mut err).unwrap();
+    assert!(status.success(), "{err}");
+    assert!(err.contains("recorded"), "{err}");
+
+    let info = robotx().args(["info", "--json"]).arg(&file).output().unwrap();
+    assert!(info.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
+    let count = |t: &str| {
+        v["topics"].as_array().unwrap().iter().find(|x| x["topic"] == t).map(|x| x["messages"].as_u64().unwrap())
+    };
+    assert_eq!(count("nav/state"), Some(sent), "{v}");
+    assert_eq!(count("nav/heading"), Some(sent));
+
+    // Replay only nav/state, four times as fast as recorded, to a subscriber.
+    let mut sub = bus.subscriber::<topic::NavState>().unwrap();
+    let mut hsub = bus.subscriber::<topic::Heading>().unwrap();
+    let rep = robotx()
+        .args(["--prefix", &cfg.prefix, "replay", "--rate", "4", "--topic", "nav/state"])
+        .arg(&file)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut xs = Vec::new();
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_secs(10) && (xs.len() as u64) < sent {
+        sub.drain(|m| xs.push(m.pose.x)).unwrap();
+        std::thread::sleep(Duration::from_micros(200));
+    }
+    let out = rep.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // Every message arrives, in order.
+    assert_eq!(xs, (0..sent).map(|k| k as f64).collect::<Vec<_>>());
+    assert!(hsub.take().unwrap().is_none(), "heading was filtered out");
+}
+
+#[test]
+fn bad_arguments_and_files_fail_with_a_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let junk = dir.path().join("junk.mcap");
+    std::fs::write(&junk, b"nope").unwrap();
+    let out = robotx().arg("info").arg(&junk).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not an MCAP file"));
+    let out = robotx().args(["--prefix", "bad prefix!", "record", "--duration", "1"]).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("bus prefix"));
+    let out = robotx().args(["replay", "--topic", "no/such"]).arg(&junk).output().unwrap();
+    assert!(!out.status.success());
+}
