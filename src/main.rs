@@ -122,6 +122,8 @@ fn record(cfg: &BusConfig, out: &Path, duration: Option<f64>) -> Result<()> {
     tracing::info!(file = %out.display(), prefix = %cfg.prefix, "recording");
     let seen = record_bus(&bus, &sink, &stop)?;
     let _ = watcher.join();
+    drop(bus);
+    cfg.cleanup_if_unused();
     drop(sink);
     let s = rec.finish()?;
     eprintln!(
@@ -152,6 +154,8 @@ fn replay(cfg: &BusConfig, file: &Path, pace: Pace, topics: &[String]) -> Result
     let bus = Bus::new(cfg, "replay").context("joining the bus")?;
     let only = if topics.is_empty() { None } else { Some(topics) };
     let (ok, refused) = replay_to_bus(&bus, &log, pace, only)?;
+    drop(bus);
+    cfg.cleanup_if_unused();
     eprintln!("replayed {ok} messages ({refused} refused)");
     Ok(())
 }

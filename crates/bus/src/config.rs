@@ -59,6 +59,32 @@ impl BusConfig {
         Ok(cfg)
     }
 
+    /// Number of live iceoryx2 nodes on this prefix (dead ones are cleaned up on the way).
+    pub fn live_nodes(&self) -> Result<usize, BusError> {
+        let cfg = self.iceoryx()?;
+        let mut alive = 0;
+        iceoryx2::node::Node::<ipc::Service>::list(&cfg, |state| {
+            match state {
+                NodeState::Alive(_) | NodeState::Inaccessible(_) | NodeState::Undefined(_) => alive += 1,
+                NodeState::Dead(view) => {
+                    let _ = view.try_remove_stale_resources();
+                }
+            }
+            CallbackProgression::Continue
+        })
+        .map_err(|e| BusError::ipc("listing nodes", e))?;
+        Ok(alive)
+    }
+
+    /// Removes this prefix's files if no participant is alive any more: what each process calls
+    /// as it exits, so the last one out leaves nothing behind. Returns the files removed.
+    pub fn cleanup_if_unused(&self) -> usize {
+        match self.live_nodes() {
+            Ok(0) => self.cleanup(),
+            _ => 0,
+        }
+    }
+
     /// Removes every file this run's prefix left in shared memory and in iceoryx2's root.
     /// Call it when every participant has exited; returns how many files were removed.
     pub fn cleanup(&self) -> usize {

@@ -137,28 +137,36 @@ impl Bus {
             .map_err(|e| BusError::ipc(format!("service {}", T::NAME), e))
     }
 
-    fn notifier(&self, topic: &str) -> Result<iceoryx2::port::notifier::Notifier<ipc::Service>, BusError> {
+    fn event_service(
+        &self,
+        topic: &str,
+    ) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, BusError> {
         self.node
             .service_builder(&event_name(topic)?)
             .event()
             .max_listeners(MAX_SUBSCRIBERS)
             .max_notifiers(MAX_PUBLISHERS)
             .open_or_create()
-            .map_err(|e| BusError::ipc(format!("event {topic}"), e))?
-            .notifier_builder()
-            .create()
-            .map_err(|e| BusError::ipc(format!("notifier {topic}"), e))
+            .map_err(|e| BusError::ipc(format!("event {topic}"), e))
+    }
+
+    fn stamper(&self, topic: &'static str, notify: bool) -> Result<Stamper, BusError> {
+        let notifier = if notify {
+            let n = self
+                .event_service(topic)?
+                .notifier_builder()
+                .create()
+                .map_err(|e| BusError::ipc(format!("notifier {topic}"), e))?;
+            Some(n)
+        } else {
+            None
+        };
+        Ok(Stamper { topic, notifier, id: new_publisher_id(), seq: 0 })
     }
 
     /// A listener woken by every publish on `topic` from a publisher made with `notify(true)`.
     pub fn listener(&self, topic: &str) -> Result<iceoryx2::port::listener::Listener<ipc::Service>, BusError> {
-        self.node
-            .service_builder(&event_name(topic)?)
-            .event()
-            .max_listeners(MAX_SUBSCRIBERS)
-            .max_notifiers(MAX_PUBLISHERS)
-            .open_or_create()
-            .map_err(|e| BusError::ipc(format!("event {topic}"), e))?
+        self.event_service(topic)?
             .listener_builder()
             .create()
             .map_err(|e| BusError::ipc(format!("listener {topic}"), e))
@@ -171,8 +179,7 @@ impl Bus {
             .publisher_builder()
             .create()
             .map_err(|e| BusError::ipc(format!("publisher {}", T::NAME), e))?;
-        let notifier = if notify { Some(self.notifier(T::NAME)?) } else { None };
-        Ok(Publisher { port, notifier, id: new_publisher_id(), seq: 0 })
+        Ok(Publisher { port, stamper: self.stamper(T::NAME, notify)? })
     }
 
     /// A subscriber on a fixed-size topic.
@@ -195,8 +202,7 @@ impl Bus {
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .create()
             .map_err(|e| BusError::ipc(format!("publisher {}", T::NAME), e))?;
-        let notifier = if notify { Some(self.notifier(T::NAME)?) } else { None };
-        Ok(SlicePublisher { port, notifier, id: new_publisher_id(), seq: 0 })
+        Ok(SlicePublisher { port, stamper: self.stamper(T::NAME, notify)? })
     }
 
     /// A subscriber on a slice topic.
@@ -232,42 +238,58 @@ impl GapCounter {
     }
 }
 
-/// Publishes a fixed-size topic.
-pub struct Publisher<T: Topic> {
-    port: IoxPublisher<ipc::Service, T::Msg, Envelope>,
+/// The part every publisher shares: its id, its sequence and its optional wake-up notifier.
+struct Stamper {
+    topic: &'static str,
     notifier: Option<iceoryx2::port::notifier::Notifier<ipc::Service>>,
     id: u64,
     seq: u64,
 }
 
+impl Stamper {
+    fn envelope(&self, now: Stamp) -> Envelope {
+        Envelope { publisher: self.id, seq: self.seq, stamp: now }
+    }
+
+    /// Sends `sample` (iceoryx2's send result), then counts it and wakes listeners.
+    fn sent<E: core::fmt::Debug>(&mut self, r: Result<usize, E>) -> Result<(), BusError> {
+        r.map_err(|e| BusError::ipc(format!("send {}", self.topic), e))?;
+        self.seq += 1;
+        if let Some(n) = &self.notifier {
+            n.notify().map_err(|e| BusError::ipc(format!("notify {}", self.topic), e))?;
+        }
+        Ok(())
+    }
+
+    fn loan_err(&self, e: impl core::fmt::Debug) -> BusError {
+        BusError::ipc(format!("loan {}", self.topic), e)
+    }
+}
+
+/// Publishes a fixed-size topic.
+pub struct Publisher<T: Topic> {
+    port: IoxPublisher<ipc::Service, T::Msg, Envelope>,
+    stamper: Stamper,
+}
+
 impl<T: Topic> Publisher<T> {
     /// Writes `msg` into a loaned shared-memory sample and sends it, stamped `now`.
     pub fn send(&mut self, now: Stamp, msg: &T::Msg) -> Result<(), BusError> {
-        let mut sample = self.port.loan_uninit().map_err(|e| BusError::ipc(format!("loan {}", T::NAME), e))?;
-        *sample.user_header_mut() = Envelope { publisher: self.id, seq: self.seq, stamp: now };
-        let sample = sample.write_payload(*msg);
-        sample.send().map_err(|e| BusError::ipc(format!("send {}", T::NAME), e))?;
-        self.seq += 1;
-        self.wake()
+        let mut sample = self.port.loan_uninit().map_err(|e| self.stamper.loan_err(e))?;
+        *sample.user_header_mut() = self.stamper.envelope(now);
+        let r = sample.write_payload(*msg).send();
+        self.stamper.sent(r)
     }
 
     /// Loans a default-initialised sample, lets `fill` write it in place, and sends it: for
     /// large messages that should not be built on the stack first.
     pub fn send_with(&mut self, now: Stamp, fill: impl FnOnce(&mut T::Msg)) -> Result<(), BusError> {
-        let mut sample = self.port.loan_uninit().map_err(|e| BusError::ipc(format!("loan {}", T::NAME), e))?;
-        *sample.user_header_mut() = Envelope { publisher: self.id, seq: self.seq, stamp: now };
+        let mut sample = self.port.loan_uninit().map_err(|e| self.stamper.loan_err(e))?;
+        *sample.user_header_mut() = self.stamper.envelope(now);
         let mut sample = sample.write_payload(T::Msg::default());
         fill(sample.payload_mut());
-        sample.send().map_err(|e| BusError::ipc(format!("send {}", T::NAME), e))?;
-        self.seq += 1;
-        self.wake()
-    }
-
-    fn wake(&self) -> Result<(), BusError> {
-        if let Some(n) = &self.notifier {
-            n.notify().map_err(|e| BusError::ipc(format!("notify {}", T::NAME), e))?;
-        }
-        Ok(())
+        let r = sample.send();
+        self.stamper.sent(r)
     }
 }
 
@@ -327,12 +349,29 @@ impl<T: Topic> Subscriber<T> {
 /// Publishes a slice topic.
 pub struct SlicePublisher<T: SliceTopic> {
     port: IoxPublisher<ipc::Service, [T::Elem], SliceHeader<T::Meta>>,
-    notifier: Option<iceoryx2::port::notifier::Notifier<ipc::Service>>,
-    id: u64,
-    seq: u64,
+    stamper: Stamper,
 }
 
 impl<T: SliceTopic> SlicePublisher<T> {
+    #[allow(clippy::type_complexity)]
+    fn loan(
+        &mut self,
+        now: Stamp,
+        meta: &T::Meta,
+        len: usize,
+    ) -> Result<
+        iceoryx2::sample_mut_uninit::SampleMutUninit<
+            ipc::Service,
+            [core::mem::MaybeUninit<T::Elem>],
+            SliceHeader<T::Meta>,
+        >,
+        BusError,
+    > {
+        let mut sample = self.port.loan_slice_uninit(len).map_err(|e| self.stamper.loan_err(e))?;
+        *sample.user_header_mut() = SliceHeader { envelope: self.stamper.envelope(now), meta: *meta };
+        Ok(sample)
+    }
+
     /// Loans `len` elements in shared memory, zeroed, lets `fill` write them, and sends.
     pub fn send_with(
         &mut self,
@@ -341,15 +380,10 @@ impl<T: SliceTopic> SlicePublisher<T> {
         len: usize,
         fill: impl FnOnce(&mut [T::Elem]),
     ) -> Result<(), BusError> {
-        let mut sample =
-            self.port.loan_slice_uninit(len).map_err(|e| BusError::ipc(format!("loan {} x{len}", T::NAME), e))?;
-        *sample.user_header_mut() =
-            SliceHeader { envelope: Envelope { publisher: self.id, seq: self.seq, stamp: now }, meta: *meta };
-        let mut sample = sample.write_from_fn(|_| <T::Elem as bytemuck::Zeroable>::zeroed());
+        let mut sample = self.loan(now, meta, len)?.write_from_fn(|_| <T::Elem as bytemuck::Zeroable>::zeroed());
         fill(sample.payload_mut());
-        sample.send().map_err(|e| BusError::ipc(format!("send {}", T::NAME), e))?;
-        self.seq += 1;
-        self.wake()
+        let r = sample.send();
+        self.stamper.sent(r)
     }
 
     /// Loans `len` elements and writes element `i` as `f(i)`, in one pass, then sends.
@@ -360,14 +394,8 @@ impl<T: SliceTopic> SlicePublisher<T> {
         len: usize,
         f: impl FnMut(usize) -> T::Elem,
     ) -> Result<(), BusError> {
-        let mut sample =
-            self.port.loan_slice_uninit(len).map_err(|e| BusError::ipc(format!("loan {} x{len}", T::NAME), e))?;
-        *sample.user_header_mut() =
-            SliceHeader { envelope: Envelope { publisher: self.id, seq: self.seq, stamp: now }, meta: *meta };
-        let sample = sample.write_from_fn(f);
-        sample.send().map_err(|e| BusError::ipc(format!("send {}", T::NAME), e))?;
-        self.seq += 1;
-        self.wake()
+        let r = self.loan(now, meta, len)?.write_from_fn(f).send();
+        self.stamper.sent(r)
     }
 
     /// Loans `len` elements, writes element `i` as `f(i)`, and returns the sample unsent: the
@@ -378,39 +406,20 @@ impl<T: SliceTopic> SlicePublisher<T> {
         len: usize,
         f: impl FnMut(usize) -> T::Elem,
     ) -> Result<LoanedSlice<T>, BusError> {
-        let mut sample =
-            self.port.loan_slice_uninit(len).map_err(|e| BusError::ipc(format!("loan {} x{len}", T::NAME), e))?;
-        *sample.user_header_mut() = SliceHeader { envelope: Envelope::default(), meta: *meta };
-        Ok(LoanedSlice(sample.write_from_fn(f)))
+        Ok(LoanedSlice(self.loan(Stamp::ZERO, meta, len)?.write_from_fn(f)))
     }
 
     /// Sends a sample prepared with [`Self::loan_from_fn`], stamped `now`.
     pub fn send_loaned(&mut self, now: Stamp, mut sample: LoanedSlice<T>) -> Result<(), BusError> {
-        sample.0.user_header_mut().envelope = Envelope { publisher: self.id, seq: self.seq, stamp: now };
-        sample.0.send().map_err(|e| BusError::ipc(format!("send {}", T::NAME), e))?;
-        self.seq += 1;
-        self.wake()
+        sample.0.user_header_mut().envelope = self.stamper.envelope(now);
+        let r = sample.0.send();
+        self.stamper.sent(r)
     }
 
     /// Copies `data` into a loaned slice and sends it.
     pub fn send(&mut self, now: Stamp, meta: &T::Meta, data: &[T::Elem]) -> Result<(), BusError> {
-        let mut sample = self
-            .port
-            .loan_slice_uninit(data.len())
-            .map_err(|e| BusError::ipc(format!("loan {} x{}", T::NAME, data.len()), e))?;
-        *sample.user_header_mut() =
-            SliceHeader { envelope: Envelope { publisher: self.id, seq: self.seq, stamp: now }, meta: *meta };
-        let sample = sample.write_from_slice(data);
-        sample.send().map_err(|e| BusError::ipc(format!("send {}", T::NAME), e))?;
-        self.seq += 1;
-        self.wake()
-    }
-
-    fn wake(&self) -> Result<(), BusError> {
-        if let Some(n) = &self.notifier {
-            n.notify().map_err(|e| BusError::ipc(format!("notify {}", T::NAME), e))?;
-        }
-        Ok(())
+        let r = self.loan(now, meta, data.len())?.write_from_slice(data).send();
+        self.stamper.sent(r)
     }
 }
 

@@ -130,6 +130,7 @@ pub struct Realtime {
 pub struct RealtimeHandle {
     stop: Arc<AtomicBool>,
     threads: Vec<(String, JoinHandle<NodeStats>)>,
+    bus: BusConfig,
 }
 
 /// How long a node thread sleeps at most before checking for a stop request.
@@ -169,7 +170,7 @@ impl Realtime {
             threads.push((name, h));
         }
         drop(ready_tx);
-        let handle = RealtimeHandle { stop, threads };
+        let handle = RealtimeHandle { stop, threads, bus: self.bus.clone() };
         for _ in 0..handle.threads.len() {
             match ready_rx.recv() {
                 Ok(Ok(())) => {}
@@ -188,16 +189,20 @@ impl Realtime {
 }
 
 impl RealtimeHandle {
-    /// Asks every node to stop, waits, and returns each node's counters.
+    /// Asks every node to stop, waits, and returns each node's counters. The run's shared
+    /// memory is removed if no other participant is left on its prefix.
     pub fn stop(self) -> Vec<(String, NodeStats)> {
         self.stop.store(true, Ordering::Relaxed);
-        self.threads
+        let stats = self
+            .threads
             .into_iter()
             .map(|(n, h)| {
                 let s = h.join().unwrap_or_default();
                 (n, s)
             })
-            .collect()
+            .collect();
+        self.bus.cleanup_if_unused();
+        stats
     }
 
     /// A flag that stops the executor when set (for signal handlers).

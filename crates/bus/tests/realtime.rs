@@ -92,3 +92,28 @@ fn a_bad_config_value_is_refused_by_name() {
     let e = ExecConfig::from_toml("[nodes.source]\ndeadline_ms = 1e9\n").unwrap_err().to_string();
     assert!(e.contains("nodes.source.deadline_ms"), "{e}");
 }
+
+#[test]
+fn the_last_participant_out_leaves_no_shared_memory() {
+    let cfg = BusConfig::unique();
+    let mut rt = Realtime::new(cfg.clone(), ExecConfig::default());
+    rt.add(Beater::new(Stamp(i64::MAX)));
+    rt.add(Watchdog::new(Duration::from_millis(300)));
+    let handle = rt.start().unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    let during = std::fs::read_dir("/dev/shm")
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().starts_with(&cfg.prefix))
+        .count();
+    assert!(during > 0, "a live run has shared memory");
+    let stats = handle.stop();
+    assert!(stats.iter().all(|(_, s)| s.ticks > 0));
+    let after: Vec<String> = std::fs::read_dir("/dev/shm")
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(&cfg.prefix))
+        .collect();
+    assert!(after.is_empty(), "left behind: {after:?}");
+}

@@ -127,10 +127,15 @@ impl<T: SliceFormat> Encodable for SliceItem<T> {
     }
 }
 
-struct Item {
+/// What the writer needs to open a topic's channel.
+struct ChannelInfo {
     topic: &'static str,
     schema_name: fn() -> String,
     schema: fn() -> String,
+}
+
+struct Item {
+    channel: ChannelInfo,
     log_time: Stamp,
     publish_time: Stamp,
     size: u64,
@@ -166,8 +171,18 @@ impl RecordSink {
         }
     }
 
-    fn send(&self, item: Item) -> bool {
-        let size = item.size;
+    fn submit(
+        &self,
+        channel: ChannelInfo,
+        log_time: Stamp,
+        publish_time: Stamp,
+        size: u64,
+        payload: impl FnOnce() -> Box<dyn Encodable>,
+    ) -> bool {
+        if !self.admit(size) {
+            return false;
+        }
+        let item = Item { channel, log_time, publish_time, size, payload: payload() };
         if self.tx.send(item).is_err() {
             self.stats.pending.fetch_sub(size, Ordering::AcqRel);
             self.stats.dropped.fetch_add(1, Ordering::Relaxed);
@@ -178,19 +193,9 @@ impl RecordSink {
 
     /// Records a fixed-size message; false when it was dropped.
     pub fn record<T: FixedFormat>(&self, log_time: Stamp, publish_time: Stamp, m: &T::Msg) -> bool {
+        let channel = ChannelInfo { topic: T::NAME, schema_name: T::schema_name, schema: T::schema };
         let size = core::mem::size_of::<T::Msg>() as u64;
-        if !self.admit(size) {
-            return false;
-        }
-        self.send(Item {
-            topic: T::NAME,
-            schema_name: T::schema_name,
-            schema: T::schema,
-            log_time,
-            publish_time,
-            size,
-            payload: Box::new(FixedItem::<T>(*m)),
-        })
+        self.submit(channel, log_time, publish_time, size, || Box::new(FixedItem::<T>(*m)))
     }
 
     /// Records a slice sample (copied); false when it was dropped.
@@ -201,19 +206,9 @@ impl RecordSink {
         meta: &T::Meta,
         data: &[T::Elem],
     ) -> bool {
+        let channel = ChannelInfo { topic: T::NAME, schema_name: T::schema_name, schema: T::schema };
         let size = (core::mem::size_of::<T::Meta>() + core::mem::size_of_val(data)) as u64;
-        if !self.admit(size) {
-            return false;
-        }
-        self.send(Item {
-            topic: T::NAME,
-            schema_name: T::schema_name,
-            schema: T::schema,
-            log_time,
-            publish_time,
-            size,
-            payload: Box::new(SliceItem::<T>(*meta, data.to_vec())),
-        })
+        self.submit(channel, log_time, publish_time, size, || Box::new(SliceItem::<T>(*meta, data.to_vec())))
     }
 
     /// Counts messages a subscriber missed before they reached the recorder.
@@ -313,17 +308,17 @@ fn write_loop(
                 buf.clear();
                 if let Err(e) = item.payload.encode(&mut buf) {
                     stats.encode_errors.fetch_add(1, Ordering::Relaxed);
-                    tracing::warn!(topic = item.topic, error = %e, "not recorded");
+                    tracing::warn!(topic = item.channel.topic, error = %e, "not recorded");
                     continue;
                 }
-                let channel_id = match channels.get(item.topic) {
+                let c = &item.channel;
+                let channel_id = match channels.get(c.topic) {
                     Some(&id) => id,
                     None => {
-                        let schema = w
-                            .add_schema(&(item.schema_name)(), "jsonschema", (item.schema)().as_bytes())
-                            .map_err(err)?;
-                        let id = w.add_channel(schema, item.topic, "json", &Default::default()).map_err(err)?;
-                        channels.insert(item.topic, id);
+                        let schema =
+                            w.add_schema(&(c.schema_name)(), "jsonschema", (c.schema)().as_bytes()).map_err(err)?;
+                        let id = w.add_channel(schema, c.topic, "json", &Default::default()).map_err(err)?;
+                        channels.insert(c.topic, id);
                         id
                     }
                 };
