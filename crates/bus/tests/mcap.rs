@@ -295,3 +295,63 @@ fn garbage_is_refused_with_a_clear_error() {
     assert!(e.contains("not an MCAP file"), "{e}");
     assert!(Log::read(&dir.path().join("missing.mcap")).is_err());
 }
+
+#[test]
+fn a_recorder_that_falls_behind_drops_and_counts_but_never_blocks() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("behind.mcap");
+    // A tiny budget: at most ~2 scans may wait for the writer.
+    let opts = RecorderOptions { max_pending_bytes: 1 << 20, ..RecorderOptions::default() };
+    let rec = Recorder::create(&path, opts).unwrap();
+    let sink = rec.sink();
+    let (meta, pts) = sample_scan(20_000);
+    let mut accepted = 0u64;
+    for k in 0..200 {
+        let t = Stamp(k * 1_000_000);
+        if sink.record_slice::<topic::LidarScan>(t, t, &meta, &pts) {
+            accepted += 1;
+        }
+    }
+    drop(sink);
+    let s = rec.finish().unwrap();
+    assert_eq!(s.received, 200);
+    // Had the caller waited for the writer, nothing would have been dropped.
+    assert!(s.dropped > 0, "the writer kept up with 200 scans handed over at once? {s:?}");
+    assert_eq!(s.written + s.dropped, s.received, "{s:?}");
+    assert_eq!(s.written, accepted);
+    let log = Log::read(&path).unwrap();
+    assert_eq!(log.decode_slice::<topic::LidarScan>().unwrap().len() as u64, accepted);
+}
+
+#[test]
+fn replay_keeps_the_recorded_pace_or_goes_as_fast_as_possible() {
+    use robotx_bus::log::{Pace, replay_to_bus};
+    use robotx_bus::{Bus, BusConfig, CleanupGuard};
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("paced.mcap");
+    let rec = Recorder::create(&path, RecorderOptions::deterministic()).unwrap();
+    let sink = rec.sink();
+    // 0.6 s of navigation at 50 Hz.
+    for k in 0..31 {
+        let t = Stamp(k * 20_000_000);
+        sink.record::<topic::NavState>(t, t, &NavState { stamp: t, ..Default::default() });
+    }
+    drop(sink);
+    rec.finish().unwrap();
+    let log = Log::read(&path).unwrap();
+    let cfg = BusConfig::unique();
+    let _clean = CleanupGuard(cfg.clone());
+    let bus = Bus::new(&cfg, "replayer").unwrap();
+    let t0 = std::time::Instant::now();
+    let (ok, refused) = replay_to_bus(&bus, &log, Pace::Recorded(1.0), None).unwrap();
+    let paced = t0.elapsed();
+    assert_eq!((ok, refused), (31, 0));
+    assert!(paced >= Duration::from_millis(590) && paced < Duration::from_millis(1500), "{paced:?}");
+    let t0 = std::time::Instant::now();
+    replay_to_bus(&bus, &log, Pace::Recorded(3.0), None).unwrap();
+    let triple = t0.elapsed();
+    assert!(triple >= Duration::from_millis(195) && triple < Duration::from_millis(1000), "{triple:?}");
+    let t0 = std::time::Instant::now();
+    replay_to_bus(&bus, &log, Pace::Fast, None).unwrap();
+    assert!(t0.elapsed() < Duration::from_millis(500), "{:?}", t0.elapsed());
+}
