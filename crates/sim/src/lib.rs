@@ -8,12 +8,24 @@
 //! - [`boat`]: the WAM-V rigid-body dynamics on rapier2d (damping, differential thrust with lag and
 //!   command timeout, wind, current) and its ground truth.
 //!
-//! Still to come: buoys and docks, sensor models, courses, the judge, the bus node.
+//! - [`catalogue`]: the object kinds (`data/catalogue.toml`, embedded): buoys, totems, the light
+//!   buoy, the dock and placards, the pinger, with 3D solids for sensors, 2D footprints for physics,
+//!   masses, paints and moorings.
+//! - [`course`]: course files (`data/courses/robotx2014.toml`, embedded) of the five tasks,
+//!   validated with errors naming the field and line, and seeded random courses.
+//!
+//! Still to come: buoy and mooring physics, sensor models, the judge, the bus node.
 
 pub mod boat;
+pub mod catalogue;
+pub mod course;
 pub mod environment;
+mod spans;
 pub mod vehicle;
 
 pub use boat::{BoatError, BoatPose, BoatWorld, BodyVelocity, DEFAULT_DT_S};
+pub use catalogue::{Catalogue, CatalogueError, Class, Flat, Mooring, ObjectKind, Paint, Solid};
+pub use course::{Course, CourseError, Placed, WAMV_BEAM_M};
 pub use environment::{Environment, EnvironmentError, Wind};
+pub use spans::ParseFailure;
 pub use vehicle::{VehicleError, VehicleParams};
