@@ -24,8 +24,8 @@
 use crate::environment::{Environment, EnvironmentError, WindState};
 use crate::vehicle::{VehicleError, VehicleParams};
 use rapier2d::prelude::{
-    ColliderBuilder, IntegrationParameters, MassProperties, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle, Rotation,
-    Vector,
+    ColliderBuilder, ColliderHandle, IntegrationParameters, MassProperties, PhysicsWorld, RigidBodyBuilder,
+    RigidBodyHandle, Rotation, Vector,
 };
 
 /// Default fixed step, s.
@@ -70,12 +70,14 @@ pub struct BodyVelocity {
     pub r: f64,
 }
 
-/// The rapier world holding the WAM-V (later also buoys and docks), its thrusters and its
-/// environment.
+/// The rapier world holding the WAM-V (and, through [`crate::world::SimWorld`], the course's
+/// objects), its thrusters and its environment.
 pub struct BoatWorld {
     params: VehicleParams,
     physics: PhysicsWorld,
     body: RigidBodyHandle,
+    /// The pontoon colliders, port and starboard as in the vehicle file.
+    hull: Vec<ColliderHandle>,
     dt: f64,
     steps: u64,
     wind: WindState,
@@ -113,17 +115,19 @@ impl BoatWorld {
             ))
             .can_sleep(false);
         let body = physics.insert_body(body);
+        let mut hull = Vec::with_capacity(params.hull.pontoons.len());
         for p in &params.hull.pontoons {
             let half = (p.length_m / 2.0 - p.radius_m).max(0.0);
             let c = ColliderBuilder::capsule_x(half as f32, p.radius_m as f32)
                 .translation(Vector::new(0.0, p.y_m as f32))
                 .density(0.0);
-            physics.colliders.insert_with_parent(c, body, &mut physics.bodies);
+            hull.push(physics.colliders.insert_with_parent(c, body, &mut physics.bodies));
         }
         Ok(Self {
             params,
             physics,
             body,
+            hull,
             dt,
             steps: 0,
             wind: WindState::new(&env),
@@ -149,6 +153,14 @@ impl BoatWorld {
 
     /// Advances the world by one step of `dt`.
     pub fn step(&mut self) {
+        self.begin_step();
+        self.finish_step();
+    }
+
+    /// First half of a step: advances the thrust lag and the wind and sets the boat's force and
+    /// moment for the step (items 1 to 4 of the module doc). Other bodies in [`Self::physics_mut`]
+    /// get theirs between this and [`Self::finish_step`].
+    pub(crate) fn begin_step(&mut self) {
         let p = &self.params;
         // 1. Thrust with timeout and lag.
         let target = self.commanded_thrust_n();
@@ -195,8 +207,37 @@ impl BoatWorld {
             rb.add_force(Vector::new(fx as f32, fy as f32), true);
             rb.add_torque(n as f32, true);
         }
+    }
+
+    /// Second half of a step: rapier integrates every body over `dt`.
+    pub(crate) fn finish_step(&mut self) {
         self.physics.step();
         self.steps += 1;
+    }
+
+    /// The rapier world (boat, and whatever else was added to it).
+    pub fn physics(&self) -> &PhysicsWorld {
+        &self.physics
+    }
+
+    /// The rapier world, to add bodies to it (see [`crate::world`]).
+    pub fn physics_mut(&mut self) -> &mut PhysicsWorld {
+        &mut self.physics
+    }
+
+    /// The boat's rigid body.
+    pub fn body_handle(&self) -> RigidBodyHandle {
+        self.body
+    }
+
+    /// The hull's colliders, one per pontoon.
+    pub fn hull_colliders(&self) -> &[ColliderHandle] {
+        &self.hull
+    }
+
+    /// The water velocity over ground, ENU `[east, north]`, m/s.
+    pub fn current_m_s(&self) -> [f64; 2] {
+        self.current
     }
 
     /// Steps for `seconds` (rounded to whole steps).

@@ -155,9 +155,9 @@ pub struct Paint {
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Mooring {
-    /// Spring stiffness beyond the swing radius, N/m.
+    /// Stiffness of the mooring spring that pulls the buoy toward its anchor, `F = -k (p - anchor)`, N/m.
     pub stiffness_n_per_m: f64,
-    /// Free drift radius about the anchor, m.
+    /// Length of the rope: the buoy can never drift farther than this from its anchor, m.
     pub swing_radius_m: f64,
 }
 

@@ -14,18 +14,27 @@
 //! - [`course`]: course files (`data/courses/robotx2014.toml`, embedded) of the five tasks,
 //!   validated with errors naming the field and line, and seeded random courses.
 //!
-//! Still to come: buoy and mooring physics, sensor models, the judge, the bus node.
+//! - [`world`]: the boat among the course objects (moored buoys, the fixed dock), hull contacts
+//!   debounced as VRX does, ground truth.
+//! - [`judge`]: scores the five tasks from the boat's true pose, contacts and reports; a
+//!   [`Scorecard`] printable as a table and as JSON (rules in `crates/sim/README.md`).
+//!
+//! Still to come: sensor models, the bus node and `robotx sim`, the physics benchmark.
 
 pub mod boat;
 pub mod catalogue;
 pub mod course;
 pub mod environment;
+pub mod judge;
 mod spans;
 pub mod vehicle;
+pub mod world;
 
 pub use boat::{BoatError, BoatPose, BoatWorld, BodyVelocity, DEFAULT_DT_S};
 pub use catalogue::{Catalogue, CatalogueError, Class, Flat, Mooring, ObjectKind, Paint, Solid};
 pub use course::{Course, CourseError, Placed, WAMV_BEAM_M};
 pub use environment::{Environment, EnvironmentError, Wind};
+pub use judge::{ContactEvent, Judge, JudgeConfig, JudgeError, Scorecard, TaskScore};
 pub use spans::ParseFailure;
 pub use vehicle::{VehicleError, VehicleParams};
+pub use world::{Contact, ObjectTruth, SimWorld, WorldError, WorldObject, WorldParams};
