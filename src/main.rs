@@ -21,6 +21,30 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run the simulated course under the deterministic LockStep executor and score it.
+    Sim {
+        /// Course file (TOML); default: the embedded robotx2014 course.
+        #[arg(long, conflicts_with = "random_course")]
+        course: Option<PathBuf>,
+        /// A valid random course from this seed instead.
+        #[arg(long)]
+        random_course: Option<u64>,
+        /// Simulated seconds to run.
+        #[arg(long, default_value_t = 600.0)]
+        duration: f64,
+        /// Mean wind speed, m/s (gusts 30 % of it).
+        #[arg(long, default_value_t = 3.0)]
+        wind: f64,
+        /// Seed of the weather.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Write the scorecard as JSON here.
+        #[arg(long)]
+        scorecard: Option<PathBuf>,
+        /// Record every topic to this MCAP file (byte-identical for identical runs).
+        #[arg(long)]
+        record: Option<PathBuf>,
+    },
     /// Record every topic of a running stack to an MCAP file until Ctrl-C (or --duration).
     Record {
         /// Output file.
@@ -85,6 +109,9 @@ fn main() -> Result<()> {
         .init();
     let cli = Cli::parse();
     match cli.command {
+        Command::Sim { course, random_course, duration, wind, seed, scorecard, record } => {
+            sim(course.as_deref(), random_course, duration, wind, seed, scorecard.as_deref(), record.as_deref())
+        }
         Command::Record { out, duration } => record(&bus_config(&cli.prefix)?, &out, duration),
         Command::Replay { file, rate, fast, topics } => {
             if !(rate.is_finite() && rate > 0.0) {
@@ -95,6 +122,64 @@ fn main() -> Result<()> {
         }
         Command::Info { file, json } => info(&file, json),
     }
+}
+
+fn sim(
+    course: Option<&Path>,
+    random: Option<u64>,
+    duration: f64,
+    wind: f64,
+    seed: u64,
+    scorecard: Option<&Path>,
+    record: Option<&Path>,
+) -> Result<()> {
+    use robotx_sim::{Catalogue, Course, Environment, SimNode, WAMV_BEAM_M, Wind};
+    if !(duration.is_finite() && duration > 0.0 && duration <= 86_400.0) {
+        bail!("--duration must be within 0..=86400 s, got {duration}");
+    }
+    if !(wind.is_finite() && (0.0..=30.0).contains(&wind)) {
+        bail!("--wind must be within 0..=30 m/s, got {wind}");
+    }
+    let course = match (course, random) {
+        (Some(p), _) => Course::from_file(p, &Catalogue::robotx()?, WAMV_BEAM_M)?,
+        (None, Some(s)) => Course::random(s),
+        (None, None) => Course::robotx2014()?,
+    };
+    let env = Environment {
+        wind: Wind { mean_speed_m_s: wind, toward_rad: 0.6, gust_sigma_m_s: 0.3 * wind, gust_tau_s: 2.0 },
+        current_m_s: [0.0, 0.0],
+        seed,
+    };
+    let (node, handle) = SimNode::new(&course, env)?;
+    let mut ls = robotx_bus::LockStep::new();
+    ls.add(node)?;
+    let rec = match record {
+        Some(p) => {
+            let r = Recorder::create(p, RecorderOptions::deterministic())?;
+            robotx_bus::log::record_lockstep(&mut ls, &r.sink())?;
+            Some(r)
+        }
+        None => None,
+    };
+    let t0 = std::time::Instant::now();
+    ls.run_for(Duration::from_secs_f64(duration));
+    let wall = t0.elapsed().as_secs_f64();
+    drop(ls);
+    if let Some(r) = rec {
+        let s = r.finish()?;
+        eprintln!("recorded {} messages", s.written);
+    }
+    let card = handle.scorecard();
+    println!(
+        "course {}: {duration:.0} s simulated in {wall:.2} s ({:.0}x real time)",
+        course.name,
+        duration / wall.max(1e-9)
+    );
+    println!("{card}");
+    if let Some(p) = scorecard {
+        std::fs::write(p, card.to_json()?).with_context(|| format!("writing {}", p.display()))?;
+    }
+    Ok(())
 }
 
 fn record(cfg: &BusConfig, out: &Path, duration: Option<f64>) -> Result<()> {

@@ -16,7 +16,7 @@ fn version_and_help_list_only_working_commands() {
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).starts_with("robotx "));
     let help = String::from_utf8_lossy(&robotx().arg("--help").output().unwrap().stdout).into_owned();
-    for c in ["record", "replay", "info"] {
+    for c in ["sim", "record", "replay", "info"] {
         assert!(help.contains(c), "{help}");
     }
 }
@@ -112,4 +112,33 @@ fn bad_arguments_and_files_fail_with_a_message() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("bus prefix"));
     let out = robotx().args(["replay", "--topic", "no/such"]).arg(&junk).output().unwrap();
     assert!(!out.status.success());
+}
+
+#[test]
+fn sim_runs_a_random_course_and_writes_the_scorecard() {
+    let dir = tempfile::tempdir().unwrap();
+    let card = dir.path().join("card.json");
+    let out =
+        robotx().args(["sim", "--random-course", "3", "--duration", "20", "--scorecard"]).arg(&card).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("random-3") && stdout.contains("navigation"), "{stdout}");
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&card).unwrap()).unwrap();
+    let tasks: Vec<&str> = v["tasks"].as_array().unwrap().iter().map(|t| t["task"].as_str().unwrap()).collect();
+    assert_eq!(tasks, ["navigation", "acoustic", "docking", "light_buoy", "obstacles"]);
+    assert_eq!(v["max_total"], 101.0);
+    // Nothing drives the boat yet: the judge must not hand out points for nothing.
+    assert_eq!(v["total"], 0.0);
+}
+
+#[test]
+fn sim_refuses_a_malformed_course_naming_the_line_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    let good = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/data/courses/robotx2014.toml")).unwrap();
+    std::fs::write(&bad, good.replacen("colour = \"red\"", "colour = \"purple\"", 1)).unwrap();
+    let out = robotx().args(["sim", "--duration", "1", "--course"]).arg(&bad).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("line ") && err.contains("colour"), "{err}");
 }

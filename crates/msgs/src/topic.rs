@@ -129,6 +129,12 @@ fixed_topics! {
     EStop: crate::EStop = "system/estop";
     /// Executor statistics per node.
     Health: crate::NodeHealth = "system/health";
+    /// Simulator ground truth: the boat's true state.
+    TruthNav: crate::NavState = "sim/truth_nav";
+    /// Simulator ground truth: every course object.
+    TruthObjects: crate::TruthObjects = "sim/objects";
+    /// Simulator ground truth: hull contacts.
+    Contacts: crate::SimContact = "sim/contacts";
 }
 
 slice_topics! {
@@ -169,6 +175,9 @@ macro_rules! for_each_topic {
         $m!(fixed Heartbeat);
         $m!(fixed EStop);
         $m!(fixed Health);
+        $m!(fixed TruthNav);
+        $m!(fixed TruthObjects);
+        $m!(fixed Contacts);
         $m!(slice LidarScan);
         $m!(slice CameraFrame);
         $m!(slice Hydrophones);

@@ -103,7 +103,10 @@ impl BoatWorld {
         }
         let mut physics = PhysicsWorld::new();
         physics.gravity = Vector::ZERO;
-        physics.integration_parameters = IntegrationParameters { dt: dt as f32, ..IntegrationParameters::default() };
+        // One solver iteration: contacts here are a hull touching a buoy or the dock (detected, scored
+        // and resolved softly), not stacks, and the solver is most of a step's cost.
+        physics.integration_parameters =
+            IntegrationParameters { dt: dt as f32, num_solver_iterations: 1, ..IntegrationParameters::default() };
         // Mass and inertia come from the file, not from collider areas: the colliders get density 0.
         let body = RigidBodyBuilder::dynamic()
             .translation(Vector::new(pose.x as f32, pose.y as f32))

@@ -19,13 +19,17 @@
 //! - [`judge`]: scores the five tasks from the boat's true pose, contacts and reports; a
 //!   [`Scorecard`] printable as a table and as JSON (rules in `crates/sim/README.md`).
 //!
-//! Still to come: sensor models, the bus node and `robotx sim`, the physics benchmark.
+//! - [`node`]: the simulator on the bus (thrust in, ground truth out, the judge fed), stepped by
+//!   the bus's LockStep executor.
+//!
+//! Still to come: sensor models (issue 4).
 
 pub mod boat;
 pub mod catalogue;
 pub mod course;
 pub mod environment;
 pub mod judge;
+pub mod node;
 mod spans;
 pub mod vehicle;
 pub mod world;
@@ -35,6 +39,7 @@ pub use catalogue::{Catalogue, CatalogueError, Class, Flat, Mooring, ObjectKind,
 pub use course::{Course, CourseError, Placed, WAMV_BEAM_M};
 pub use environment::{Environment, EnvironmentError, Wind};
 pub use judge::{ContactEvent, Judge, JudgeConfig, JudgeError, Scorecard, TaskScore};
+pub use node::{SimHandle, SimNode, SimNodeError};
 pub use spans::ParseFailure;
 pub use vehicle::{VehicleError, VehicleParams};
 pub use world::{Contact, ObjectTruth, SimWorld, WorldError, WorldObject, WorldParams};

@@ -126,6 +126,9 @@ native_fixed!(
     Heartbeat,
     EStop,
     Health,
+    TruthNav,
+    TruthObjects,
+    Contacts,
 );
 
 impl FixedFormat for topic::Fix {

@@ -1,0 +1,54 @@
+//! Simulator ground truth: what the simulator knows and sensors only estimate. Tests compare
+//! perception and navigation against these; nothing on the boat may subscribe to them.
+
+use crate::fixed::{FixedStr, FixedVec};
+use crate::geo::Point2;
+use crate::perception::Colour;
+use crate::time::Stamp;
+use iceoryx2_bb_derive_macros::ZeroCopySend;
+use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+/// Most objects in one truth list.
+pub const MAX_TRUTH_OBJECTS: usize = 128;
+
+/// One course object as the simulator has it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub struct TruthObject {
+    /// Index in the course's object list (stable for the run).
+    pub id: u32,
+    /// Catalogue kind, e.g. `marker_buoy`.
+    pub kind: FixedStr<24>,
+    /// Colour.
+    pub colour: Colour,
+    /// Position, ENU m.
+    pub position: Point2,
+    /// Yaw, rad.
+    pub yaw: f64,
+}
+
+/// Every course object, on `sim/objects`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub struct TruthObjects {
+    /// Time, ns.
+    pub stamp: Stamp,
+    /// The objects.
+    pub objects: FixedVec<TruthObject, MAX_TRUTH_OBJECTS>,
+}
+
+/// A hull contact with a course object (debounced), on `sim/contacts`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub struct SimContact {
+    /// Time of first touch, ns.
+    pub stamp: Stamp,
+    /// Index in the course's object list.
+    pub object: u32,
+    /// Catalogue kind.
+    pub kind: FixedStr<24>,
+    /// The object's position at the contact, ENU m.
+    pub position: Point2,
+}

@@ -1,0 +1,217 @@
+//! The simulator on the bus: one node that steps the world at its fixed step, takes thrust
+//! commands and task reports from the bus like the real boat's motor driver and judges' link,
+//! publishes ground truth, and feeds the judge.
+//!
+//! Under `LockStep` the node ticks every `dt` (10 ms); the tick at time `t` first applies the
+//! newest `control/thrust` command, then advances the world from `t - dt` to `t`, so everything
+//! it publishes is stamped with the time it describes.
+
+use crate::judge::{ContactEvent, Judge, JudgeConfig, JudgeError, Scorecard};
+use crate::world::{SimWorld, WorldError};
+use crate::{Course, Environment};
+use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, Trigger};
+use robotx_msgs::{
+    FixedStr, NavState, Point2, Pose2, SimContact, Stamp, TaskId, TaskState, ThrustSource, TruthObject, TruthObjects,
+    topic, wrap_pi,
+};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+/// Why the simulator node could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum SimNodeError {
+    /// The world.
+    #[error(transparent)]
+    World(#[from] WorldError),
+    /// The judge.
+    #[error(transparent)]
+    Judge(#[from] JudgeError),
+}
+
+/// The judge's scorecard, readable while and after the node runs.
+#[derive(Clone)]
+pub struct SimHandle {
+    judge: Arc<Mutex<Judge>>,
+}
+
+impl SimHandle {
+    /// The scorecard now.
+    pub fn scorecard(&self) -> Scorecard {
+        match self.judge.lock() {
+            Ok(j) => j.scorecard(),
+            Err(p) => p.into_inner().scorecard(),
+        }
+    }
+}
+
+struct Ports {
+    thrust: Input<topic::Thrust>,
+    reports: Input<topic::TaskReport>,
+    status: Input<topic::TaskStatus>,
+    truth: Output<topic::TruthNav>,
+    objects: Output<topic::TruthObjects>,
+    contacts: Output<topic::Contacts>,
+}
+
+/// The simulator node.
+pub struct SimNode {
+    world: SimWorld,
+    judge: Arc<Mutex<Judge>>,
+    task_of: Vec<Option<TaskId>>,
+    ports: Option<Ports>,
+    ticks: u64,
+    objects_every: u64,
+}
+
+/// Which task an object belongs to, from its field path in the course.
+fn task_of_path(path: &str) -> Option<TaskId> {
+    let t = path.strip_prefix("tasks.")?;
+    let name = t.split(['.', '[']).next()?;
+    Some(match name {
+        "navigation" => TaskId::Navigation,
+        "acoustic" => TaskId::Acoustic,
+        "docking" => TaskId::Docking,
+        "light_buoy" => TaskId::LightBuoy,
+        "obstacles" => TaskId::Obstacles,
+        _ => return None,
+    })
+}
+
+impl SimNode {
+    /// A simulator of `course` in `env`, judged with the default rules.
+    pub fn new(course: &Course, env: Environment) -> Result<(Self, SimHandle), SimNodeError> {
+        let world = SimWorld::robotx(course, env)?;
+        let judge = Arc::new(Mutex::new(Judge::new(course, JudgeConfig::default())?));
+        let task_of = world.objects().iter().map(|o| task_of_path(&o.path)).collect();
+        let node = Self { world, judge: judge.clone(), task_of, ports: None, ticks: 0, objects_every: 10 };
+        Ok((node, SimHandle { judge }))
+    }
+
+    /// The world (ground truth for tests).
+    pub fn world(&self) -> &SimWorld {
+        &self.world
+    }
+
+    fn truth_nav(&self, stamp: Stamp) -> NavState {
+        let b = self.world.boat();
+        let p = b.pose();
+        let v = b.world_velocity();
+        NavState {
+            stamp,
+            pose: Pose2 { x: p.x, y: p.y, yaw: wrap_pi(p.yaw) },
+            vx: v[0],
+            vy: v[1],
+            yaw_rate: b.yaw_rate(),
+            valid: true,
+            position_age_s: 0.0,
+            ..Default::default()
+        }
+    }
+
+    fn truth_objects(&self, stamp: Stamp) -> TruthObjects {
+        let mut list = TruthObjects { stamp, ..Default::default() };
+        for (i, o) in self.world.objects().iter().enumerate() {
+            let Some(t) = self.world.truth(i) else { continue };
+            let obj = TruthObject {
+                id: i as u32,
+                kind: FixedStr::truncated(&o.kind),
+                colour: o.colour,
+                position: Point2 { x: t.position_m[0], y: t.position_m[1] },
+                yaw: t.yaw_rad,
+            };
+            if list.objects.push(obj).is_err() {
+                break;
+            }
+        }
+        list
+    }
+}
+
+impl Node for SimNode {
+    fn name(&self) -> &str {
+        "sim"
+    }
+
+    fn setup(&mut self, s: &mut Setup<'_>) -> Result<(), BusError> {
+        self.ports = Some(Ports {
+            thrust: s.subscribe::<topic::Thrust>(Trigger::Poll)?,
+            reports: s.subscribe::<topic::TaskReport>(Trigger::Poll)?,
+            status: s.subscribe::<topic::TaskStatus>(Trigger::Poll)?,
+            truth: s.publish::<topic::TruthNav>()?,
+            objects: s.publish::<topic::TruthObjects>()?,
+            contacts: s.publish::<topic::Contacts>()?,
+        });
+        s.period(Duration::from_secs_f64(self.world.boat().dt()));
+        Ok(())
+    }
+
+    fn tick(&mut self, ctx: &mut Context<'_>) -> Result<(), NodeError> {
+        let Some(ports) = self.ports.as_ref() else { return Err("sim node not set up".into()) };
+        let (thrust, reports, status) = (ports.thrust, ports.reports, ports.status);
+        let (truth, objects, contacts) = (ports.truth, ports.objects, ports.contacts);
+        let now = ctx.now();
+        // Commands: the newest wins; an e-stop command is zero thrust. No command for the
+        // vehicle's timeout and the thrusters stop by themselves (BoatWorld).
+        if let Some(cmd) = ctx.latest(&thrust) {
+            let c = cmd.clamped();
+            let (l, r) = if cmd.source == ThrustSource::EStop { (0.0, 0.0) } else { (c.left, c.right) };
+            self.world.boat_mut().set_command(l as f64, r as f64);
+        }
+        if self.ticks > 0 {
+            self.world.step();
+        }
+        self.ticks += 1;
+        let t = now.secs_f64();
+        let mut judge = match self.judge.lock() {
+            Ok(j) => j,
+            Err(p) => p.into_inner(),
+        };
+        ctx.read(&status, |s| {
+            if s.state == TaskState::Active {
+                judge.start_task(s.task, s.stamp.secs_f64());
+            }
+        });
+        ctx.read(&reports, |r| judge.report(t, r));
+        let touched = self.world.drain_contacts();
+        let events: Vec<ContactEvent> = touched
+            .iter()
+            .map(|c| ContactEvent {
+                time_s: c.time_s,
+                object: c.object,
+                in_task: self.task_of.get(c.object).copied().flatten(),
+            })
+            .collect();
+        judge.observe(t, self.world.boat().pose(), &events);
+        drop(judge);
+        for c in &touched {
+            let msg = SimContact {
+                stamp: Stamp::from_secs_f64(c.time_s),
+                object: c.object as u32,
+                kind: FixedStr::truncated(&c.kind),
+                position: Point2 { x: c.position[0], y: c.position[1] },
+            };
+            ctx.publish(&contacts, &msg);
+        }
+        let nav = self.truth_nav(now);
+        ctx.publish(&truth, &nav);
+        if self.ticks % self.objects_every == 1 {
+            let list = self.truth_objects(now);
+            ctx.publish(&objects, &list);
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn object_paths_map_to_their_task() {
+        assert_eq!(task_of_path("tasks.navigation.gates[0].red"), Some(TaskId::Navigation));
+        assert_eq!(task_of_path("tasks.obstacles.buoys[12]"), Some(TaskId::Obstacles));
+        assert_eq!(task_of_path("tasks.docking.dock"), Some(TaskId::Docking));
+        assert_eq!(task_of_path("tasks.light_buoy.buoy"), Some(TaskId::LightBuoy));
+        assert_eq!(task_of_path("objects[0]"), None);
+    }
+}

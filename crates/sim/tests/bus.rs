@@ -1,0 +1,94 @@
+//! The simulator on the bus under LockStep: thrust in from another node, ground truth out, the
+//! judge fed, deterministic.
+
+use robotx_bus::log::{Log, Recorder, RecorderOptions, record_lockstep};
+use robotx_bus::{BusError, Context, LockStep, Node, NodeError, Output, Setup};
+use robotx_msgs::{Stamp, TaskId, ThrustCommand, ThrustSource, topic};
+use robotx_sim::{Course, Environment, SimNode};
+use std::cell::RefCell;
+use std::rc::Rc;
+use std::time::Duration;
+
+/// Full ahead at 10 Hz until `stop_at`, then silence (the thrusters' timeout must stop the boat).
+struct Driver {
+    stop_at: Stamp,
+    out: Option<Output<topic::Thrust>>,
+}
+
+impl Node for Driver {
+    fn name(&self) -> &str {
+        "driver"
+    }
+    fn setup(&mut self, s: &mut Setup<'_>) -> Result<(), BusError> {
+        self.out = Some(s.publish::<topic::Thrust>()?);
+        s.period(Duration::from_millis(100));
+        Ok(())
+    }
+    fn tick(&mut self, ctx: &mut Context<'_>) -> Result<(), NodeError> {
+        let out = self.out.ok_or("not set up")?;
+        if ctx.now() < self.stop_at {
+            ctx.publish(&out, &ThrustCommand { stamp: ctx.now(), left: 1.0, right: 1.0, source: ThrustSource::Auto });
+        }
+        Ok(())
+    }
+}
+
+fn run(
+    seconds: u64,
+    stop_at: f64,
+    record: Option<&std::path::Path>,
+) -> (Vec<(Stamp, f64, f64)>, robotx_sim::Scorecard) {
+    let course = Course::robotx2014().unwrap();
+    let (sim, handle) = SimNode::new(&course, Environment::CALM).unwrap();
+    let mut ls = LockStep::new();
+    ls.add(Driver { stop_at: Stamp::from_secs_f64(stop_at), out: None }).unwrap();
+    ls.add(sim).unwrap();
+    let track: Rc<RefCell<Vec<(Stamp, f64, f64)>>> = Rc::default();
+    let t2 = track.clone();
+    ls.tap::<topic::TruthNav>(move |_, m| t2.borrow_mut().push((m.stamp, m.pose.x, m.pose.y))).unwrap();
+    let rec = record.map(|p| Recorder::create(p, RecorderOptions::deterministic()).unwrap());
+    if let Some(r) = &rec {
+        record_lockstep(&mut ls, &r.sink()).unwrap();
+    }
+    ls.run_for(Duration::from_secs(seconds));
+    drop(ls);
+    if let Some(r) = rec {
+        r.finish().unwrap();
+    }
+    let v = track.borrow().clone();
+    (v, handle.scorecard())
+}
+
+#[test]
+fn thrust_from_the_bus_drives_the_boat_through_both_gates_and_the_judge_scores_them() {
+    let (track, card) = run(50, 40.0, None);
+    // One truth message per 10 ms step, stamped with the time it describes.
+    assert_eq!(track.len(), 5001);
+    assert_eq!(track[100].0, Stamp::from_secs_f64(1.0));
+    // Straight east from (0, 0) at the thrust/drag balance speed (~1.52 m/s).
+    let (_, x40, y40) = track[4000];
+    assert!((50.0..62.0).contains(&x40), "x at 40 s: {x40}");
+    assert!(y40.abs() < 0.5, "y at 40 s: {y40}");
+    // Commands stop at 40 s: after the 1 s timeout the thrusters stop and the boat coasts down.
+    let (_, x50, _) = track[5000];
+    let (_, x49, _) = track[4900];
+    assert!(x50 - x49 < 0.1, "still under way at {} m/s", (x50 - x49) / 1.0);
+    let nav = card.task(TaskId::Navigation).unwrap();
+    assert_eq!(nav.score, 21.0, "{card}");
+    assert_eq!(nav.contacts, 0);
+    assert_eq!(card.task(TaskId::Acoustic).unwrap().score, 0.0, "nothing reported");
+}
+
+#[test]
+fn two_simulated_runs_write_identical_logs() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a.mcap"), dir.path().join("b.mcap"));
+    run(10, 5.0, Some(&a));
+    run(10, 5.0, Some(&b));
+    let (ba, bb) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    assert!(ba == bb, "same inputs, same bytes");
+    let log = Log::read(&a).unwrap();
+    assert_eq!(log.decode::<topic::TruthNav>().unwrap().len(), 1001);
+    assert_eq!(log.decode::<topic::TruthObjects>().unwrap().len(), 101);
+    assert_eq!(log.decode::<topic::Thrust>().unwrap().len(), 50);
+}
