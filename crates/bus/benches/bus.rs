@@ -9,7 +9,7 @@
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use iceoryx2::prelude::*;
 use robotx_bus::log::{Backpressure, Recorder, RecorderOptions};
-use robotx_bus::testing::{PingFixed, PingSlice, PongFixed, Probe, raw};
+use robotx_bus::testing::{PingFixed, PingSlice, PongFixed, Probe, pin_to_one_core, raw};
 use robotx_bus::{Bus, BusConfig, wall_clock};
 use robotx_msgs::{LidarModel, LidarPoint, LidarScanMeta, Stamp, topic};
 use std::io::{BufRead, BufReader};
@@ -207,15 +207,6 @@ fn scan(n: usize) -> Vec<LidarPoint> {
             }
         })
         .collect()
-}
-
-fn pin_to_one_core() {
-    // SAFETY: a zeroed cpu_set_t with one bit set, for this thread (inherited by later threads).
-    unsafe {
-        let mut set: libc::cpu_set_t = core::mem::zeroed();
-        libc::CPU_SET(0, &mut set);
-        libc::sched_setaffinity(0, core::mem::size_of::<libc::cpu_set_t>(), &set);
-    }
 }
 
 fn recorder(c: &mut Criterion) {

@@ -80,3 +80,14 @@ pub mod raw {
     /// 16-byte pongs.
     pub const PONG: &str = "raw/pong";
 }
+
+/// Pins the calling thread (and the threads it starts later) to CPU 0, so a benchmark measures
+/// "on one core".
+pub fn pin_to_one_core() {
+    // SAFETY: a zeroed cpu_set_t with one bit set, for this thread.
+    unsafe {
+        let mut set: libc::cpu_set_t = core::mem::zeroed();
+        libc::CPU_SET(0, &mut set);
+        libc::sched_setaffinity(0, core::mem::size_of::<libc::cpu_set_t>(), &set);
+    }
+}

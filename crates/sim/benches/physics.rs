@@ -3,17 +3,9 @@
 //! real-time factor = 10 ms / time per step.
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use robotx_bus::testing::pin_to_one_core;
 use robotx_sim::{Course, Environment, SimWorld, Wind};
 use std::hint::black_box;
-
-fn pin_to_one_core() {
-    // SAFETY: a zeroed cpu_set_t with one bit set, for this thread.
-    unsafe {
-        let mut set: libc::cpu_set_t = core::mem::zeroed();
-        libc::CPU_SET(0, &mut set);
-        libc::sched_setaffinity(0, core::mem::size_of::<libc::cpu_set_t>(), &set);
-    }
-}
 
 fn physics(c: &mut Criterion) {
     pin_to_one_core();

@@ -27,6 +27,7 @@ use rapier2d::prelude::{
     ColliderBuilder, ColliderHandle, IntegrationParameters, MassProperties, PhysicsWorld, RigidBodyBuilder,
     RigidBodyHandle, Rotation, Vector,
 };
+use robotx_msgs::wrap_pi;
 
 /// Default fixed step, s.
 pub const DEFAULT_DT_S: f64 = 0.01;
@@ -337,11 +338,4 @@ impl BoatWorld {
     pub fn wind_velocity(&self) -> [f64; 2] {
         self.wind.velocity_m_s()
     }
-}
-
-/// `a` wrapped into (-pi, pi].
-fn wrap_pi(a: f64) -> f64 {
-    let pi = std::f64::consts::PI;
-    let w = (a + pi).rem_euclid(2.0 * pi) - pi;
-    if w <= -pi { w + 2.0 * pi } else { w }
 }
