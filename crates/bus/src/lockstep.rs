@@ -259,7 +259,6 @@ pub struct LockStep {
     world: World,
     slots: Vec<Slot>,
     now: Stamp,
-    started: bool,
 }
 
 impl Default for LockStep {
@@ -271,7 +270,7 @@ impl Default for LockStep {
 impl LockStep {
     /// An executor at time zero with no nodes.
     pub fn new() -> Self {
-        Self { world: World::new(), slots: Vec::new(), now: Stamp::ZERO, started: false }
+        Self { world: World::new(), slots: Vec::new(), now: Stamp::ZERO }
     }
 
     /// Adds a node and runs its setup. Nodes tick in the order they were added when due together.
@@ -378,7 +377,6 @@ impl LockStep {
         if t > until {
             return None;
         }
-        self.started = true;
         self.now = t;
         let s = &mut self.slots[i];
         // Every cause due now is served by this one tick; the cause reported is the most urgent.
@@ -444,10 +442,5 @@ impl LockStep {
     pub fn run_for(&mut self, d: Duration) {
         let until = self.now + d;
         self.run_until(until);
-    }
-
-    /// True once any event has run.
-    pub fn started(&self) -> bool {
-        self.started
     }
 }

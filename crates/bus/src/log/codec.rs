@@ -21,7 +21,6 @@ use robotx_msgs::{
 };
 use serde::Deserialize;
 use serde_json::{Value, json};
-use std::io::Write;
 
 /// A fixed-size topic's log format.
 pub trait FixedFormat: Topic {
@@ -350,10 +349,3 @@ macro_rules! native_slice {
     )*};
 }
 native_slice!(Hydrophones => "robotx.HydrophoneBlock", HelmGrid => "robotx.HelmGrid");
-
-/// Writes `v` as JSON into `w` (for tools that print messages).
-pub fn write_json_line(w: &mut impl Write, topic: &str, log_time: u64, data: &[u8]) -> std::io::Result<()> {
-    w.write_all(format!("{{\"topic\":\"{topic}\",\"log_time\":{log_time},\"message\":").as_bytes())?;
-    w.write_all(data)?;
-    w.write_all(b"}\n")
-}
