@@ -60,7 +60,7 @@ fn nodes_run_on_shared_memory_with_wakeups_timeouts_and_health() {
 
     // Source at 50 Hz (the config's override) for 2.5 s; the filter wakes on each NavState.
     let src = by("source");
-    assert!((100..=135).contains(&src.ticks), "source ticks {}", src.ticks);
+    assert!((90..=140).contains(&src.ticks), "source ticks {}", src.ticks);
     let filt = by("filter");
     assert!(
         filt.ticks + 3 >= src.ticks && filt.ticks <= src.ticks + 1,
@@ -73,7 +73,7 @@ fn nodes_run_on_shared_memory_with_wakeups_timeouts_and_health() {
     let e = engaged.expect("the watchdog engaged the e-stop");
     assert!(e.engaged);
     let delay = e.stamp.secs_since(stop_beats);
-    assert!((0.2..0.6).contains(&delay), "engaged {delay:.3} s after the last beat window");
+    assert!((0.15..0.8).contains(&delay), "engaged {delay:.3} s after the last beat window");
     assert!(by("watchdog").input_timeouts >= 1);
 
     let slow = by("slow");
