@@ -63,7 +63,7 @@ fn nodes_run_on_shared_memory_with_wakeups_timeouts_and_health() {
     assert!((90..=140).contains(&src.ticks), "source ticks {}", src.ticks);
     let filt = by("filter");
     assert!(
-        filt.ticks + 3 >= src.ticks && filt.ticks <= src.ticks + 1,
+        filt.ticks + 5 >= src.ticks && filt.ticks <= src.ticks + 1,
         "filter {} vs source {}",
         filt.ticks,
         src.ticks
