@@ -30,6 +30,7 @@ pub mod course;
 pub mod environment;
 pub mod judge;
 pub mod node;
+pub mod sensors;
 mod spans;
 pub mod vehicle;
 pub mod world;
