@@ -1,0 +1,223 @@
+//! Ray casting against the 3D shapes the sensors see: spheres, vertical cylinders, boxes turned
+//! about z. Rays are `o + t d` with `d` a unit vector, so `t` is the range in metres.
+
+/// A 3D shape in the world frame (ENU, z up from the mean water level), m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shape3 {
+    /// A sphere.
+    Sphere {
+        /// Centre.
+        centre: [f64; 3],
+        /// Radius.
+        radius: f64,
+    },
+    /// A vertical cylinder with flat ends.
+    Cylinder {
+        /// Centre of the bottom face.
+        base: [f64; 3],
+        /// Radius.
+        radius: f64,
+        /// Height.
+        height: f64,
+    },
+    /// A box turned by `yaw` about z.
+    Box {
+        /// Centre of the box.
+        centre: [f64; 3],
+        /// Half sizes along the box's own x, y, z.
+        half: [f64; 3],
+        /// Yaw, rad.
+        yaw: f64,
+    },
+}
+
+/// Where a ray meets a shape.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RayHit {
+    /// Range along the ray, m.
+    pub t: f64,
+    /// Outward unit normal at the hit, world frame.
+    pub normal: [f64; 3],
+    /// The hit point in the shape's own frame (boxes: from the centre along the box axes; others:
+    /// from the centre or base, world axes).
+    pub local: [f64; 3],
+}
+
+#[inline]
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+#[inline]
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+impl Shape3 {
+    /// Centre and radius of a sphere holding the shape.
+    pub fn bounding_sphere(&self) -> ([f64; 3], f64) {
+        match *self {
+            Shape3::Sphere { centre, radius } => (centre, radius),
+            Shape3::Cylinder { base, radius, height } => {
+                ([base[0], base[1], base[2] + 0.5 * height], radius.hypot(0.5 * height))
+            }
+            Shape3::Box { centre, half, .. } => {
+                (centre, (half[0] * half[0] + half[1] * half[1] + half[2] * half[2]).sqrt())
+            }
+        }
+    }
+
+    /// Lowest and highest z of the shape.
+    pub fn z_range(&self) -> (f64, f64) {
+        match *self {
+            Shape3::Sphere { centre, radius } => (centre[2] - radius, centre[2] + radius),
+            Shape3::Cylinder { base, height, .. } => (base[2], base[2] + height),
+            Shape3::Box { centre, half, .. } => (centre[2] - half[2], centre[2] + half[2]),
+        }
+    }
+
+    /// The nearest hit of the ray `o + t d` with `t_min < t < t_max`, entering from outside.
+    #[inline]
+    pub fn intersect(&self, o: [f64; 3], d: [f64; 3], t_min: f64, t_max: f64) -> Option<RayHit> {
+        match *self {
+            Shape3::Sphere { centre, radius } => {
+                // |o + t d - c|^2 = r^2: t = -b -+ sqrt(b^2 - (|o-c|^2 - r^2)), b = d.(o-c).
+                let oc = sub(o, centre);
+                let b = dot(d, oc);
+                let c = dot(oc, oc) - radius * radius;
+                let disc = b * b - c;
+                if disc < 0.0 {
+                    return None;
+                }
+                let t = -b - disc.sqrt();
+                if !(t > t_min && t < t_max) {
+                    return None;
+                }
+                let local = [oc[0] + t * d[0], oc[1] + t * d[1], oc[2] + t * d[2]];
+                let inv = 1.0 / radius;
+                Some(RayHit { t, normal: [local[0] * inv, local[1] * inv, local[2] * inv], local })
+            }
+            Shape3::Cylinder { base, radius, height } => {
+                let ob = sub(o, base);
+                let mut best: Option<RayHit> = None;
+                // Side: |(o + t d - b)_xy|^2 = r^2.
+                let a = d[0] * d[0] + d[1] * d[1];
+                if a > 1e-12 {
+                    let b = ob[0] * d[0] + ob[1] * d[1];
+                    let c = ob[0] * ob[0] + ob[1] * ob[1] - radius * radius;
+                    let disc = b * b - a * c;
+                    if disc >= 0.0 {
+                        let t = (-b - disc.sqrt()) / a;
+                        let z = ob[2] + t * d[2];
+                        if t > t_min && t < t_max && (0.0..=height).contains(&z) {
+                            let lx = ob[0] + t * d[0];
+                            let ly = ob[1] + t * d[1];
+                            let inv = 1.0 / radius;
+                            best = Some(RayHit { t, normal: [lx * inv, ly * inv, 0.0], local: [lx, ly, z] });
+                        }
+                    }
+                }
+                // Ends: the top seen from above, the bottom from below.
+                if d[2].abs() > 1e-12 {
+                    let (zc, nz) = if d[2] < 0.0 { (height, 1.0) } else { (0.0, -1.0) };
+                    let t = (zc - ob[2]) / d[2];
+                    if t > t_min && t < best.map_or(t_max, |h| h.t) {
+                        let lx = ob[0] + t * d[0];
+                        let ly = ob[1] + t * d[1];
+                        if lx * lx + ly * ly <= radius * radius {
+                            best = Some(RayHit { t, normal: [0.0, 0.0, nz], local: [lx, ly, zc] });
+                        }
+                    }
+                }
+                best
+            }
+            Shape3::Box { centre, half, yaw } => {
+                // Into the box frame, then slabs.
+                let (s, c) = yaw.sin_cos();
+                let w = sub(o, centre);
+                let lo = [c * w[0] + s * w[1], -s * w[0] + c * w[1], w[2]];
+                let ld = [c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]];
+                let (mut t0, mut t1) = (t_min, t_max);
+                let mut axis = 0usize;
+                let mut sign = 1.0;
+                for k in 0..3 {
+                    if ld[k].abs() < 1e-12 {
+                        if lo[k].abs() > half[k] {
+                            return None;
+                        }
+                        continue;
+                    }
+                    let inv = 1.0 / ld[k];
+                    let (mut ta, mut tb) = ((-half[k] - lo[k]) * inv, (half[k] - lo[k]) * inv);
+                    let mut sg = -1.0;
+                    if ta > tb {
+                        std::mem::swap(&mut ta, &mut tb);
+                        sg = 1.0;
+                    }
+                    if ta > t0 {
+                        t0 = ta;
+                        axis = k;
+                        sign = sg;
+                    }
+                    t1 = t1.min(tb);
+                    if t0 > t1 {
+                        return None;
+                    }
+                }
+                if t0 <= t_min {
+                    return None; // starts inside or behind
+                }
+                let local = [lo[0] + t0 * ld[0], lo[1] + t0 * ld[1], lo[2] + t0 * ld[2]];
+                let mut ln = [0.0; 3];
+                ln[axis] = sign;
+                let normal = [c * ln[0] - s * ln[1], s * ln[0] + c * ln[1], ln[2]];
+                Some(RayHit { t: t0, normal, local })
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn unit(v: [f64; 3]) -> [f64; 3] {
+        let n = dot(v, v).sqrt();
+        [v[0] / n, v[1] / n, v[2] / n]
+    }
+
+    #[test]
+    fn sphere_range_is_distance_minus_radius() {
+        let s = Shape3::Sphere { centre: [10.0, 0.0, 1.0], radius: 0.5 };
+        let h = s.intersect([0.0, 0.0, 1.0], [1.0, 0.0, 0.0], 0.0, 100.0).unwrap();
+        assert!((h.t - 9.5).abs() < 1e-12 && (h.normal[0] + 1.0).abs() < 1e-12);
+        assert!(s.intersect([0.0, 0.0, 1.0], [0.0, 1.0, 0.0], 0.0, 100.0).is_none());
+        assert!(s.intersect([0.0, 0.0, 1.0], [1.0, 0.0, 0.0], 0.0, 9.0).is_none());
+    }
+
+    #[test]
+    fn cylinder_side_and_top() {
+        let c = Shape3::Cylinder { base: [5.0, 0.0, 0.0], radius: 0.3, height: 1.0 };
+        let h = c.intersect([0.0, 0.0, 0.5], [1.0, 0.0, 0.0], 0.0, 100.0).unwrap();
+        assert!((h.t - 4.7).abs() < 1e-12 && h.normal[2] == 0.0);
+        // Over the top: misses; steeply down onto the top: hits the cap.
+        assert!(c.intersect([0.0, 0.0, 1.5], [1.0, 0.0, 0.0], 0.0, 100.0).is_none());
+        let d = unit([5.0, 0.0, -0.5]);
+        let top = c.intersect([0.0, 0.0, 1.5], d, 0.0, 100.0).unwrap();
+        assert_eq!(top.normal, [0.0, 0.0, 1.0]);
+        assert!((top.local[2] - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn turned_box_hit_on_its_face() {
+        let b = Shape3::Box { centre: [10.0, 0.0, 0.5], half: [1.0, 2.0, 0.5], yaw: std::f64::consts::FRAC_PI_2 };
+        // Turned a quarter: its y half (2 m) now lies along world x.
+        let h = b.intersect([0.0, 0.0, 0.5], [1.0, 0.0, 0.0], 0.0, 100.0).unwrap();
+        assert!((h.t - 8.0).abs() < 1e-9, "{h:?}");
+        assert!((h.normal[0] + 1.0).abs() < 1e-9);
+        assert!((h.local[1] - 2.0).abs() < 1e-9); // local +y faces world -x after a quarter turn
+        assert!(b.intersect([0.0, 3.0, 0.5], [1.0, 0.0, 0.0], 0.0, 100.0).is_none());
+        // From inside: no entering hit.
+        assert!(b.intersect([10.0, 0.0, 0.5], [1.0, 0.0, 0.0], 0.0, 100.0).is_none());
+    }
+}
