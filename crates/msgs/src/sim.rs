@@ -52,3 +52,35 @@ pub struct SimContact {
     /// The object's position at the contact, ENU m.
     pub position: Point2,
 }
+
+/// Most objects in one [`LidarHits`].
+pub const MAX_LIDAR_HIT_OBJECTS: usize = 64;
+
+/// How many points of one lidar scan fell on one object.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub struct ObjectLidarHits {
+    /// Index in the course's object list.
+    pub object: u32,
+    /// Points on it.
+    pub points: u32,
+    /// Bit `r` set when ring `r` hit it.
+    pub rings: u32,
+}
+
+/// The ground truth of one simulated lidar scan: which objects its beams hit, on `sim/lidar_hits`
+/// (same `seq` and `stamp` as the scan on `sensors/lidar`). Water and shore points are counted.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub struct LidarHits {
+    /// The scan's first-firing time, ns.
+    pub stamp: Stamp,
+    /// The scan's `seq`.
+    pub seq: u64,
+    /// Points off the water.
+    pub water_points: u32,
+    /// Points off the shore.
+    pub shore_points: u32,
+    /// Objects hit, by index.
+    pub objects: FixedVec<ObjectLidarHits, MAX_LIDAR_HIT_OBJECTS>,
+}

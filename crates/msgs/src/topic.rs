@@ -135,6 +135,8 @@ fixed_topics! {
     TruthObjects: crate::TruthObjects = "sim/objects";
     /// Simulator ground truth: hull contacts.
     Contacts: crate::SimContact = "sim/contacts";
+    /// Simulator ground truth: what each lidar scan hit.
+    LidarHits: crate::LidarHits = "sim/lidar_hits";
 }
 
 slice_topics! {
@@ -178,6 +180,7 @@ macro_rules! for_each_topic {
         $m!(fixed TruthNav);
         $m!(fixed TruthObjects);
         $m!(fixed Contacts);
+        $m!(fixed LidarHits);
         $m!(slice LidarScan);
         $m!(slice CameraFrame);
         $m!(slice Hydrophones);

@@ -400,6 +400,9 @@ pub struct Course {
     pub objects: Vec<Placed>,
     /// The five tasks.
     pub tasks: Tasks,
+    /// Sensor faults to inject (reliability tests), in simulated time.
+    #[serde(default)]
+    pub faults: Vec<crate::sensors::faults::Fault>,
 }
 
 impl Course {

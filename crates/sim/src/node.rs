@@ -7,12 +7,15 @@
 //! it publishes is stamped with the time it describes.
 
 use crate::judge::{ContactEvent, Judge, JudgeConfig, JudgeError, Scorecard};
+use crate::sensors::config::SensorConfig;
+use crate::sensors::suite::{SensorError, SensorSink, SensorSuite};
 use crate::world::{SimWorld, WorldError};
-use crate::{Course, Environment};
-use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, Trigger};
+use crate::{Catalogue, CatalogueError, Course, Environment};
+use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, SliceOutput, Trigger};
+use robotx_calib::Calibration;
 use robotx_msgs::{
-    FixedStr, NavState, Point2, Pose2, SimContact, Stamp, TaskId, TaskState, ThrustSource, TruthObject, TruthObjects,
-    topic, wrap_pi,
+    FixedStr, GpsFix, Heading, LidarHits, LidarPoint, LidarScanMeta, NavState, Point2, Pose2, SimContact, Stamp,
+    TaskId, TaskState, ThrustSource, TruthObject, TruthObjects, topic, wrap_pi,
 };
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -26,6 +29,12 @@ pub enum SimNodeError {
     /// The judge.
     #[error(transparent)]
     Judge(#[from] JudgeError),
+    /// The catalogue.
+    #[error(transparent)]
+    Catalogue(#[from] CatalogueError),
+    /// The sensors.
+    #[error(transparent)]
+    Sensors(#[from] SensorError),
 }
 
 /// The judge's scorecard, readable while and after the node runs.
@@ -51,6 +60,34 @@ struct Ports {
     truth: Output<topic::TruthNav>,
     objects: Output<topic::TruthObjects>,
     contacts: Output<topic::Contacts>,
+    sensors: Option<SensorPorts>,
+}
+
+#[derive(Clone, Copy)]
+struct SensorPorts {
+    fix: Output<topic::Fix>,
+    heading: Output<topic::Heading>,
+    lidar: SliceOutput<topic::LidarScan>,
+    lidar_hits: Output<topic::LidarHits>,
+}
+
+/// Publishes the sensors' outputs from inside a tick.
+struct BusSink<'a, 'b> {
+    ctx: &'a mut Context<'b>,
+    ports: SensorPorts,
+}
+
+impl SensorSink for BusSink<'_, '_> {
+    fn fix(&mut self, fix: &GpsFix) {
+        self.ctx.publish(&self.ports.fix, fix);
+    }
+    fn heading(&mut self, heading: &Heading) {
+        self.ctx.publish(&self.ports.heading, heading);
+    }
+    fn lidar(&mut self, meta: &LidarScanMeta, points: &[LidarPoint], hits: &LidarHits) {
+        self.ctx.publish_slice(&self.ports.lidar, meta, points);
+        self.ctx.publish(&self.ports.lidar_hits, hits);
+    }
 }
 
 /// The simulator node.
@@ -61,6 +98,7 @@ pub struct SimNode {
     ports: Option<Ports>,
     ticks: u64,
     objects_every: u64,
+    sensors: Option<SensorSuite>,
 }
 
 /// Which task an object belongs to, from its field path in the course.
@@ -83,8 +121,35 @@ impl SimNode {
         let world = SimWorld::robotx(course, env)?;
         let judge = Arc::new(Mutex::new(Judge::new(course, JudgeConfig::default())?));
         let task_of = world.objects().iter().map(|o| task_of_path(&o.path)).collect();
-        let node = Self { world, judge: judge.clone(), task_of, ports: None, ticks: 0, objects_every: 10 };
+        let node =
+            Self { world, judge: judge.clone(), task_of, ports: None, ticks: 0, objects_every: 10, sensors: None };
         Ok((node, SimHandle { judge }))
+    }
+
+    /// A simulator that also runs the boat's sensors (`config`, mounted as `calib` says), noise
+    /// seeded by `seed`, and publishes them on the drivers' topics (`nav/fix`, `nav/heading`,
+    /// `sensors/*`) with their ground truth on `sim/lidar_hits`.
+    pub fn with_sensors(
+        course: &Course,
+        env: Environment,
+        config: SensorConfig,
+        calib: &Calibration,
+        seed: u64,
+    ) -> Result<(Self, SimHandle), SimNodeError> {
+        let (mut node, handle) = Self::new(course, env)?;
+        let suite = SensorSuite::new(&node.world, &Catalogue::robotx()?, course, config, calib, seed)?;
+        node.sensors = Some(suite);
+        Ok((node, handle))
+    }
+
+    /// The sensors, when running.
+    pub fn sensors(&self) -> Option<&SensorSuite> {
+        self.sensors.as_ref()
+    }
+
+    /// The sensors, mutable (tests schedule faults here).
+    pub fn sensors_mut(&mut self) -> Option<&mut SensorSuite> {
+        self.sensors.as_mut()
     }
 
     /// The world (ground truth for tests).
@@ -140,6 +205,15 @@ impl Node for SimNode {
             truth: s.publish::<topic::TruthNav>()?,
             objects: s.publish::<topic::TruthObjects>()?,
             contacts: s.publish::<topic::Contacts>()?,
+            sensors: match self.sensors {
+                Some(_) => Some(SensorPorts {
+                    fix: s.publish::<topic::Fix>()?,
+                    heading: s.publish::<topic::Heading>()?,
+                    lidar: s.publish_slice::<topic::LidarScan>()?,
+                    lidar_hits: s.publish::<topic::LidarHits>()?,
+                }),
+                None => None,
+            },
         });
         s.period(Duration::from_secs_f64(self.world.boat().dt()));
         Ok(())
@@ -149,6 +223,7 @@ impl Node for SimNode {
         let Some(ports) = self.ports.as_ref() else { return Err("sim node not set up".into()) };
         let (thrust, reports, status) = (ports.thrust, ports.reports, ports.status);
         let (truth, objects, contacts) = (ports.truth, ports.objects, ports.contacts);
+        let sensor_ports = ports.sensors;
         let now = ctx.now();
         // Commands: the newest wins; an e-stop command is zero thrust. No command for the
         // vehicle's timeout and the thrusters stop by themselves (BoatWorld).
@@ -197,6 +272,9 @@ impl Node for SimNode {
         if self.ticks % self.objects_every == 1 {
             let list = self.truth_objects(now);
             ctx.publish(&objects, &list);
+        }
+        if let (Some(suite), Some(ports)) = (self.sensors.as_mut(), sensor_ports) {
+            suite.step(&self.world, &mut BusSink { ctx, ports });
         }
         Ok(())
     }

@@ -128,6 +128,7 @@ native_fixed!(
     TruthNav,
     TruthObjects,
     Contacts,
+    LidarHits,
 );
 
 impl FixedFormat for topic::Fix {

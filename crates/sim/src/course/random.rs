@@ -38,6 +38,7 @@ fn fallback() -> Course {
 /// Only reachable if the embedded file stopped parsing, which its tests forbid.
 fn unreachable_course() -> Course {
     Course {
+        faults: Vec::new(),
         name: String::new(),
         origin: GeoOrigin::default(),
         start: Pose::default(),
@@ -186,6 +187,7 @@ fn candidate(rng: &mut ChaCha8Rng, seed: u64) -> Course {
     }
 
     Course {
+        faults: Vec::new(),
         name: format!("random-{seed}"),
         origin: GeoOrigin { lat_deg: -33.724223, lon_deg: 150.679736, alt_m: 0.0 },
         start: Pose { x_m: 0.0, y_m: 0.0, yaw_rad: heading },

@@ -32,6 +32,13 @@ impl Course {
             return Err(bad("origin", format!("({}, {}) is not a latitude, longitude", o.lat_deg, o.lon_deg)));
         }
         self.check_boundary()?;
+        for (i, f) in self.faults.iter().enumerate() {
+            let field = format!("faults[{i}]");
+            f.validate(&field).map_err(|m| match m.split_once(": ") {
+                Some((field, message)) => bad(field, message),
+                None => bad(&field, m.clone()),
+            })?;
+        }
         let s = &self.start;
         if ![s.x_m, s.y_m, s.yaw_rad].iter().all(|v| v.is_finite()) || !self.inside([s.x_m, s.y_m], 0.0) {
             return Err(bad("start", "not finite or outside the boundary"));

@@ -64,7 +64,7 @@ impl BodyState {
 
 /// Parameters of the wave-driven motion.
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct SeaMotion {
     /// Peak roll, degrees (sum of the components' amplitudes).
     pub roll_deg: f64,
@@ -101,6 +101,12 @@ impl SeaMotion {
             }
         }
         Ok(())
+    }
+}
+
+impl Default for SeaMotion {
+    fn default() -> Self {
+        Self::LIGHT_CHOP
     }
 }
 

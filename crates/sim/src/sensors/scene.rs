@@ -476,9 +476,9 @@ mod tests {
         let mut scene = Scene::default();
         b.update(&world, &mut scene);
         // Red gate buoy at (25, -7): a marker buoy, radius 0.325, 1.18 m tall.
-        let o = [0.0, 0.0, 0.5];
+        let o: [f64; 3] = [0.0, 0.0, 0.5];
         let to = [25.0, -7.0, 0.5];
-        let l = ((to[0] - o[0]) as f64).hypot(to[1] - o[1]);
+        let l = (to[0] - o[0]).hypot(to[1] - o[1]);
         let d = [(to[0] - o[0]) / l, (to[1] - o[1]) / l, 0.0];
         let h = scene.cast(o, d, 0.1, 200.0).unwrap();
         assert!((h.hit.t - (l - 0.325)).abs() < 0.01, "{h:?}");

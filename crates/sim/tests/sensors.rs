@@ -1,0 +1,153 @@
+//! The simulator's sensors on the bus: rates, formats, ground truth of lidar hits, clutter, and
+//! faults scheduled from a course file.
+
+use robotx_bus::LockStep;
+use robotx_calib::Calibration;
+use robotx_msgs::{FixQuality, GpsFix, Heading, LidarHits, LidarPoint, LidarScanMeta, topic};
+use robotx_sim::sensors::config::SensorConfig;
+use robotx_sim::{Catalogue, Course, Environment, SimNode, WAMV_BEAM_M};
+use std::cell::RefCell;
+use std::rc::Rc;
+use std::time::Duration;
+
+#[derive(Default)]
+struct Seen {
+    scans: Vec<(LidarScanMeta, Vec<LidarPoint>)>,
+    hits: Vec<LidarHits>,
+    fixes: Vec<GpsFix>,
+    headings: Vec<Heading>,
+}
+
+fn lidar_and_gnss_only() -> SensorConfig {
+    let mut c = SensorConfig::robotx().unwrap();
+    c.enabled.camera = false;
+    c.enabled.hydrophones = false;
+    c
+}
+
+fn run(course: &Course, config: SensorConfig, seconds: f64) -> Seen {
+    let calib = Calibration::wamv().unwrap();
+    let (sim, _) = SimNode::with_sensors(course, Environment::CALM, config, &calib, 7).unwrap();
+    let mut ls = LockStep::new();
+    ls.add(sim).unwrap();
+    let seen: Rc<RefCell<Seen>> = Rc::default();
+    let s = seen.clone();
+    ls.tap_slice::<topic::LidarScan>(move |_, m, p| s.borrow_mut().scans.push((*m, p.to_vec()))).unwrap();
+    let s = seen.clone();
+    ls.tap::<topic::LidarHits>(move |_, m| s.borrow_mut().hits.push(*m)).unwrap();
+    let s = seen.clone();
+    ls.tap::<topic::Fix>(move |_, m| s.borrow_mut().fixes.push(*m)).unwrap();
+    let s = seen.clone();
+    ls.tap::<topic::Heading>(move |_, m| s.borrow_mut().headings.push(*m)).unwrap();
+    ls.run_for(Duration::from_secs_f64(seconds));
+    drop(ls);
+    Rc::try_unwrap(seen).ok().unwrap().into_inner()
+}
+
+#[test]
+fn sensors_publish_at_their_rates_with_truth_of_what_the_lidar_hit() {
+    let course = Course::robotx2014().unwrap();
+    let seen = run(&course, lidar_and_gnss_only(), 3.0);
+    // 10 Hz lidar, 20 Hz fixes and headings (minus the latency at the end).
+    assert_eq!(seen.scans.len(), 30);
+    assert_eq!(seen.hits.len(), 30);
+    assert!((58..=60).contains(&seen.fixes.len()), "{} fixes", seen.fixes.len());
+    assert!((58..=60).contains(&seen.headings.len()));
+    assert!(seen.fixes.iter().all(|f| f.quality == FixQuality::Simulated));
+    for ((meta, pts), hits) in seen.scans.iter().zip(&seen.hits) {
+        assert_eq!(meta.points as usize, pts.len());
+        assert_eq!((hits.seq, hits.stamp), (meta.seq, meta.stamp));
+        assert!((meta.stamp_end.0 - meta.stamp.0 - 99_946_667).abs() < 1000, "sweep of 0.1 s");
+        assert!(pts.iter().all(|p| p.range() <= 130.0 && p.ring < 16 && p.time >= 0.0 && p.time < 0.1));
+        let on_objects: u32 = hits.objects.iter().map(|h| h.points).sum();
+        assert_eq!(on_objects + hits.water_points + hits.shore_points, meta.points);
+        assert!(hits.water_points > 0 && hits.shore_points > 0, "{hits:?}");
+    }
+    // The first gate (25 m ahead, 7 m either side) is seen in every scan.
+    let world = robotx_sim::SimWorld::robotx(&course, Environment::CALM).unwrap();
+    let gate: Vec<u32> = world
+        .objects()
+        .iter()
+        .enumerate()
+        .filter(|(_, o)| o.path.starts_with("tasks.navigation.gates[0]"))
+        .map(|(i, _)| i as u32)
+        .collect();
+    assert_eq!(gate.len(), 2);
+    for hits in &seen.hits {
+        for g in &gate {
+            assert!(hits.objects.iter().any(|h| h.object == *g && h.points >= 2), "gate buoy {g} unseen: {hits:?}");
+        }
+    }
+}
+
+#[test]
+fn water_and_shore_clutter_is_weak_and_buoys_are_strong() {
+    let course = Course::robotx2014().unwrap();
+    let seen = run(&course, lidar_and_gnss_only(), 1.0);
+    let (meta, pts) = &seen.scans[5];
+    assert!(meta.points > 500);
+    // Mount 1.8 m up: points near the water level are water (weak) unless they are buoys.
+    let low: Vec<&LidarPoint> = pts.iter().filter(|p| p.z < -1.7 && p.range_xy() < 15.0).collect();
+    assert!(!low.is_empty());
+    assert!(low.iter().all(|p| p.intensity < 12.0), "strong return off the water");
+    let strong = pts.iter().filter(|p| p.intensity > 100.0).count();
+    assert!(strong > 10, "{strong} strong points");
+}
+
+#[test]
+fn faults_from_the_course_file_drop_and_freeze_sensors() {
+    let text = format!(
+        "{}\n{}",
+        robotx_sim::course::ROBOTX2014_TOML,
+        r#"
+[[faults]]
+sensor = "lidar"
+start_s = 0.95
+duration_s = 0.5
+kind = { type = "dropout" }
+
+[[faults]]
+sensor = "gps"
+start_s = 2.0
+duration_s = 0.5
+kind = { type = "frozen" }
+
+[[faults]]
+sensor = "gps"
+start_s = 2.5
+duration_s = 1.0
+kind = { type = "gps_jump", offset_m = [30.0, 0.0] }
+"#
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("faulty.toml");
+    std::fs::write(&path, text).unwrap();
+    let course = Course::from_file(&path, &Catalogue::robotx().unwrap(), WAMV_BEAM_M).unwrap();
+    let seen = run(&course, lidar_and_gnss_only(), 4.0);
+    // Lidar turns end every 0.1 s; those ending in [0.95, 1.45) are lost.
+    let ends: Vec<f64> = seen.scans.iter().map(|(m, _)| m.stamp_end.secs_f64()).collect();
+    assert!(ends.iter().all(|t| !(0.95..1.45).contains(t)), "{ends:?}");
+    assert_eq!(seen.scans.len(), 40 - 5);
+    // GPS frozen: identical positions in [2.0, 2.5); then 30 m east for a second.
+    let frozen: Vec<&GpsFix> = seen.fixes.iter().filter(|f| (2.0..2.5).contains(&f.stamp.secs_f64())).collect();
+    assert!(frozen.len() >= 9 && frozen.windows(2).all(|w| w[0].lat_deg == w[1].lat_deg));
+    let o = course.origin;
+    let east = |f: &GpsFix| o.to_enu(f.lat_deg, f.lon_deg).0;
+    let jumped: Vec<f64> = seen.fixes.iter().filter(|f| (2.6..3.4).contains(&f.stamp.secs_f64())).map(east).collect();
+    assert!(jumped.iter().all(|e| (*e - 30.0).abs() < 3.0), "{jumped:?}");
+    let after: Vec<f64> = seen.fixes.iter().filter(|f| f.stamp.secs_f64() >= 3.5).map(east).collect();
+    assert!(after.iter().all(|e| e.abs() < 3.0));
+}
+
+#[test]
+fn a_bad_fault_is_refused_naming_the_field() {
+    let text = format!(
+        "{}\n[[faults]]\nsensor = \"camera\"\nstart_s = 1.0\nduration_s = 1.0\nkind = {{ type = \"gps_jump\", offset_m = [1.0, 0.0] }}\n",
+        robotx_sim::course::ROBOTX2014_TOML
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bad.toml");
+    std::fs::write(&path, text).unwrap();
+    let e = Course::from_file(&path, &Catalogue::robotx().unwrap(), WAMV_BEAM_M).unwrap_err().to_string();
+    assert!(e.contains("faults[0].kind"), "{e}");
+}
