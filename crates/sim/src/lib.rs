@@ -22,7 +22,9 @@
 //! - [`node`]: the simulator on the bus (thrust in, ground truth out, the judge fed), stepped by
 //!   the bus's LockStep executor.
 //!
-//! Still to come: sensor models (issue 4).
+//! - [`sensors::hydrophone`]: the hydrophone array, its front end and DAQ (int16 blocks).
+//!
+//! Still to come: the other sensor models (issue 4).
 
 pub mod boat;
 pub mod catalogue;
