@@ -6,6 +6,7 @@ pub mod faults;
 pub mod geometry;
 pub mod gnss;
 pub mod lidar;
+pub mod hydrophone;
 pub mod motion;
 pub mod noise;
 pub mod scene;
