@@ -56,7 +56,8 @@ fn full_sim(c: &mut Criterion) {
     let k = counts.clone();
     ls.tap_slice::<topic::CameraFrame>(move |_, _, _| k[1].set(k[1].get() + 1)).expect("tap");
     let k = counts.clone();
-    ls.tap_slice::<topic::Hydrophones>(move |_, m, _| k[2].set(k[2].get() + m.samples_per_channel as u64)).expect("tap");
+    ls.tap_slice::<topic::Hydrophones>(move |_, m, _| k[2].set(k[2].get() + m.samples_per_channel as u64))
+        .expect("tap");
     let k = counts.clone();
     ls.tap::<topic::Fix>(move |_, _| k[3].set(k[3].get() + 1)).expect("tap");
     ls.run_for(Duration::from_secs(10));

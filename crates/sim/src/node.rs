@@ -14,8 +14,8 @@ use crate::{Catalogue, CatalogueError, Course, Environment};
 use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, SliceOutput, Trigger};
 use robotx_calib::Calibration;
 use robotx_msgs::{
-    FixedStr, GpsFix, Heading, LidarHits, LidarPoint, LidarScanMeta, NavState, Point2, Pose2, SimContact, Stamp,
-    TaskId, TaskState, ThrustSource, TruthObject, TruthObjects, topic, wrap_pi,
+    FixedStr, GpsFix, Heading, HydrophoneBlockMeta, LidarHits, LidarPoint, LidarScanMeta, NavState, Point2, Pose2,
+    SimContact, Stamp, TaskId, TaskState, ThrustSource, TruthObject, TruthObjects, topic, wrap_pi,
 };
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -69,6 +69,7 @@ struct SensorPorts {
     heading: Output<topic::Heading>,
     lidar: SliceOutput<topic::LidarScan>,
     lidar_hits: Output<topic::LidarHits>,
+    hydrophones: SliceOutput<topic::Hydrophones>,
 }
 
 /// Publishes the sensors' outputs from inside a tick.
@@ -87,6 +88,9 @@ impl SensorSink for BusSink<'_, '_> {
     fn lidar(&mut self, meta: &LidarScanMeta, points: &[LidarPoint], hits: &LidarHits) {
         self.ctx.publish_slice(&self.ports.lidar, meta, points);
         self.ctx.publish(&self.ports.lidar_hits, hits);
+    }
+    fn hydrophones(&mut self, meta: &HydrophoneBlockMeta, samples: &[i16]) {
+        self.ctx.publish_slice(&self.ports.hydrophones, meta, samples);
     }
 }
 
@@ -211,6 +215,7 @@ impl Node for SimNode {
                     heading: s.publish::<topic::Heading>()?,
                     lidar: s.publish_slice::<topic::LidarScan>()?,
                     lidar_hits: s.publish::<topic::LidarHits>()?,
+                    hydrophones: s.publish_slice::<topic::Hydrophones>()?,
                 }),
                 None => None,
             },

@@ -151,3 +151,56 @@ fn a_bad_fault_is_refused_naming_the_field() {
     let e = Course::from_file(&path, &Catalogue::robotx().unwrap(), WAMV_BEAM_M).unwrap_err().to_string();
     assert!(e.contains("faults[0].kind"), "{e}");
 }
+
+/// Power at `f` Hz of channel `ch` over `n` samples from `start` (a one-bin DFT).
+fn tone_power(samples: &[i16], channels: usize, ch: usize, start: usize, n: usize, f: f64, fs: f64) -> f64 {
+    let (mut re, mut im) = (0.0, 0.0);
+    for i in 0..n {
+        let x = samples[(start + i) * channels + ch] as f64;
+        let w = std::f64::consts::TAU * f * i as f64 / fs;
+        re += x * w.cos();
+        im += x * w.sin();
+    }
+    (re * re + im * im) / (n * n) as f64
+}
+
+#[test]
+fn hydrophones_stream_continuous_blocks_with_pings_every_two_seconds() {
+    let course = Course::robotx2014().unwrap();
+    let mut config = SensorConfig::robotx().unwrap();
+    config.enabled.camera = false;
+    config.enabled.lidar = false;
+    let calib = Calibration::wamv().unwrap();
+    let (sim, _) = SimNode::with_sensors(&course, Environment::CALM, config, &calib, 3).unwrap();
+    let mut ls = LockStep::new();
+    ls.add(sim).unwrap();
+    let blocks: Rc<RefCell<Vec<(robotx_msgs::HydrophoneBlockMeta, Vec<i16>)>>> = Rc::default();
+    let b = blocks.clone();
+    ls.tap_slice::<topic::Hydrophones>(move |_, m, s| b.borrow_mut().push((*m, s.to_vec()))).unwrap();
+    ls.run_for(Duration::from_secs_f64(5.0));
+    drop(ls);
+    let blocks = blocks.borrow();
+    assert_eq!(blocks.len(), 50);
+    let mut all = Vec::new();
+    for (i, (m, s)) in blocks.iter().enumerate() {
+        assert_eq!((m.channels, m.samples_per_channel, m.gap_samples), (4, 25_000, 0));
+        assert_eq!(m.stamp, robotx_msgs::Stamp::from_secs_f64(0.1 * i as f64));
+        assert_eq!(s.len(), 100_000);
+        all.extend_from_slice(s);
+    }
+    // The 37 kHz ping: find the loudest 4 ms windows; two of them, 2 s apart.
+    let fs = 250e3;
+    let win = 1000;
+    let powers: Vec<f64> =
+        (0..all.len() / 4 / win).map(|k| tone_power(&all, 4, 1, k * win, win, 37_000.0, fs)).collect();
+    let median = {
+        let mut p = powers.clone();
+        p.sort_by(f64::total_cmp);
+        p[p.len() / 2]
+    };
+    let loud: Vec<usize> = (0..powers.len()).filter(|&k| powers[k] > 20.0 * median).collect();
+    assert!(!loud.is_empty(), "no ping above the noise");
+    let first = loud[0];
+    assert!(loud.iter().any(|&k| (k as i64 - first as i64 - 500).abs() <= 1), "no ping 2 s later: {loud:?}");
+    assert!(loud.iter().all(|&k| (k - first) % 500 <= 1 || (k - first) % 500 >= 499), "{loud:?}");
+}

@@ -4,6 +4,7 @@
 //! refused.
 
 use crate::sensors::gnss::GnssParams;
+use crate::sensors::hydrophone::HydrophoneParams;
 use crate::sensors::lidar::LidarParams;
 use crate::sensors::motion::SeaMotion;
 use serde::Deserialize;
@@ -63,6 +64,8 @@ pub struct SensorConfig {
     pub lidar: LidarParams,
     /// The GPS compass.
     pub gnss: GnssParams,
+    /// The hydrophone array and its front end.
+    pub hydrophones: HydrophoneParams,
 }
 
 impl SensorConfig {
@@ -90,6 +93,7 @@ impl SensorConfig {
         self.motion.validate("motion").map_err(SensorConfigError::Invalid)?;
         self.lidar.validate("lidar").map_err(SensorConfigError::Invalid)?;
         self.gnss.validate("gnss").map_err(SensorConfigError::Invalid)?;
+        self.hydrophones.validate("hydrophones").map_err(SensorConfigError::Invalid)?;
         Ok(())
     }
 }

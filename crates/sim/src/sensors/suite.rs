@@ -7,12 +7,16 @@ use crate::course::Course;
 use crate::sensors::config::SensorConfig;
 use crate::sensors::faults::{FaultPlan, SensorCondition, SensorId};
 use crate::sensors::gnss::{GnssSim, GnssTruth};
+use crate::sensors::hydrophone::{HydrophoneSim, PingerSource};
 use crate::sensors::lidar::{LidarSim, SHORE, WATER};
 use crate::sensors::motion::{BodyState, WaveMotion};
+use crate::sensors::noise::FastRng;
 use crate::sensors::scene::{Scene, SceneBuilder};
 use crate::world::SimWorld;
 use robotx_calib::Calibration;
-use robotx_msgs::{FixedVec, GpsFix, Heading, LidarHits, LidarPoint, LidarScanMeta, ObjectLidarHits, Stamp};
+use robotx_msgs::{
+    FixedVec, GpsFix, Heading, HydrophoneBlockMeta, LidarHits, LidarPoint, LidarScanMeta, ObjectLidarHits, Stamp,
+};
 
 /// Why the sensors could not be built.
 #[derive(Debug, thiserror::Error)]
@@ -33,6 +37,8 @@ pub trait SensorSink {
     fn heading(&mut self, heading: &Heading);
     /// A lidar turn and its ground truth.
     fn lidar(&mut self, meta: &LidarScanMeta, points: &[LidarPoint], hits: &LidarHits);
+    /// A block of hydrophone samples (interleaved int16).
+    fn hydrophones(&mut self, meta: &HydrophoneBlockMeta, samples: &[i16]);
 }
 
 /// The GPS antenna's place on the body (assumed: above the hull centre).
@@ -51,6 +57,11 @@ pub struct SensorSuite {
     next_lidar_s: f64,
     points: Vec<LidarPoint>,
     last_lidar: Option<(LidarScanMeta, LidarHits)>,
+    hydrophones: Option<HydrophoneSim>,
+    pinger: PingerSource,
+    samples: Vec<i16>,
+    last_block: Option<HydrophoneBlockMeta>,
+    noise_gain: f64,
 }
 
 impl SensorSuite {
@@ -73,6 +84,23 @@ impl SensorSuite {
             true => Some(GnssSim::new(config.gnss, course.origin, seed).map_err(SensorError::Invalid)?),
             false => None,
         };
+        let hydrophones = match config.enabled.hydrophones {
+            true => {
+                let array = calib.hydrophone_array("t_array")?;
+                let sim = HydrophoneSim::new(config.hydrophones, &array.elements_m, seed)
+                    .map_err(|e| SensorError::Invalid(e.to_string()))?;
+                Some(sim)
+            }
+            false => None,
+        };
+        // The pinger starts at a random phase of its period: the boat cannot know when.
+        let p = &course.tasks.acoustic.pinger;
+        let phase = FastRng::stream(seed, 0x9146).uniform() * config.hydrophones.ping_period_s;
+        let pinger = PingerSource {
+            position_m: [p.position_m[0], p.position_m[1], -p.depth_m],
+            frequency_hz: p.frequency_hz as f64,
+            first_ping_s: phase,
+        };
         let first_lidar = config.lidar.period_s();
         Ok(Self {
             motion: WaveMotion::new(&config.motion, seed),
@@ -85,6 +113,11 @@ impl SensorSuite {
             next_lidar_s: first_lidar,
             points: Vec::new(),
             last_lidar: None,
+            hydrophones,
+            pinger,
+            samples: Vec::new(),
+            last_block: None,
+            noise_gain: 1.0,
             config,
         })
     }
@@ -158,6 +191,42 @@ impl SensorSuite {
             let cond = self.condition(SensorId::Lidar, t);
             if !cond.dropout {
                 self.lidar_turn(world, &body, now, &cond, sink);
+            }
+        }
+        self.hydrophone_blocks(t, &body, sink);
+    }
+
+    /// Every hydrophone block that has ended by `t`.
+    fn hydrophone_blocks(&mut self, t: f64, body: &BodyState, sink: &mut impl SensorSink) {
+        let cond = self.condition(SensorId::Hydrophones, t);
+        let Some(h) = self.hydrophones.as_mut() else { return };
+        while t + 1e-9 >= h.block_start_s() + h.block_duration_s() {
+            if cond.dropout {
+                h.skip_block();
+                continue;
+            }
+            if let (true, Some(last)) = (cond.frozen, self.last_block.as_mut()) {
+                // A hung DAQ: the last block again, under the next block's time.
+                last.stamp = Stamp::from_secs_f64(h.block_start_s());
+                h.skip_block();
+                last.seq += 1;
+                last.gap_samples = 0;
+                sink.hydrophones(last, &self.samples);
+                continue;
+            }
+            if cond.noise_gain != self.noise_gain && h.set_noise_gain(cond.noise_gain).is_ok() {
+                self.noise_gain = cond.noise_gain;
+            }
+            match h.next_block_at(Some(&self.pinger), body, t, &mut self.samples) {
+                Ok(meta) => {
+                    sink.hydrophones(&meta, &self.samples);
+                    self.last_block = Some(meta);
+                }
+                Err(e) => {
+                    // Only a non-finite body state gets here: drop the block, say so.
+                    tracing::warn!(error = %e, "hydrophone block dropped");
+                    h.skip_block();
+                }
             }
         }
     }
