@@ -275,6 +275,16 @@ fn reflectivity_of(class: Class) -> f32 {
     }
 }
 
+/// `s` raised by `dz`, m.
+fn lifted(s: Solid, dz: f64) -> Solid {
+    let up = |a: [f64; 3]| [a[0], a[1], a[2] + dz];
+    match s {
+        Solid::Sphere { radius_m, at_m } => Solid::Sphere { radius_m, at_m: up(at_m) },
+        Solid::Cylinder { radius_m, height_m, at_m } => Solid::Cylinder { radius_m, height_m, at_m: up(at_m) },
+        Solid::Box { size_m, at_m } => Solid::Box { size_m, at_m: up(at_m) },
+    }
+}
+
 fn rgb32(c: [f64; 3]) -> [f32; 3] {
     [c[0] as f32, c[1] as f32, c[2] as f32]
 }
@@ -303,14 +313,23 @@ impl SceneBuilder {
             }
             let rgb = kind.paint(o.colour).or(kind.paints.first()).map_or([0.5; 3], |p| rgb32(p.rgb));
             let mut surface = Surface::Paint;
+            // Objects stand on the water (their position is 2D); a placard hangs at its bay's
+            // `placard_at_m` height, so its solids are lifted by that z.
+            let mut lift = 0.0;
             if let (Class::Placard, Some(g)) = (kind.class, kind.placard.as_ref()) {
-                let symbol = o
+                let bay_placard = o
                     .path
                     .strip_prefix("tasks.docking.placards[")
                     .and_then(|s| s.strip_suffix(']'))
                     .and_then(|s| s.parse::<usize>().ok())
-                    .and_then(|j| course.tasks.docking.placards.get(j))
-                    .map_or(Shape::Unknown, |p| p.symbol);
+                    .and_then(|j| course.tasks.docking.placards.get(j));
+                let symbol = bay_placard.map_or(Shape::Unknown, |p| p.symbol);
+                lift = bay_placard
+                    .and_then(|p| {
+                        let dock = catalogue.get(&course.tasks.docking.dock.kind)?.dock.as_ref()?;
+                        dock.bays.get(p.bay).map(|b| b.placard_at_m[2])
+                    })
+                    .unwrap_or(0.0);
                 surface = Surface::Placard {
                     symbol,
                     symbol_rgb: rgb32(g.symbol_rgb),
@@ -322,7 +341,7 @@ impl SceneBuilder {
             for s in &kind.solids {
                 parts.push(Part {
                     object: i as u32,
-                    solid: *s,
+                    solid: lifted(*s, lift),
                     surface,
                     rgb,
                     reflectivity: reflectivity_of(kind.class),
@@ -460,6 +479,11 @@ mod tests {
             })
             .collect();
         assert_eq!(placards, vec![Shape::Triangle, Shape::Circle, Shape::Cross]);
+        // Boards hang at their bay's height (centre 1.5 m): 0 to 3 m, not half under water.
+        for p in scene.prims.iter().filter(|p| matches!(p.surface, Surface::Placard { .. })) {
+            let (lo, hi) = p.shape.z_range();
+            assert!((lo - 0.0).abs() < 1e-9 && (hi - 3.0).abs() < 1e-9, "placard z {lo}..{hi}");
+        }
         assert_eq!(scene.prims.iter().filter(|p| matches!(p.surface, Surface::Led { .. })).count(), 3);
         // Every shore bin from the start has a wall beyond the boundary.
         let mut prof = ShoreProfile::default();
@@ -476,9 +500,9 @@ mod tests {
         let mut scene = Scene::default();
         b.update(&world, &mut scene);
         // Red gate buoy at (25, -7): a marker buoy, radius 0.325, 1.18 m tall.
-        let o = [0.0, 0.0, 0.5];
+        let o: [f64; 3] = [0.0, 0.0, 0.5];
         let to = [25.0, -7.0, 0.5];
-        let l = ((to[0] - o[0]) as f64).hypot(to[1] - o[1]);
+        let l = (to[0] - o[0]).hypot(to[1] - o[1]);
         let d = [(to[0] - o[0]) / l, (to[1] - o[1]) / l, 0.0];
         let h = scene.cast(o, d, 0.1, 200.0).unwrap();
         assert!((h.hit.t - (l - 0.325)).abs() < 0.01, "{h:?}");

@@ -1,0 +1,291 @@
+//! The course objects: each part is ray-cast only inside the screen rectangle that its
+//! projected box covers, depth-tested against the background (water plane, shore) and the
+//! other parts, and shaded.
+//!
+//! Rectangle: the 26 points of the part's box (corners, edge midpoints, face centres) projected
+//! through the calibration *with* distortion, their bounding box grown by 2 px (barrel distortion
+//! bows the edges between the points by well under a pixel). A part reaching behind the camera
+//! gets the whole image. The part's mirror image in the water (`z -> -z`) gets a rectangle too:
+//! there the reflected ray of the water pixel is cast from its ground point, and a hit replaces
+//! the sky in the reflection, weighted by the water's Fresnel term.
+//!
+//! Shading (linear, a white surface facing the sun reads 1):
+//! `L = albedo (E_sun max(n.s, 0) + E_sky (1 + n_z)/2 + E_water (1 - n_z)/2) + k_s E_sun (n.h)^64`
+//! with `k_s = 0.3` for gloss paint; LED panels add `led_radiance * rgb * (0.5 + 0.5 n.v)` on their
+//! lit (`+x`) face. Placard symbols are anti-aliased by their signed distance over the pixel's
+//! footprint on the board: `coverage = clamp(1/2 - sd / footprint)`.
+
+use super::FrameCtx;
+use super::background::{OBJECT, WATER};
+use crate::sensors::geometry::{RayHit, Shape3};
+use crate::sensors::scene::{Prim, Scene, Surface};
+use robotx_calib::{CameraCalib, Iso3};
+use robotx_msgs::Shape;
+
+/// What a water pixel's reflection shows once a part is mirrored in it.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct WaterPx {
+    /// What the reflection shows now.
+    pub refl: [f32; 3],
+}
+
+/// One row's working buffers.
+#[derive(Default)]
+pub(crate) struct RowBuffers {
+    /// Linear RGB at the reference exposure.
+    pub rgb: Vec<f32>,
+    /// Range to what the pixel shows, m.
+    pub depth: Vec<f32>,
+    /// What the reflection shows where a part is mirrored.
+    pub water: Vec<WaterPx>,
+    /// Range of the nearest part seen in the reflection.
+    pub refl_t: Vec<f32>,
+    /// The background's working arrays.
+    pub soa: super::background::RowSoa,
+}
+
+impl RowBuffers {
+    pub(crate) fn resize(&mut self, w: usize) {
+        self.rgb.resize(3 * w, 0.0);
+        self.depth.resize(w, 0.0);
+        self.water.resize(w, WaterPx::default());
+        self.refl_t.resize(w, 0.0);
+        self.soa.resize(w);
+    }
+}
+
+/// The screen rectangle of one part (or of its mirror image), pixel bounds `[x0, x1) x [y0, y1)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct ObjectRect {
+    pub prim: usize,
+    pub x0: u32,
+    pub x1: u32,
+    pub y0: u32,
+    pub y1: u32,
+    /// The mirror image in the water.
+    pub mirror: bool,
+}
+
+/// Centre, half sizes and yaw of a box holding the shape.
+fn box_of(s: &Shape3) -> ([f64; 3], [f64; 3], f64) {
+    match *s {
+        Shape3::Sphere { centre, radius } => (centre, [radius; 3], 0.0),
+        Shape3::Cylinder { base, radius, height } => {
+            ([base[0], base[1], base[2] + 0.5 * height], [radius, radius, 0.5 * height], 0.0)
+        }
+        Shape3::Box { centre, half, yaw } => (centre, half, yaw),
+    }
+}
+
+/// Nearest distance in front of the camera a part may be drawn at, m.
+const NEAR_M: f64 = 0.05;
+
+/// Screen rectangles of every part of `scene` and of its reflection, into `out`.
+pub(crate) fn object_rects(
+    calib: &CameraCalib,
+    world_from_optical: &Iso3,
+    scene: &Scene,
+    reflections: bool,
+    out: &mut Vec<ObjectRect>,
+) {
+    out.clear();
+    let (w, h) = (calib.width as f64, calib.height as f64);
+    for (i, p) in scene.prims.iter().enumerate() {
+        let (c, half, yaw) = box_of(&p.shape);
+        let (s, co) = yaw.sin_cos();
+        for mirror in [false, true] {
+            if mirror && (!reflections || p.shape.z_range().1 <= 0.0) {
+                continue;
+            }
+            let (mut u0, mut v0, mut u1, mut v1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+            let mut behind = 0;
+            let mut total = 0;
+            for a in -1..=1 {
+                for b in -1..=1 {
+                    for e in -1..=1 {
+                        if a == 0 && b == 0 && e == 0 {
+                            continue;
+                        }
+                        let l = [a as f64 * half[0], b as f64 * half[1], e as f64 * half[2]];
+                        let mut q = [c[0] + co * l[0] - s * l[1], c[1] + s * l[0] + co * l[1], c[2] + l[2]];
+                        if mirror {
+                            q[2] = -q[2].max(0.0);
+                        }
+                        let o = world_from_optical.apply_inverse(q);
+                        total += 1;
+                        if o[2] <= NEAR_M {
+                            behind += 1;
+                            continue;
+                        }
+                        if let Some(px) = calib.project_optical(o) {
+                            u0 = u0.min(px[0]);
+                            u1 = u1.max(px[0]);
+                            v0 = v0.min(px[1]);
+                            v1 = v1.max(px[1]);
+                        }
+                    }
+                }
+            }
+            if behind == total {
+                continue;
+            }
+            let (x0, x1, y0, y1) = if behind > 0 {
+                (0.0, w, 0.0, h)
+            } else {
+                const MARGIN: f64 = 2.0;
+                (
+                    (u0 - MARGIN).floor().clamp(0.0, w),
+                    (u1 + MARGIN + 1.0).ceil().clamp(0.0, w),
+                    (v0 - MARGIN).floor().clamp(0.0, h),
+                    (v1 + MARGIN + 1.0).ceil().clamp(0.0, h),
+                )
+            };
+            if x1 > x0 && y1 > y0 {
+                out.push(ObjectRect { prim: i, x0: x0 as u32, x1: x1 as u32, y0: y0 as u32, y1: y1 as u32, mirror });
+            }
+        }
+    }
+}
+
+/// Draws the parts over the background of row `y`.
+#[inline(always)]
+pub(crate) fn render_row(ctx: &FrameCtx, y: usize, rows: &mut RowBuffers) {
+    let yy = y as u32;
+    let eye = ctx.eye;
+    let mut reset_refl = true;
+    for r in ctx.rects.iter().filter(|r| r.y0 <= yy && yy < r.y1) {
+        let prim = &ctx.scene.prims[r.prim];
+        let soa = &mut rows.soa;
+        if !r.mirror {
+            for x in r.x0 as usize..r.x1 as usize {
+                let d = unit64([soa.d[0][x], soa.d[1][x], soa.d[2][x]]);
+                let t_max = rows.depth[x] as f64;
+                if let Some(hit) = prim.intersect(eye, d, NEAR_M, t_max) {
+                    let c = shade(ctx, prim, &hit, d);
+                    let tr = ctx.background.haze_t(hit.t as f32);
+                    let hz = super::background::haze_rgb();
+                    rows.rgb[3 * x..3 * x + 3].copy_from_slice(&[
+                        c[0] * tr + hz[0] * (1.0 - tr),
+                        c[1] * tr + hz[1] * (1.0 - tr),
+                        c[2] * tr + hz[2] * (1.0 - tr),
+                    ]);
+                    rows.depth[x] = hit.t as f32;
+                    soa.class[x] = OBJECT;
+                }
+            }
+        } else {
+            if reset_refl {
+                rows.refl_t.iter_mut().for_each(|t| *t = f32::INFINITY);
+                reset_refl = false;
+            }
+            for x in r.x0 as usize..r.x1 as usize {
+                if soa.class[x] != WATER {
+                    continue;
+                }
+                let g = [soa.lerp(x, y, |w| &w.g[0]) as f64, soa.lerp(x, y, |w| &w.g[1]) as f64, 0.0];
+                let d = unit64([soa.lerp(x, y, |w| &w.r[0]), soa.lerp(x, y, |w| &w.r[1]), soa.lerp(x, y, |w| &w.r[2])]);
+                if let Some(hit) = prim.intersect(g, d, 0.01, rows.refl_t[x] as f64) {
+                    let c = shade(ctx, prim, &hit, d);
+                    let before = if rows.refl_t[x].is_finite() {
+                        rows.water[x].refl
+                    } else {
+                        [soa.lerp(x, y, |w| &w.refl[0]), soa.lerp(x, y, |w| &w.refl[1]), soa.lerp(x, y, |w| &w.refl[2])]
+                    };
+                    let fres = soa.lerp(x, y, |w| &w.fres);
+                    let px = &mut rows.rgb[3 * x..3 * x + 3];
+                    for k in 0..3 {
+                        px[k] += fres * (c[k] - before[k]);
+                    }
+                    rows.water[x].refl = c;
+                    rows.refl_t[x] = hit.t as f32;
+                }
+            }
+        }
+    }
+}
+
+#[inline]
+fn unit64(d: [f32; 3]) -> [f64; 3] {
+    let v = [d[0] as f64, d[1] as f64, d[2] as f64];
+    let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    [v[0] / n, v[1] / n, v[2] / n]
+}
+
+/// Radiance of a part at `hit` seen along `d` (unit, world).
+fn shade(ctx: &FrameCtx, prim: &Prim, hit: &RayHit, d: [f64; 3]) -> [f32; 3] {
+    let sky = &ctx.sky;
+    let n = [hit.normal[0] as f32, hit.normal[1] as f32, hit.normal[2] as f32];
+    let v = [-d[0] as f32, -d[1] as f32, -d[2] as f32];
+    let s = sky.sun;
+    let ns = n[0] * s[0] + n[1] * s[1] + n[2] * s[2];
+    let nv = (n[0] * v[0] + n[1] * v[1] + n[2] * v[2]).max(0.0);
+    let mut albedo = prim.rgb;
+    let mut emit = [0.0f32; 3];
+    let mut gloss = 0.3f32;
+    match prim.surface {
+        Surface::Paint => {}
+        Surface::Placard { symbol, symbol_rgb, circle_radius_m, cross_bar_m, triangle_side_m } => {
+            gloss = 0.05; // matte board
+            if let Shape3::Box { half, .. } = prim.shape
+                && hit.local[0] <= -half[0] + 1e-6
+            {
+                // Seen from -x: the board's +y is on the viewer's left.
+                let (u, w) = (-hit.local[1] as f32, hit.local[2] as f32);
+                let sd = match symbol {
+                    Shape::Circle => (u * u + w * w).sqrt() - circle_radius_m,
+                    Shape::Cross => {
+                        let [l, b] = cross_bar_m;
+                        sd_box(u, w, 0.5 * l, 0.5 * b).min(sd_box(u, w, 0.5 * b, 0.5 * l))
+                    }
+                    Shape::Triangle => {
+                        // Apex up, centroid at the board's centre: h = a sqrt(3) / 2.
+                        let hgt = triangle_side_m * 0.866_025_4;
+                        let bottom = -hgt / 3.0 - w;
+                        let side = 0.866_025_4 * u.abs() + 0.5 * w - hgt / 3.0;
+                        bottom.max(side)
+                    }
+                    Shape::Unknown => f32::INFINITY,
+                };
+                // Footprint of the pixel on the board, m.
+                let fp = (hit.t as f32 / ctx.calib.fx as f32) / nv.max(0.2);
+                let cover = (0.5 - sd / fp).clamp(0.0, 1.0);
+                albedo = std::array::from_fn(|k| albedo[k] + (symbol_rgb[k] - albedo[k]) * cover);
+            }
+        }
+        Surface::Led { lit, .. } => {
+            gloss = 0.5;
+            if let (Shape3::Box { half, .. }, Some(rgb)) = (prim.shape, lit)
+                && hit.local[0] >= half[0] - 1e-6
+            {
+                let k = ctx.led_radiance * (0.5 + 0.5 * nv);
+                emit = rgb.map(|c| c * k);
+            }
+        }
+    }
+    let up = 0.5 + 0.5 * n[2];
+    let sun_k = ns.max(0.0);
+    let mut spec = 0.0;
+    if ns > 0.0 {
+        let h = [s[0] + v[0], s[1] + v[1], s[2] + v[2]];
+        let hl = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt().max(1e-6);
+        let nh = ((n[0] * h[0] + n[1] * h[1] + n[2] * h[2]) / hl).max(0.0);
+        let mut p = nh;
+        for _ in 0..6 {
+            p *= p; // nh^64
+        }
+        spec = gloss * p;
+    }
+    std::array::from_fn(|k| {
+        albedo[k] * (sky.sun_rgb[k] * sun_k + sky.sky_ambient[k] * up + sky.water_ambient[k] * (1.0 - up))
+            + spec * sky.sun_rgb[k]
+            + emit[k]
+    })
+}
+
+/// Signed distance from `(u, v)` to a centred box of half sizes `(a, b)`.
+#[inline]
+fn sd_box(u: f32, v: f32, a: f32, b: f32) -> f32 {
+    let (qx, qy) = (u.abs() - a, v.abs() - b);
+    let outside = (qx.max(0.0).powi(2) + qy.max(0.0).powi(2)).sqrt();
+    outside + qx.max(qy).min(0.0)
+}

@@ -1,0 +1,177 @@
+//! From scene radiance to the sensor's bytes: motion blur, exposure, vignetting, sRGB, noise.
+//!
+//! - Motion blur: during an exposure `T` the camera turns by `omega T`; the image slides by
+//!   `f |omega_y| T` pixels across and `f |omega_x| T` down (optical-frame rates). Both become box
+//!   filters of that many pixels (rounded, at most 16), applied in linear light before the noise,
+//!   as in a real sensor. At 4 ms and 0.5 rad/s of yaw that is 1.5 px.
+//! - Exposure: `L * m * (1 - vignette r^2)`, `m` the exposure multiplier, `r` the normalised
+//!   image radius (natural vignetting of a wide lens, compensated in part).
+//! - sRGB encoding through a 4096-entry table, then noise: `sigma` of full scale, from a
+//!   precomputed buffer of Irwin-Hall deviates read at a fresh random offset per row and frame
+//!   (cheap, and no pattern repeats from frame to frame), then rounding with saturation: the sun,
+//!   its glint and lit LEDs clip at 255 like on the real sensor.
+
+use super::{CameraParams, FrameCtx};
+use crate::sensors::motion::BodyState;
+use crate::sensors::noise::FastRng;
+use robotx_calib::CameraCalib;
+
+/// Entries of the encoding table over linear `[0, 1]`.
+const LUT: usize = 4096;
+/// Noise buffer length (plus a row's worth so a row never wraps).
+pub(crate) const NOISE: usize = 1 << 18;
+/// Longest blur box, px.
+const MAX_BLUR: usize = 16;
+
+/// Tables shared by every frame of a camera.
+pub(crate) struct Post {
+    /// sRGB-encoded value * 255 of linear `i / (LUT - 1)`.
+    lut: Vec<f32>,
+    /// Noise * 255, `NOISE + 3 * width` values.
+    noise: Vec<f32>,
+    /// Normalised `x^2` per column and `y^2` per row, for vignetting.
+    x2: Vec<f32>,
+    y2: Vec<f32>,
+    vignette: f32,
+}
+
+/// Exposure of one frame.
+pub(crate) struct ExposeFrame<'a> {
+    /// Exposure multiplier over the reference.
+    pub scale: f32,
+    /// Blur box lengths, px: horizontal, vertical (1: none).
+    pub blur: [usize; 2],
+    /// Noise buffer offset of each row.
+    pub row_noise: &'a [u32],
+}
+
+/// Per-thread buffers of the post-processing.
+#[derive(Default)]
+pub(crate) struct PostScratch {
+    /// Prefix sums of a row, per channel.
+    sums: Vec<[f64; 3]>,
+    ring: Vec<Vec<f32>>,
+}
+
+/// sRGB's transfer function.
+fn srgb(x: f32) -> f32 {
+    if x <= 0.003_130_8 { 12.92 * x } else { 1.055 * x.powf(1.0 / 2.4) - 0.055 }
+}
+
+impl Post {
+    pub(crate) fn new(calib: &CameraCalib, p: &CameraParams, seed: u64) -> Self {
+        let lut = (0..LUT).map(|i| 255.0 * srgb(i as f32 / (LUT - 1) as f32)).collect();
+        let w = calib.width as usize;
+        let mut rng = FastRng::stream(seed, 0x9015E);
+        let sigma = p.noise_sigma * 255.0;
+        let mut noise = Vec::with_capacity(NOISE + 3 * w + 4);
+        while noise.len() < NOISE + 3 * w {
+            noise.extend(rng.normal4_f32().map(|z| z * sigma));
+        }
+        let x2 = (0..w).map(|u| ((u as f64 - calib.cx) / calib.fx).powi(2) as f32).collect();
+        let y2 = (0..calib.height).map(|v| ((v as f64 - calib.cy) / calib.fy).powi(2) as f32).collect();
+        Self { lut, noise, x2, y2, vignette: p.vignette }
+    }
+
+    /// Blurs, exposes, encodes and adds noise to row `y` (linear `rgb`, consumed) into `out`.
+    #[inline(always)]
+    pub(crate) fn finish_row(&self, ctx: &FrameCtx, y: usize, rgb: &mut [f32], s: &mut PostScratch, out: &mut [u8]) {
+        let [hblur, _] = ctx.expose.blur;
+        if hblur > 1 {
+            box_blur_row(rgb, hblur, &mut s.sums);
+        }
+        let scale = ctx.expose.scale * (LUT - 1) as f32;
+        let y2 = self.y2[y];
+        let off = (ctx.expose.row_noise[y] as usize) % NOISE;
+        let noise = &self.noise[off..off + rgb.len()];
+        let lut = &self.lut[..];
+        let w = rgb.len() / 3;
+        let (x2, noise, out) = (&self.x2[..w], &noise[..3 * w], &mut out[..3 * w]);
+        for x in 0..w {
+            let g = scale * (1.0 - self.vignette * (x2[x] + y2));
+            for k in 0..3 {
+                let v = (rgb[3 * x + k] * g).clamp(0.0, (LUT - 1) as f32);
+                let i = v as usize;
+                out[3 * x + k] = (lut[i & (LUT - 1)] + noise[3 * x + k] + 0.5).clamp(0.0, 255.0) as u8;
+            }
+        }
+    }
+}
+
+impl PostScratch {
+    /// Makes room for `n` rows of `w` pixels in the blur ring.
+    pub(crate) fn ring_resize(&mut self, n: usize, w: usize) {
+        self.ring.resize_with(n, Vec::new);
+        for r in &mut self.ring {
+            r.resize(3 * w, 0.0);
+        }
+    }
+
+    /// Stores rendered row `y`.
+    pub(crate) fn ring_push(&mut self, y: usize, rgb: &[f32]) {
+        let n = self.ring.len();
+        self.ring[y % n].copy_from_slice(rgb);
+    }
+
+    /// The mean of rows `yo - a ..= yo + b` within `first..last` (all in the ring), into `out`.
+    pub(crate) fn ring_average(&self, yo: usize, a: usize, b: usize, first: usize, last: usize, out: &mut [f32]) {
+        let n = self.ring.len();
+        let lo = yo.saturating_sub(a).max(first);
+        let hi = (yo + b).min(last - 1);
+        out.iter_mut().for_each(|v| *v = 0.0);
+        for r in lo..=hi {
+            for (o, v) in out.iter_mut().zip(&self.ring[r % n]) {
+                *o += v;
+            }
+        }
+        let k = 1.0 / (hi + 1 - lo) as f32;
+        out.iter_mut().for_each(|v| *v *= k);
+    }
+}
+
+/// A centred box blur of `n` pixels along an interleaved RGB row (edges average what exists).
+fn box_blur_row(rgb: &mut [f32], n: usize, sums: &mut Vec<[f64; 3]>) {
+    let w = rgb.len() / 3;
+    let a = (n - 1) / 2;
+    let b = n - 1 - a;
+    // Prefix sums per channel (f64: a row of bright sky would drown the dark pixels in f32).
+    sums.clear();
+    let mut prefix = [0.0f64; 3];
+    sums.push(prefix);
+    for px in rgb.chunks_exact(3) {
+        for k in 0..3 {
+            prefix[k] += px[k] as f64;
+        }
+        sums.push(prefix);
+    }
+    for x in 0..w {
+        let lo = x.saturating_sub(a);
+        let hi = (x + b + 1).min(w);
+        let inv = 1.0 / (hi - lo) as f64;
+        for k in 0..3 {
+            rgb[3 * x + k] = ((sums[hi][k] - sums[lo][k]) * inv) as f32;
+        }
+    }
+}
+
+/// Blur box lengths `[horizontal, vertical]`, px, of a body turning at its rates over
+/// `exposure_s`.
+pub(crate) fn blur_lengths(calib: &CameraCalib, body: &BodyState, exposure_s: f64) -> [usize; 2] {
+    // Body angular velocity (small attitude: the Euler rates), into the optical frame.
+    let w_body = [body.attitude_rate[0], body.attitude_rate[1], body.yaw_rate];
+    let w = calib.body_from_optical().rotation.apply_inverse(w_body);
+    let len = |f: f64, rate: f64| ((f * rate.abs() * exposure_s).round() as usize).clamp(1, MAX_BLUR);
+    [len(calib.fx, w[1]), len(calib.fy, w[0])]
+}
+
+/// Sum of the luminance of every fourth pixel of a row (clipped at 2, as the meter sees
+/// saturated pixels), and the count.
+pub(crate) fn meter_row(rgb: &[f32]) -> (f64, u64) {
+    let mut s = 0.0f64;
+    let mut n = 0;
+    for px in rgb.chunks_exact(12) {
+        s += (0.2126 * px[0] + 0.7152 * px[1] + 0.0722 * px[2]).min(2.0) as f64;
+        n += 1;
+    }
+    (s, n)
+}
