@@ -44,6 +44,21 @@ enum Command {
         /// Record every topic to this MCAP file (byte-identical for identical runs).
         #[arg(long)]
         record: Option<PathBuf>,
+        /// Physics and judge only: no simulated sensors.
+        #[arg(long)]
+        no_sensors: bool,
+        /// Sensor model parameters (TOML); default: the embedded data/sensors/robotx.toml.
+        #[arg(long)]
+        sensors: Option<PathBuf>,
+        /// Sensor calibration (TOML); default: the embedded data/calib/wamv.toml.
+        #[arg(long)]
+        calib: Option<PathBuf>,
+        /// Write camera frames as PNG files into this directory.
+        #[arg(long)]
+        dump_frames: Option<PathBuf>,
+        /// Seconds between dumped frames.
+        #[arg(long, default_value_t = 1.0, requires = "dump_frames")]
+        dump_interval: f64,
     },
     /// Record every topic of a running stack to an MCAP file until Ctrl-C (or --duration).
     Record {
@@ -109,8 +124,26 @@ fn main() -> Result<()> {
         .init();
     let cli = Cli::parse();
     match cli.command {
-        Command::Sim { course, random_course, duration, wind, seed, scorecard, record } => {
-            sim(course.as_deref(), random_course, duration, wind, seed, scorecard.as_deref(), record.as_deref())
+        Command::Sim {
+            course,
+            random_course,
+            duration,
+            wind,
+            seed,
+            scorecard,
+            record,
+            no_sensors,
+            sensors,
+            calib,
+            dump_frames,
+            dump_interval,
+        } => {
+            let sensors = match no_sensors {
+                true => None,
+                false => Some(SensorOptions { config: sensors, calib, dump_frames, dump_interval }),
+            };
+            let run = SimRun { course, random: random_course, duration, wind, seed, scorecard, record, sensors };
+            sim(run)
         }
         Command::Record { out, duration } => record(&bus_config(&cli.prefix)?, &out, duration),
         Command::Replay { file, rate, fast, topics } => {
@@ -124,16 +157,32 @@ fn main() -> Result<()> {
     }
 }
 
-fn sim(
-    course: Option<&Path>,
+/// What `robotx sim` runs.
+struct SimRun {
+    course: Option<PathBuf>,
     random: Option<u64>,
     duration: f64,
     wind: f64,
     seed: u64,
-    scorecard: Option<&Path>,
-    record: Option<&Path>,
-) -> Result<()> {
+    scorecard: Option<PathBuf>,
+    record: Option<PathBuf>,
+    sensors: Option<SensorOptions>,
+}
+
+/// The simulated sensors of a `robotx sim` run.
+struct SensorOptions {
+    config: Option<PathBuf>,
+    calib: Option<PathBuf>,
+    dump_frames: Option<PathBuf>,
+    dump_interval: f64,
+}
+
+fn sim(run: SimRun) -> Result<()> {
+    use robotx_calib::Calibration;
+    use robotx_sim::sensors::config::SensorConfig;
     use robotx_sim::{Catalogue, Course, Environment, SimNode, WAMV_BEAM_M, Wind};
+    let SimRun { course, random, duration, wind, seed, scorecard, record, sensors } = run;
+    let (course, scorecard, record) = (course.as_deref(), scorecard.as_deref(), record.as_deref());
     if !(duration.is_finite() && duration > 0.0 && duration <= 86_400.0) {
         bail!("--duration must be within 0..=86400 s, got {duration}");
     }
@@ -150,9 +199,30 @@ fn sim(
         current_m_s: [0.0, 0.0],
         seed,
     };
-    let (node, handle) = SimNode::new(&course, env)?;
     let mut ls = robotx_bus::LockStep::new();
-    ls.add(node)?;
+    let handle = match &sensors {
+        None => {
+            let (node, handle) = SimNode::new(&course, env)?;
+            ls.add(node)?;
+            handle
+        }
+        Some(o) => {
+            let config = match &o.config {
+                Some(p) => SensorConfig::from_file(p)?,
+                None => SensorConfig::robotx()?,
+            };
+            let calib = match &o.calib {
+                Some(p) => Calibration::from_file(p)?,
+                None => Calibration::wamv()?,
+            };
+            let (node, handle) = SimNode::with_sensors(&course, env, config, &calib, seed)?;
+            ls.add(node)?;
+            if let Some(dir) = &o.dump_frames {
+                dump_frames(&mut ls, dir, o.dump_interval)?;
+            }
+            handle
+        }
+    };
     let rec = match record {
         Some(p) => {
             let r = Recorder::create(p, RecorderOptions::deterministic())?;
@@ -179,6 +249,29 @@ fn sim(
     if let Some(p) = scorecard {
         std::fs::write(p, card.to_json()?).with_context(|| format!("writing {}", p.display()))?;
     }
+    Ok(())
+}
+
+/// Writes every `interval` seconds' camera frame to `dir` as `<camera>_<seconds>.png`.
+fn dump_frames(ls: &mut robotx_bus::LockStep, dir: &Path, interval: f64) -> Result<()> {
+    use robotx_msgs::{PixelFormat, topic};
+    if !(interval.is_finite() && interval >= 0.0) {
+        bail!("--dump-interval must be a number of seconds >= 0, got {interval}");
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let dir = dir.to_path_buf();
+    let mut next = 0.0f64;
+    ls.tap_slice::<topic::CameraFrame>(move |_, meta, pixels| {
+        let t = meta.stamp.secs_f64();
+        if t + 1e-9 < next || meta.format != PixelFormat::Rgb8 {
+            return;
+        }
+        next = t + interval;
+        let path = dir.join(format!("{}_{t:08.3}.png", meta.camera.as_str()));
+        if let Err(e) = robotx_sim::sensors::camera::write_png(&path, meta.width, meta.height, pixels) {
+            tracing::warn!(file = %path.display(), error = %e, "could not write a frame");
+        }
+    })?;
     Ok(())
 }
 

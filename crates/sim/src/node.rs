@@ -14,8 +14,8 @@ use crate::{Catalogue, CatalogueError, Course, Environment};
 use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, SliceOutput, Trigger};
 use robotx_calib::Calibration;
 use robotx_msgs::{
-    FixedStr, GpsFix, Heading, HydrophoneBlockMeta, LidarHits, LidarPoint, LidarScanMeta, NavState, Point2, Pose2,
-    SimContact, Stamp, TaskId, TaskState, ThrustSource, TruthObject, TruthObjects, topic, wrap_pi,
+    CameraFrameMeta, FixedStr, GpsFix, Heading, HydrophoneBlockMeta, LidarHits, LidarPoint, LidarScanMeta, NavState,
+    Point2, Pose2, SimContact, Stamp, TaskId, TaskState, ThrustSource, TruthObject, TruthObjects, topic, wrap_pi,
 };
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -69,6 +69,7 @@ struct SensorPorts {
     heading: Output<topic::Heading>,
     lidar: SliceOutput<topic::LidarScan>,
     lidar_hits: Output<topic::LidarHits>,
+    camera: SliceOutput<topic::CameraFrame>,
     hydrophones: SliceOutput<topic::Hydrophones>,
 }
 
@@ -88,6 +89,9 @@ impl SensorSink for BusSink<'_, '_> {
     fn lidar(&mut self, meta: &LidarScanMeta, points: &[LidarPoint], hits: &LidarHits) {
         self.ctx.publish_slice(&self.ports.lidar, meta, points);
         self.ctx.publish(&self.ports.lidar_hits, hits);
+    }
+    fn camera(&mut self, meta: &CameraFrameMeta, pixels: &[u8]) {
+        self.ctx.publish_slice(&self.ports.camera, meta, pixels);
     }
     fn hydrophones(&mut self, meta: &HydrophoneBlockMeta, samples: &[i16]) {
         self.ctx.publish_slice(&self.ports.hydrophones, meta, samples);
@@ -215,6 +219,7 @@ impl Node for SimNode {
                     heading: s.publish::<topic::Heading>()?,
                     lidar: s.publish_slice::<topic::LidarScan>()?,
                     lidar_hits: s.publish::<topic::LidarHits>()?,
+                    camera: s.publish_slice::<topic::CameraFrame>()?,
                     hydrophones: s.publish_slice::<topic::Hydrophones>()?,
                 }),
                 None => None,

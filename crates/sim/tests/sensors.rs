@@ -204,3 +204,42 @@ fn hydrophones_stream_continuous_blocks_with_pings_every_two_seconds() {
     assert!(loud.iter().any(|&k| (k as i64 - first as i64 - 500).abs() <= 1), "no ping 2 s later: {loud:?}");
     assert!(loud.iter().all(|&k| (k - first) % 500 <= 1 || (k - first) % 500 >= 499), "{loud:?}");
 }
+
+#[test]
+fn camera_frames_arrive_at_ten_hertz_and_a_dropout_loses_them() {
+    let text = format!(
+        "{}\n[[faults]]\nsensor = \"camera\"\nstart_s = 0.5\nduration_s = 0.3\nkind = {{ type = \"dropout\" }}\n",
+        robotx_sim::course::ROBOTX2014_TOML
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("camera_fault.toml");
+    std::fs::write(&path, text).unwrap();
+    let course = Course::from_file(&path, &Catalogue::robotx().unwrap(), WAMV_BEAM_M).unwrap();
+    let mut config = SensorConfig::robotx().unwrap();
+    (config.enabled.lidar, config.enabled.hydrophones, config.enabled.gnss) = (false, false, false);
+    let calib = Calibration::wamv().unwrap();
+    let (sim, _) = SimNode::with_sensors(&course, Environment::CALM, config, &calib, 3).unwrap();
+    let mut ls = LockStep::new();
+    ls.add(sim).unwrap();
+    let frames: Rc<RefCell<Vec<(robotx_msgs::CameraFrameMeta, u64)>>> = Rc::default();
+    let f = frames.clone();
+    ls.tap_slice::<topic::CameraFrame>(move |_, m, px| {
+        let sum: u64 = px.iter().step_by(97).map(|&b| b as u64).sum();
+        f.borrow_mut().push((*m, sum))
+    })
+    .unwrap();
+    ls.run_for(Duration::from_secs_f64(2.0));
+    drop(ls);
+    let frames = frames.borrow();
+    // Frames at 0.15, 0.25, .. 1.95 s: 19, minus the three in [0.5, 0.8).
+    let stamps: Vec<f64> = frames.iter().map(|(m, _)| m.stamp.secs_f64()).collect();
+    assert_eq!(frames.len(), 16, "{stamps:?}");
+    assert!(stamps.iter().all(|t| !(0.5..0.8).contains(t)));
+    for (m, sum) in frames.iter() {
+        assert_eq!((m.width, m.height, m.stride), (1280, 720, 1280 * 3));
+        assert_eq!(m.camera.as_str(), "front");
+        assert!(*sum > 0);
+    }
+    // Noise and exposure make every frame differ.
+    assert!(frames.windows(2).all(|w| w[0].1 != w[1].1));
+}

@@ -3,6 +3,7 @@
 //! Every section and key is optional (defaults are the RobotX/VRX values); unknown keys are
 //! refused.
 
+use crate::sensors::camera::CameraParams;
 use crate::sensors::gnss::GnssParams;
 use crate::sensors::hydrophone::HydrophoneParams;
 use crate::sensors::lidar::LidarParams;
@@ -62,6 +63,8 @@ pub struct SensorConfig {
     pub motion: SeaMotion,
     /// The lidar.
     pub lidar: LidarParams,
+    /// The camera.
+    pub camera: CameraParams,
     /// The GPS compass.
     pub gnss: GnssParams,
     /// The hydrophone array and its front end.
@@ -92,6 +95,7 @@ impl SensorConfig {
     pub fn validate(&self) -> Result<(), SensorConfigError> {
         self.motion.validate("motion").map_err(SensorConfigError::Invalid)?;
         self.lidar.validate("lidar").map_err(SensorConfigError::Invalid)?;
+        self.camera.validate("camera").map_err(SensorConfigError::Invalid)?;
         self.gnss.validate("gnss").map_err(SensorConfigError::Invalid)?;
         self.hydrophones.validate("hydrophones").map_err(SensorConfigError::Invalid)?;
         Ok(())

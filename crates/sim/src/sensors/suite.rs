@@ -4,6 +4,7 @@
 
 use crate::catalogue::Catalogue;
 use crate::course::Course;
+use crate::sensors::camera::CameraSim;
 use crate::sensors::config::SensorConfig;
 use crate::sensors::faults::{FaultPlan, SensorCondition, SensorId};
 use crate::sensors::gnss::{GnssSim, GnssTruth};
@@ -15,7 +16,8 @@ use crate::sensors::scene::{Scene, SceneBuilder};
 use crate::world::SimWorld;
 use robotx_calib::Calibration;
 use robotx_msgs::{
-    FixedVec, GpsFix, Heading, HydrophoneBlockMeta, LidarHits, LidarPoint, LidarScanMeta, ObjectLidarHits, Stamp,
+    CameraFrameMeta, FixedVec, GpsFix, Heading, HydrophoneBlockMeta, LidarHits, LidarPoint, LidarScanMeta,
+    ObjectLidarHits, Stamp,
 };
 
 /// Why the sensors could not be built.
@@ -37,6 +39,8 @@ pub trait SensorSink {
     fn heading(&mut self, heading: &Heading);
     /// A lidar turn and its ground truth.
     fn lidar(&mut self, meta: &LidarScanMeta, points: &[LidarPoint], hits: &LidarHits);
+    /// A camera frame (RGB8 bytes).
+    fn camera(&mut self, meta: &CameraFrameMeta, pixels: &[u8]);
     /// A block of hydrophone samples (interleaved int16).
     fn hydrophones(&mut self, meta: &HydrophoneBlockMeta, samples: &[i16]);
 }
@@ -57,6 +61,11 @@ pub struct SensorSuite {
     next_lidar_s: f64,
     points: Vec<LidarPoint>,
     last_lidar: Option<(LidarScanMeta, LidarHits)>,
+    camera: Option<CameraSim>,
+    next_camera_s: f64,
+    pixels: Vec<u8>,
+    last_frame: Option<CameraFrameMeta>,
+    burst_rng: FastRng,
     hydrophones: Option<HydrophoneSim>,
     pinger: PingerSource,
     samples: Vec<i16>,
@@ -84,6 +93,18 @@ impl SensorSuite {
             true => Some(GnssSim::new(config.gnss, course.origin, seed).map_err(SensorError::Invalid)?),
             false => None,
         };
+        let camera = match config.enabled.camera {
+            true => {
+                let calib = calib.camera(&config.camera.name)?.clone();
+                Some(
+                    CameraSim::new(calib, config.camera.clone(), seed)
+                        .map_err(|e| SensorError::Invalid(e.to_string()))?,
+                )
+            }
+            false => None,
+        };
+        // Frames half a lidar period after the turns, so the two heavy sensors alternate.
+        let first_camera = 1.0 / config.camera.rate_hz + 0.5 * config.lidar.period_s();
         let hydrophones = match config.enabled.hydrophones {
             true => {
                 let array = calib.hydrophone_array("t_array")?;
@@ -113,6 +134,11 @@ impl SensorSuite {
             next_lidar_s: first_lidar,
             points: Vec::new(),
             last_lidar: None,
+            camera,
+            next_camera_s: first_camera,
+            pixels: Vec::new(),
+            last_frame: None,
+            burst_rng: FastRng::stream(seed, 0xB0257),
             hydrophones,
             pinger,
             samples: Vec::new(),
@@ -193,7 +219,45 @@ impl SensorSuite {
                 self.lidar_turn(world, &body, now, &cond, sink);
             }
         }
+        if self.camera.is_some() && t + 1e-9 >= self.next_camera_s {
+            self.next_camera_s += 1.0 / self.config.camera.rate_hz;
+            let cond = self.condition(SensorId::Camera, t);
+            if !cond.dropout {
+                self.camera_frame(world, &body, now, &cond, sink);
+            }
+        }
         self.hydrophone_blocks(t, &body, sink);
+    }
+
+    fn camera_frame(
+        &mut self,
+        world: &SimWorld,
+        body: &BodyState,
+        now: Stamp,
+        cond: &SensorCondition,
+        sink: &mut impl SensorSink,
+    ) {
+        if let (true, Some(last)) = (cond.frozen, self.last_frame.as_mut()) {
+            last.stamp = now;
+            last.seq += 1;
+            sink.camera(last, &self.pixels);
+            return;
+        }
+        self.pose_scene(world);
+        let Some(cam) = self.camera.as_mut() else { return };
+        let meta = cam.render(&self.scene, body, now, &mut self.pixels);
+        if cond.noise_gain > 1.0 {
+            // A noise burst (spray, interference): extra noise of (gain - 1) times the sensor's,
+            // uniform with that standard deviation.
+            let sigma = (cond.noise_gain - 1.0) * self.config.camera.noise_sigma as f64 * 255.0;
+            let half = (sigma * 3f64.sqrt()) as f32;
+            for px in self.pixels.iter_mut() {
+                let n = (self.burst_rng.uniform() as f32 * 2.0 - 1.0) * half;
+                *px = (*px as f32 + n).round().clamp(0.0, 255.0) as u8;
+            }
+        }
+        sink.camera(&meta, &self.pixels);
+        self.last_frame = Some(meta);
     }
 
     /// Every hydrophone block that has ended by `t`.
