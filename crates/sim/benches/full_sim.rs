@@ -30,7 +30,7 @@ impl Node for Weave {
     fn tick(&mut self, ctx: &mut Context<'_>) -> Result<(), NodeError> {
         let out = self.out.ok_or("not set up")?;
         let t = ctx.now().secs_f64();
-        let turn = if (t / 8.0) as u64 % 2 == 0 { 0.35 } else { -0.35 };
+        let turn = if ((t / 8.0) as u64).is_multiple_of(2) { 0.35 } else { -0.35 };
         let cmd = ThrustCommand { stamp: ctx.now(), left: 0.8 + turn, right: 0.8 - turn, source: ThrustSource::Auto };
         ctx.publish(&out, &cmd);
         Ok(())

@@ -174,7 +174,8 @@ fn hydrophones_stream_continuous_blocks_with_pings_every_two_seconds() {
     let (sim, _) = SimNode::with_sensors(&course, Environment::CALM, config, &calib, 3).unwrap();
     let mut ls = LockStep::new();
     ls.add(sim).unwrap();
-    let blocks: Rc<RefCell<Vec<(robotx_msgs::HydrophoneBlockMeta, Vec<i16>)>>> = Rc::default();
+    type Blocks = Vec<(robotx_msgs::HydrophoneBlockMeta, Vec<i16>)>;
+    let blocks: Rc<RefCell<Blocks>> = Rc::default();
     let b = blocks.clone();
     ls.tap_slice::<topic::Hydrophones>(move |_, m, s| b.borrow_mut().push((*m, s.to_vec()))).unwrap();
     ls.run_for(Duration::from_secs_f64(5.0));
