@@ -16,6 +16,10 @@
 //!   `s^2` the ripples' slope variance plus the variance the mip level averaged away, so distant
 //!   water keeps its glitter path instead of aliasing.
 //! - Haze: `L = L T + L_haze (1 - T)`, `T = (1 - haze)^(range / 1 km)`.
+//!
+//! Water is shaded at every other pixel of every other row and interpolated ([`WaterRow`]); the
+//! row passes are written as structure-of-arrays loops without calls so they vectorise, and the
+//! gathers (shore bins, texels) sit in their own loops.
 
 use super::objects::RowBuffers;
 use super::{CameraParams, FrameCtx, GRID};
@@ -323,7 +327,7 @@ fn smooth1(x: f32, salt: i32) -> f32 {
 impl ShoreColumns {
     /// Recomputes the columns for a camera at `eye` (m) when it moved more than 2 cm or the
     /// shore changed.
-    pub(crate) fn update(&mut self, shore: &Shore, eye: [f64; 2], eye_z: f64, p: &CameraParams, bg: &Background) {
+    pub(crate) fn update(&mut self, shore: &Shore, eye: [f64; 2], eye_z: f64, bg: &Background) {
         let key = (shore.vertices.len(), shore.vertices.first().map_or([0; 2], |v| [v[0].to_bits(), v[1].to_bits()]));
         if let Some(e) = self.eye
             && key == self.key
@@ -332,7 +336,6 @@ impl ShoreColumns {
         {
             return;
         }
-        let _ = p;
         self.eye = Some([eye[0], eye[1], eye_z]);
         self.key = key;
         self.eye_z = eye_z.max(0.05) as f32;
@@ -468,12 +471,12 @@ pub(crate) struct SkyFrame {
     pub water_ambient: [f32; 3],
     time: f32,
     body: [f32; 3],
-    /// Half vector numerator helper: glint only with the sun above the horizon.
+    /// Glint only with the sun above the horizon.
     sun_up: bool,
 }
 
 impl SkyFrame {
-    pub(crate) fn new(scene: &Scene, _p: &CameraParams, _bg: &Background) -> Self {
+    pub(crate) fn new(scene: &Scene) -> Self {
         let s = scene.sun.direction;
         let n = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt().max(1e-9);
         let sun = [(s[0] / n) as f32, (s[1] / n) as f32, (s[2] / n) as f32];
@@ -565,6 +568,8 @@ pub(crate) struct RowSoa {
     wd: [Vec<f32>; 3],
     wbin: Vec<u32>,
     slope: [Vec<f32>; 3],
+    /// The shore in each water sample's azimuth: range, top, mean colour.
+    wshore: [Vec<f32>; 5],
     /// This row's water colour at the sample columns.
     sky_or_water: [Vec<f32>; 3],
 }
@@ -582,7 +587,13 @@ impl RowSoa {
         for wr in &mut self.water {
             wr.resize(n);
         }
-        for v in self.wd.iter_mut().chain(self.slope.iter_mut()).chain(self.sky_or_water.iter_mut()) {
+        for v in self
+            .wd
+            .iter_mut()
+            .chain(self.slope.iter_mut())
+            .chain(self.sky_or_water.iter_mut())
+            .chain(self.wshore.iter_mut())
+        {
             v.resize(n, 0.0);
         }
         self.wbin.resize(n, 0);
@@ -636,8 +647,8 @@ fn exp_neg(e: f32) -> f32 {
     x
 }
 
-/// Unit world rays of image row `y` (any `y` up to the height) at pixels `x = x0 + k step`,
-/// `k < out.len()`, bilinear in the grid.
+/// Unit world rays of image row `y` (any `y` up to the height) at pixels `x = k step`,
+/// `k < n`, bilinear in the grid (`step` divides [`GRID`]).
 #[inline(always)]
 fn rays(ctx: &FrameCtx, y: usize, step: usize, out: &mut [Vec<f32>; 3], n: usize) {
     let gw = ctx.gw;
@@ -646,23 +657,34 @@ fn rays(ctx: &FrameCtx, y: usize, step: usize, out: &mut [Vec<f32>; 3], n: usize
     let fy = (y - j * GRID) as f32 / GRID as f32;
     let g0 = &ctx.grid_world[j * gw..(j + 1) * gw];
     let g1 = &ctx.grid_world[(j + 1) * gw..(j + 2) * gw];
+    let per_cell = GRID / step;
     let [ox, oy, oz] = out;
     let (ox, oy, oz) = (&mut ox[..n], &mut oy[..n], &mut oz[..n]);
-    for k in 0..n {
-        let x = (k * step).min((gw - 1) * GRID);
-        let cell = (x / GRID).min(gw - 2);
-        let fx = (x - cell * GRID) as f32 / GRID as f32;
-        let (a0, a1, b0, b1) = (g0[cell], g1[cell], g0[cell + 1], g1[cell + 1]);
-        let mut d = [0.0f32; 3];
-        for c in 0..3 {
-            let p = a0[c] + (a1[c] - a0[c]) * fy;
-            let q = b0[c] + (b1[c] - b0[c]) * fy;
-            d[c] = p + (q - p) * fx;
+    // Along each cell the ray is affine in x: a progression the loop vectorises.
+    for (cell, start) in (0..n).step_by(per_cell).enumerate() {
+        let c = cell.min(gw - 2);
+        let fx0 = (start * step - c * GRID) as f32 / GRID as f32;
+        let end = (start + per_cell).min(n);
+        let mut p = [0.0f32; 3];
+        let mut dq = [0.0f32; 3];
+        for k in 0..3 {
+            let a = g0[c][k] + (g1[c][k] - g0[c][k]) * fy;
+            let b = g0[c + 1][k] + (g1[c + 1][k] - g0[c + 1][k]) * fy;
+            p[k] = a + (b - a) * fx0;
+            dq[k] = (b - a) * step as f32 / GRID as f32;
         }
-        let inv = 1.0 / (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-        ox[k] = d[0] * inv;
-        oy[k] = d[1] * inv;
-        oz[k] = d[2] * inv;
+        for i in 0..end - start {
+            let f = i as f32;
+            ox[start + i] = p[0] + dq[0] * f;
+            oy[start + i] = p[1] + dq[1] * f;
+            oz[start + i] = p[2] + dq[2] * f;
+        }
+    }
+    for x in 0..n {
+        let inv = 1.0 / (ox[x] * ox[x] + oy[x] * oy[x] + oz[x] * oz[x]).sqrt();
+        ox[x] *= inv;
+        oy[x] *= inv;
+        oz[x] *= inv;
     }
 }
 
@@ -711,10 +733,18 @@ pub(crate) fn water_row(ctx: &FrameCtx, y: usize, a: &mut RowSoa, which: usize) 
     let t_now = sky.time;
     {
         let [sxs, sys, s2s] = &mut a.slope;
+        let [wr, wt, wm0, wm1, wm2] = &mut a.wshore;
         for k in 0..n {
+            let b = a.wbin[k] as usize;
+            wr[k] = shore.range[b];
+            wt[k] = shore.top[b];
+            let m = shore.mean[b];
+            (wm0[k], wm1[k], wm2[k]) = (m[0], m[1], m[2]);
             let t = out.t[k];
             let g = [out.g[0][k], out.g[1][k]];
-            let fp2 = t * t * t * fp_k;
+            // Biased towards the footprint along the view (t / (f sin dep)), which is what aliases
+            // at grazing angles: t^2 / (f^2 sin^1.5 dep), sin dep = h / t.
+            let fp2 = t * t * t * fp_k * (t / ez).sqrt();
             let (s1, l1) = bg.tiles[0].sample(g, t_now, fp2);
             let (s2, l2) = bg.tiles[1].sample(g, t_now, fp2);
             sxs[k] = s1[0] + s2[0];
@@ -728,7 +758,8 @@ pub(crate) fn water_row(ctx: &FrameCtx, y: usize, a: &mut RowSoa, which: usize) 
     let haze_k = bg.haze_k;
     let [sxs, sys, s2s] = &a.slope;
     let (sxs, sys, s2s) = (&sxs[..n], &sys[..n], &s2s[..n]);
-    let wbin = &a.wbin[..n];
+    let [wr, wt, wm0, wm1, wm2] = &a.wshore;
+    let (wr, wt, wm0, wm1, wm2) = (&wr[..n], &wt[..n], &wm0[..n], &wm1[..n], &wm2[..n]);
     let ts = &out.t[..n];
     let [w0, w1, w2] = &mut out.rgb;
     let (w0, w1, w2) = (&mut w0[..n], &mut w1[..n], &mut w2[..n]);
@@ -750,15 +781,14 @@ pub(crate) fn water_row(ctx: &FrameCtx, y: usize, a: &mut RowSoa, which: usize) 
         let mm = m * m;
         let fres = 0.02 + 0.98 * mm * mm * m;
         // The wall in the reflection: r_z (R - t_xy) < top |r_xy|, squared (both sides >= 0).
-        let b = wbin[k] as usize;
         let t = ts[k];
         let txy = t * (dx * dx + dy * dy).sqrt();
-        let reach = (shore.range[b] - txy).max(0.0);
+        let reach = (wr[k] - txy).max(0.0);
         let lhs = r[2] * reach;
-        let top = shore.top[b];
+        let top = wt[k];
         let wall = (lhs * lhs < top * top * (r[0] * r[0] + r[1] * r[1])) & (reach > 0.0);
         let wgt = r[2] / (r[2] + 0.29);
-        let mean = shore.mean[b];
+        let mean = [wm0[k], wm1[k], wm2[k]];
         let refl: [f32; 3] =
             std::array::from_fn(|c| if wall { mean[c] } else { HORIZON[c] + (ZENITH[c] - HORIZON[c]) * wgt });
         // Glint (Beckmann lobe, see the module doc), with q = |h|^2 / (h.n)^2 = 1 / cos^2.
@@ -873,34 +903,44 @@ pub(crate) fn render_row(ctx: &FrameCtx, y: usize, rows: &mut RowBuffers, fresh:
             }
         }
     }
+    // Compose: sky or water by selects (vectorised), then the sky's clouds and sun and the
+    // shore's texture pixel by pixel.
+    {
+        let (class, dz) = (&a.class[..w], &a.d[2][..w]);
+        let rgb = &mut rows.rgb[..3 * w];
+        let depth = &mut rows.depth[..w];
+        for c in 0..3 {
+            let (sk, wa) = (&a.sky[c][..w], &a.sky_or_water[c][..w / 2 + 1]);
+            for x in 0..w {
+                let k = x / 2;
+                let water = if x % 2 == 1 { 0.5 * (wa[k] + wa[(k + 1).min(w / 2)]) } else { wa[k] };
+                rgb[3 * x + c] = if class[x] == WATER { water } else { sk[x] };
+            }
+        }
+        for x in 0..w {
+            depth[x] = if class[x] == WATER { ez / (-dz[x]).max(1e-4) } else { f32::INFINITY };
+        }
+    }
     for x in 0..w {
-        let px = &mut rows.rgb[3 * x..3 * x + 3];
         match a.class[x] {
             SKY => {
                 let d = [a.d[0][x], a.d[1][x], a.d[2][x]];
-                let mut c = [a.sky[0][x], a.sky[1][x], a.sky[2][x]];
+                let px = &mut rows.rgb[3 * x..3 * x + 3];
+                let mut c = [px[0], px[1], px[2]];
                 sky.clouds(&mut c, d, a.tan_el[x], eye, bg);
                 if d[0] * sun[0] + d[1] * sun[1] + d[2] * sun[2] > SUN_DISK_COS {
                     c = [SUN_DISK; 3];
                 }
                 px.copy_from_slice(&c);
-                rows.depth[x] = f32::INFINITY;
             }
             WALL => {
                 let bin = a.bin[x] as usize;
                 let r = shore.range[bin];
                 let te = a.tan_el[x];
-                px.copy_from_slice(&shore.colour(bin, ez + te * r));
+                rows.rgb[3 * x..3 * x + 3].copy_from_slice(&shore.colour(bin, ez + te * r));
                 rows.depth[x] = r * (1.0 + te * te).sqrt();
             }
-            _ => {
-                let (k, odd) = (x / 2, x % 2 == 1);
-                for (c, p) in px.iter_mut().enumerate() {
-                    let v = &a.sky_or_water[c];
-                    *p = if odd { 0.5 * (v[k] + v[k + 1]) } else { v[k] };
-                }
-                rows.depth[x] = ez / (-a.d[2][x]).max(1e-4);
-            }
+            _ => {}
         }
     }
 }

@@ -20,11 +20,18 @@
 //! at the reference exposure [`CameraParams::exposure_s`] and unit gain.
 //!
 //! Speed: rays are bilinear in a 16-px grid of exactly back-projected pixel rays (the distortion
-//! is smooth: the interpolation error is under 0.01 px), each row is rendered, post-processed
-//! and encoded while it sits in cache, and rows are split in 16-row chunks over
-//! [`CameraParams::threads`] threads (2 by default: the simulator's budget counts two cores).
+//! is smooth: the interpolation error is under 0.01 px); water, three quarters of a frame, is
+//! shaded at every other pixel of every other row and interpolated; each row is rendered,
+//! post-processed and encoded while it sits in cache, in structure-of-arrays passes that
+//! vectorise (an AVX2 build of them is picked at run time where the CPU has it, bit-identical to
+//! the baseline one); rows are split in 16-row chunks over [`CameraParams::threads`] threads (2 by
+//! default: the simulator's budget counts two cores). Only the rectangles the objects cover get
+//! ray casts. `cargo bench -p robotx-sim --bench camera` measures a frame (see the crate README).
 //! Frames are a pure function of the seed, the scene, the pose and the frame count, whatever the
-//! thread count.
+//! thread count or CPU.
+//!
+//! A frame's `stamp` is the caller's: pass mid-exposure time. The exposure of a frame is steered
+//! by the meter of the one before, so render frames of one camera in order.
 
 mod background;
 mod objects;
@@ -298,7 +305,7 @@ impl CameraSim {
                 [d[0] as f32, d[1] as f32, d[2] as f32]
             })
             .collect();
-        self.shore.update(&scene.shore, [eye[0], eye[1]], eye[2], &self.params, &self.background);
+        self.shore.update(&scene.shore, [eye[0], eye[1]], eye[2], &self.background);
         objects::object_rects(&self.calib, &world_from_optical, scene, self.params.reflections, &mut self.rects);
 
         // Exposure: auto exposure's level times the random walk.
@@ -325,7 +332,7 @@ impl CameraSim {
             gw: self.gw,
             eye,
             scene,
-            sky: background::SkyFrame::new(scene, &self.params, &self.background),
+            sky: background::SkyFrame::new(scene),
             background: &self.background,
             shore: &self.shore,
             rects: &self.rects,

@@ -16,8 +16,17 @@ use crate::sensors::motion::BodyState;
 use crate::sensors::noise::FastRng;
 use robotx_calib::CameraCalib;
 
-/// Entries of the encoding table over linear `[0, 1]`.
-const LUT: usize = 4096;
+/// `255 * sRGB(x)` for `x > 0.0031308` as a quartic in `x^(1/4)`, least-squares fitted: within
+/// 0.03 of a count over the range, and call-free, so the row loop vectorises.
+const SRGB_Q: [f32; 5] = [-16.756_12, 52.063_9, 281.095_5, -80.091_26, 18.697_887];
+
+/// `255 * sRGB(x)` for `x` in `[0, 1]`.
+#[inline(always)]
+pub(crate) fn srgb255(x: f32) -> f32 {
+    let q = x.sqrt().sqrt();
+    let poly = SRGB_Q[0] + q * (SRGB_Q[1] + q * (SRGB_Q[2] + q * (SRGB_Q[3] + q * SRGB_Q[4])));
+    if x <= 0.003_130_8 { 12.92 * 255.0 * x } else { poly }
+}
 /// Noise buffer length (plus a row's worth so a row never wraps).
 pub(crate) const NOISE: usize = 1 << 18;
 /// Longest blur box, px.
@@ -25,11 +34,10 @@ const MAX_BLUR: usize = 16;
 
 /// Tables shared by every frame of a camera.
 pub(crate) struct Post {
-    /// sRGB-encoded value * 255 of linear `i / (LUT - 1)`.
-    lut: Vec<f32>,
     /// Noise * 255, `NOISE + 3 * width` values.
     noise: Vec<f32>,
-    /// Normalised `x^2` per column and `y^2` per row, for vignetting.
+    /// Normalised `x^2` of each sample's column (three per pixel) and `y^2` per row, for
+    /// vignetting.
     x2: Vec<f32>,
     y2: Vec<f32>,
     vignette: f32,
@@ -54,13 +62,13 @@ pub(crate) struct PostScratch {
 }
 
 /// sRGB's transfer function.
+#[cfg(test)]
 fn srgb(x: f32) -> f32 {
     if x <= 0.003_130_8 { 12.92 * x } else { 1.055 * x.powf(1.0 / 2.4) - 0.055 }
 }
 
 impl Post {
     pub(crate) fn new(calib: &CameraCalib, p: &CameraParams, seed: u64) -> Self {
-        let lut = (0..LUT).map(|i| 255.0 * srgb(i as f32 / (LUT - 1) as f32)).collect();
         let w = calib.width as usize;
         let mut rng = FastRng::stream(seed, 0x9015E);
         let sigma = p.noise_sigma * 255.0;
@@ -68,9 +76,9 @@ impl Post {
         while noise.len() < NOISE + 3 * w {
             noise.extend(rng.normal4_f32().map(|z| z * sigma));
         }
-        let x2 = (0..w).map(|u| ((u as f64 - calib.cx) / calib.fx).powi(2) as f32).collect();
+        let x2 = (0..3 * w).map(|i| (((i / 3) as f64 - calib.cx) / calib.fx).powi(2) as f32).collect();
         let y2 = (0..calib.height).map(|v| ((v as f64 - calib.cy) / calib.fy).powi(2) as f32).collect();
-        Self { lut, noise, x2, y2, vignette: p.vignette }
+        Self { noise, x2, y2, vignette: p.vignette }
     }
 
     /// Blurs, exposes, encodes and adds noise to row `y` (linear `rgb`, consumed) into `out`.
@@ -80,20 +88,15 @@ impl Post {
         if hblur > 1 {
             box_blur_row(rgb, hblur, &mut s.sums);
         }
-        let scale = ctx.expose.scale * (LUT - 1) as f32;
-        let y2 = self.y2[y];
+        let scale = ctx.expose.scale;
+        let row_gain = scale * (1.0 - self.vignette * self.y2[y]);
+        let k = scale * self.vignette;
         let off = (ctx.expose.row_noise[y] as usize) % NOISE;
-        let noise = &self.noise[off..off + rgb.len()];
-        let lut = &self.lut[..];
-        let w = rgb.len() / 3;
-        let (x2, noise, out) = (&self.x2[..w], &noise[..3 * w], &mut out[..3 * w]);
-        for x in 0..w {
-            let g = scale * (1.0 - self.vignette * (x2[x] + y2));
-            for k in 0..3 {
-                let v = (rgb[3 * x + k] * g).clamp(0.0, (LUT - 1) as f32);
-                let i = v as usize;
-                out[3 * x + k] = (lut[i & (LUT - 1)] + noise[3 * x + k] + 0.5).clamp(0.0, 255.0) as u8;
-            }
+        let n = rgb.len();
+        let (x2, noise, out) = (&self.x2[..n], &self.noise[off..off + n], &mut out[..n]);
+        for i in 0..n {
+            let v = (rgb[i] * (row_gain - k * x2[i])).clamp(0.0, 1.0);
+            out[i] = (srgb255(v) + noise[i] + 0.5).clamp(0.0, 255.0) as u8;
         }
     }
 }
@@ -174,4 +177,18 @@ pub(crate) fn meter_row(rgb: &[f32]) -> (f64, u64) {
         n += 1;
     }
     (s, n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_srgb_polynomial_matches_the_standard_within_a_tenth_of_a_count() {
+        let worst =
+            (0..=20_000).map(|i| i as f32 / 20_000.0).map(|x| (srgb255(x) - 255.0 * srgb(x)).abs()).fold(0.0, f32::max);
+        assert!(worst < 0.1, "worst {worst}");
+        assert_eq!(srgb255(0.0), 0.0);
+        assert!((srgb255(1.0) - 255.0).abs() < 0.1);
+    }
 }
