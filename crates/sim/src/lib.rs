@@ -22,9 +22,13 @@
 //! - [`node`]: the simulator on the bus (thrust in, ground truth out, the judge fed), stepped by
 //!   the bus's LockStep executor.
 //!
-//! - [`sensors::hydrophone`]: the hydrophone array, its front end and DAQ (int16 blocks).
-//!
-//! Still to come: the other sensor models (issue 4).
+//! - [`sensors`]: what the boat's sensors see, in the drivers' formats: the 3D scene
+//!   ([`sensors::scene`]) posed from the world, the sea's rocking ([`sensors::motion`]), a
+//!   VLP-16-pattern lidar ([`sensors::lidar`]), the camera renderer ([`sensors::camera`]), the
+//!   GPS compass ([`sensors::gnss`]), the hydrophone array with its front end
+//!   ([`sensors::hydrophone`]), faults ([`sensors::faults`]), all scheduled by
+//!   [`sensors::suite::SensorSuite`] (parameters: `data/sensors/robotx.toml`; mounts:
+//!   `data/calib/wamv.toml`).
 
 pub mod boat;
 pub mod catalogue;
