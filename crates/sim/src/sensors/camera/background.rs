@@ -753,65 +753,171 @@ pub(crate) fn water_row(ctx: &FrameCtx, y: usize, a: &mut RowSoa, which: usize) 
         }
     }
     // Shading: Fresnel mix of the reflected sky or shore and the body colour, glint, haze.
-    let glint = if sky.sun_up { bg.glint } else { 0.0 };
-    let body = sky.body;
-    let haze_k = bg.haze_k;
+    let light = WaterLight {
+        sun,
+        sun_rgb: sky.sun_rgb,
+        body: sky.body,
+        glint: if sky.sun_up { bg.glint } else { 0.0 },
+        haze_k: bg.haze_k,
+    };
     let [sxs, sys, s2s] = &a.slope;
-    let (sxs, sys, s2s) = (&sxs[..n], &sys[..n], &s2s[..n]);
     let [wr, wt, wm0, wm1, wm2] = &a.wshore;
-    let (wr, wt, wm0, wm1, wm2) = (&wr[..n], &wt[..n], &wm0[..n], &wm1[..n], &wm2[..n]);
-    let ts = &out.t[..n];
     let [w0, w1, w2] = &mut out.rgb;
-    let (w0, w1, w2) = (&mut w0[..n], &mut w1[..n], &mut w2[..n]);
     let [r0, r1, r2] = &mut out.r;
-    let (r0, r1, r2) = (&mut r0[..n], &mut r1[..n], &mut r2[..n]);
     let [f0, f1, f2] = &mut out.refl;
-    let (f0, f1, f2) = (&mut f0[..n], &mut f1[..n], &mut f2[..n]);
-    let fress = &mut out.fres[..n];
-    for k in 0..n {
-        let (dx, dy, dz) = (dxs[k], dys[k], dzs[k]);
-        let (sx, sy) = (sxs[k], sys[k]);
-        let ss = sx * sx + sy * sy;
-        let ninv = 1.0 - 0.5 * ss + 0.375 * ss * ss;
-        let nv = [-sx * ninv, -sy * ninv, ninv];
-        let dn = dx * nv[0] + dy * nv[1] + dz * nv[2];
-        let cos_i = (-dn).clamp(0.0, 1.0);
-        let r = [dx - 2.0 * dn * nv[0], dy - 2.0 * dn * nv[1], (dz - 2.0 * dn * nv[2]).max(0.002)];
-        let m = 1.0 - cos_i;
-        let mm = m * m;
-        let fres = 0.02 + 0.98 * mm * mm * m;
-        // The wall in the reflection: r_z (R - t_xy) < top |r_xy|, squared (both sides >= 0).
-        let t = ts[k];
-        let txy = t * (dx * dx + dy * dy).sqrt();
-        let reach = (wr[k] - txy).max(0.0);
-        let lhs = r[2] * reach;
-        let top = wt[k];
-        let wall = (lhs * lhs < top * top * (r[0] * r[0] + r[1] * r[1])) & (reach > 0.0);
-        let wgt = r[2] / (r[2] + 0.29);
-        let mean = [wm0[k], wm1[k], wm2[k]];
-        let refl: [f32; 3] =
-            std::array::from_fn(|c| if wall { mean[c] } else { HORIZON[c] + (ZENITH[c] - HORIZON[c]) * wgt });
-        // Glint (Beckmann lobe, see the module doc), with q = |h|^2 / (h.n)^2 = 1 / cos^2.
-        let h = [sun[0] - dx, sun[1] - dy, sun[2] - dz];
-        let hh = h[0] * h[0] + h[1] * h[1] + h[2] * h[2];
-        let hn = (h[0] * nv[0] + h[1] * nv[1] + h[2] * nv[2]).max(1e-6);
-        let q = hh / (hn * hn);
-        let sv = s2s[k];
-        let e = (q - 1.0) / sv;
-        let lobe = glint * fres * exp_neg(e) * q * q / (4.0 * sv * cos_i.max(0.05));
-        let hx = haze_k * t;
-        let tr = 1.0 / (1.0 + hx + 0.5 * hx * hx);
-        let haze = 1.0 - tr;
-        w0[k] = (fres * refl[0] + (1.0 - fres) * body[0] + lobe * sky.sun_rgb[0]) * tr + HAZE[0] * haze;
-        w1[k] = (fres * refl[1] + (1.0 - fres) * body[1] + lobe * sky.sun_rgb[1]) * tr + HAZE[1] * haze;
-        w2[k] = (fres * refl[2] + (1.0 - fres) * body[2] + lobe * sky.sun_rgb[2]) * tr + HAZE[2] * haze;
-        f0[k] = refl[0];
-        f1[k] = refl[1];
-        f2[k] = refl[2];
-        fress[k] = fres * tr;
-        r0[k] = r[0];
-        r1[k] = r[1];
-        r2[k] = r[2];
+    shade_water(
+        ctx.avx2,
+        &light,
+        dxs,
+        dys,
+        dzs,
+        &sxs[..n],
+        &sys[..n],
+        &s2s[..n],
+        &out.t[..n],
+        &wr[..n],
+        &wt[..n],
+        &wm0[..n],
+        &wm1[..n],
+        &wm2[..n],
+        &mut w0[..n],
+        &mut w1[..n],
+        &mut w2[..n],
+        &mut f0[..n],
+        &mut f1[..n],
+        &mut f2[..n],
+        &mut out.fres[..n],
+        &mut r0[..n],
+        &mut r1[..n],
+        &mut r2[..n],
+    );
+}
+
+super::simd_kernel! {
+    /// Per pixel of a row of unit rays: elevation tangent, pseudo-angle, and the sky's gradient
+    /// and halo (see the module doc).
+    fn sky_row(
+        sun: [f32; 3],
+        sun_rgb: [f32; 3],
+        dxs: &[f32],
+        dys: &[f32],
+        dzs: &[f32],
+        tan_el: &mut [f32],
+        pa: &mut [f32],
+        s0: &mut [f32],
+        s1: &mut [f32],
+        s2: &mut [f32],
+    ) {
+        let w = dxs.len();
+        let (dys, dzs, tan_el, pa) = (&dys[..w], &dzs[..w], &mut tan_el[..w], &mut pa[..w]);
+        let (s0, s1, s2) = (&mut s0[..w], &mut s1[..w], &mut s2[..w]);
+        for x in 0..w {
+            let (dx, dy, dz) = (dxs[x], dys[x], dzs[x]);
+            let hl = (dx * dx + dy * dy).max(1e-20).sqrt();
+            let te = dz / hl;
+            tan_el[x] = te;
+            pa[x] = pseudo_sel(dx, dy);
+            let te = te.max(0.0);
+            let wgt = te / (te + 0.3);
+            let c = dx * sun[0] + dy * sun[1] + dz * sun[2];
+            let u = (1.0 - c).max(0.0);
+            let (p1, p2) = (1.0 + 800.0 * u, 1.0 + 25.0 * u);
+            let halo = (0.9 * p2 + 0.12 * p1) / (p1 * p2);
+            s0[x] = HORIZON[0] + (ZENITH[0] - HORIZON[0]) * wgt + sun_rgb[0] * halo;
+            s1[x] = HORIZON[1] + (ZENITH[1] - HORIZON[1]) * wgt + sun_rgb[1] * halo;
+            s2[x] = HORIZON[2] + (ZENITH[2] - HORIZON[2]) * wgt + sun_rgb[2] * halo;
+        }
+    }
+}
+
+/// The light the water shading needs.
+pub(crate) struct WaterLight {
+    sun: [f32; 3],
+    sun_rgb: [f32; 3],
+    body: [f32; 3],
+    glint: f32,
+    haze_k: f32,
+}
+
+super::simd_kernel! {
+    /// Shades water samples: rays, slopes, slope variance, range; the shore in their azimuth
+    /// (range, top, mean colour). Out: colour, reflection, Fresnel weight after haze, reflected
+    /// ray. (Every slice its own argument: the compiler then knows the outputs alias nothing.)
+    fn shade_water(
+        light: &WaterLight,
+        dxs: &[f32],
+        dys: &[f32],
+        dzs: &[f32],
+        sxs: &[f32],
+        sys: &[f32],
+        s2s: &[f32],
+        ts: &[f32],
+        wr: &[f32],
+        wt: &[f32],
+        wm0: &[f32],
+        wm1: &[f32],
+        wm2: &[f32],
+        w0: &mut [f32],
+        w1: &mut [f32],
+        w2: &mut [f32],
+        f0: &mut [f32],
+        f1: &mut [f32],
+        f2: &mut [f32],
+        fress: &mut [f32],
+        r0: &mut [f32],
+        r1: &mut [f32],
+        r2: &mut [f32],
+    ) {
+        let n = w0.len();
+        let (dxs, dys, dzs, sxs, sys, s2s, ts) = (&dxs[..n], &dys[..n], &dzs[..n], &sxs[..n], &sys[..n], &s2s[..n], &ts[..n]);
+        let (wr, wt, wm0, wm1, wm2) = (&wr[..n], &wt[..n], &wm0[..n], &wm1[..n], &wm2[..n]);
+        let (w1, w2, f0, f1, f2) = (&mut w1[..n], &mut w2[..n], &mut f0[..n], &mut f1[..n], &mut f2[..n]);
+        let (fress, r0, r1, r2) = (&mut fress[..n], &mut r0[..n], &mut r1[..n], &mut r2[..n]);
+        let WaterLight { sun, sun_rgb, body, glint, haze_k } = *light;
+        for k in 0..n {
+            let (dx, dy, dz) = (dxs[k], dys[k], dzs[k]);
+            let (sx, sy) = (sxs[k], sys[k]);
+            let ss = sx * sx + sy * sy;
+            let ninv = 1.0 - 0.5 * ss + 0.375 * ss * ss;
+            let nv = [-sx * ninv, -sy * ninv, ninv];
+            let dn = dx * nv[0] + dy * nv[1] + dz * nv[2];
+            let cos_i = (-dn).clamp(0.0, 1.0);
+            let r = [dx - 2.0 * dn * nv[0], dy - 2.0 * dn * nv[1], (dz - 2.0 * dn * nv[2]).max(0.002)];
+            let m = 1.0 - cos_i;
+            let mm = m * m;
+            let fres = 0.02 + 0.98 * mm * mm * m;
+            // The wall in the reflection: r_z (R - t_xy) < top |r_xy|, squared (both sides >= 0).
+            let t = ts[k];
+            let txy = t * (dx * dx + dy * dy).sqrt();
+            let reach = (wr[k] - txy).max(0.0);
+            let lhs = r[2] * reach;
+            let top = wt[k];
+            let wall = (lhs * lhs < top * top * (r[0] * r[0] + r[1] * r[1])) & (reach > 0.0);
+            let wgt = r[2] / (r[2] + 0.29);
+            let sky = |c: usize| HORIZON[c] + (ZENITH[c] - HORIZON[c]) * wgt;
+            let refl = if wall { [wm0[k], wm1[k], wm2[k]] } else { [sky(0), sky(1), sky(2)] };
+            // Glint (Beckmann lobe, see the module doc), with q = |h|^2 / (h.n)^2 = 1 / cos^2.
+            let h = [sun[0] - dx, sun[1] - dy, sun[2] - dz];
+            let hh = h[0] * h[0] + h[1] * h[1] + h[2] * h[2];
+            let hn = (h[0] * nv[0] + h[1] * nv[1] + h[2] * nv[2]).max(1e-6);
+            let q = hh / (hn * hn);
+            let sv = s2s[k];
+            let e = (q - 1.0) / sv;
+            let lobe = glint * fres * exp_neg(e) * q * q / (4.0 * sv * cos_i.max(0.05));
+            let hx = haze_k * t;
+            let tr = 1.0 / (1.0 + hx + 0.5 * hx * hx);
+            let haze = 1.0 - tr;
+            w0[k] = (fres * refl[0] + (1.0 - fres) * body[0] + lobe * sun_rgb[0]) * tr + HAZE[0] * haze;
+            w1[k] = (fres * refl[1] + (1.0 - fres) * body[1] + lobe * sun_rgb[1]) * tr + HAZE[1] * haze;
+            w2[k] = (fres * refl[2] + (1.0 - fres) * body[2] + lobe * sun_rgb[2]) * tr + HAZE[2] * haze;
+            f0[k] = refl[0];
+            f1[k] = refl[1];
+            f2[k] = refl[2];
+            fress[k] = fres * tr;
+            r0[k] = r[0];
+            r1[k] = r[1];
+            r2[k] = r[2];
+        }
     }
 }
 
@@ -848,27 +954,20 @@ pub(crate) fn render_row(ctx: &FrameCtx, y: usize, rows: &mut RowBuffers, fresh:
     rays(ctx, y, 1, &mut a.d, w);
     {
         let [dxs, dys, dzs] = &a.d;
-        let (dxs, dys, dzs) = (&dxs[..w], &dys[..w], &dzs[..w]);
-        let (tan_el, pa) = (&mut a.tan_el[..w], &mut a.pa[..w]);
         let [s0, s1, s2] = &mut a.sky;
-        let (s0, s1, s2) = (&mut s0[..w], &mut s1[..w], &mut s2[..w]);
-        for x in 0..w {
-            let (dx, dy, dz) = (dxs[x], dys[x], dzs[x]);
-            let hl = (dx * dx + dy * dy).max(1e-20).sqrt();
-            let te = dz / hl;
-            tan_el[x] = te;
-            pa[x] = pseudo_sel(dx, dy);
-            // Sky: gradient and halo.
-            let te = te.max(0.0);
-            let wgt = te / (te + 0.3);
-            let c = dx * sun[0] + dy * sun[1] + dz * sun[2];
-            let u = (1.0 - c).max(0.0);
-            let (p1, p2) = (1.0 + 800.0 * u, 1.0 + 25.0 * u);
-            let halo = (0.9 * p2 + 0.12 * p1) / (p1 * p2);
-            s0[x] = HORIZON[0] + (ZENITH[0] - HORIZON[0]) * wgt + sky.sun_rgb[0] * halo;
-            s1[x] = HORIZON[1] + (ZENITH[1] - HORIZON[1]) * wgt + sky.sun_rgb[1] * halo;
-            s2[x] = HORIZON[2] + (ZENITH[2] - HORIZON[2]) * wgt + sky.sun_rgb[2] * halo;
-        }
+        sky_row(
+            ctx.avx2,
+            sun,
+            sky.sun_rgb,
+            &dxs[..w],
+            &dys[..w],
+            &dzs[..w],
+            &mut a.tan_el[..w],
+            &mut a.pa[..w],
+            &mut s0[..w],
+            &mut s1[..w],
+            &mut s2[..w],
+        );
     }
     let mut any_water = false;
     for x in 0..w {

@@ -33,6 +33,43 @@
 //! A frame's `stamp` is the caller's: pass mid-exposure time. The exposure of a frame is steered
 //! by the meter of the one before, so render frames of one camera in order.
 
+/// Defines a row kernel twice, a baseline build and an AVX2 + FMA build, and a dispatcher
+/// `name(avx2, args..)` that runs the AVX2 one when `avx2` (the CPU has it: [`simd_available`]).
+/// Kernels take their outputs as separate `&mut` slices, so the compiler knows nothing else
+/// aliases them and vectorises the loops; both builds give the same bits (no fused multiply-adds
+/// unless asked for).
+macro_rules! simd_kernel {
+    ($(#[$m:meta])* fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $body:block) => {
+        $(#[$m])*
+        #[allow(clippy::too_many_arguments)]
+        #[inline(always)]
+        fn $name(avx2: bool, $($arg: $ty),*) {
+            #[inline(always)]
+            #[allow(clippy::too_many_arguments)]
+            fn body($($arg: $ty),*) $body
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx2,fma")]
+            #[allow(clippy::too_many_arguments)]
+            fn fast($($arg: $ty),*) {
+                body($($arg),*)
+            }
+            #[inline(never)]
+            #[allow(clippy::too_many_arguments)]
+            fn slow($($arg: $ty),*) {
+                body($($arg),*)
+            }
+            #[cfg(target_arch = "x86_64")]
+            if avx2 {
+                // SAFETY: `avx2` is true only where the CPU has AVX2 and FMA (`simd_available`).
+                return unsafe { fast($($arg),*) };
+            }
+            let _ = avx2;
+            slow($($arg),*)
+        }
+    };
+}
+pub(crate) use simd_kernel;
+
 mod background;
 mod objects;
 mod png;

@@ -93,10 +93,23 @@ impl Post {
         let k = scale * self.vignette;
         let off = (ctx.expose.row_noise[y] as usize) % NOISE;
         let n = rgb.len();
-        let (x2, noise, out) = (&self.x2[..n], &self.noise[off..off + n], &mut out[..n]);
+        encode_row(ctx.avx2, &mut rgb[..n], &self.x2[..n], &self.noise[off..off + n], &mut out[..n], row_gain, k);
+    }
+}
+
+super::simd_kernel! {
+    /// Exposes (`gain - k x2`: exposure and vignetting), encodes to sRGB and adds noise, into
+    /// `out`; `rgb` is consumed as scratch.
+    fn encode_row(rgb: &mut [f32], x2: &[f32], noise: &[f32], out: &mut [u8], gain: f32, k: f32) {
+        let n = rgb.len();
+        let (x2, noise, out) = (&x2[..n], &noise[..n], &mut out[..n]);
+        // Two simple loops (encode in place, then convert) so each vectorises on its own.
         for i in 0..n {
-            let v = (rgb[i] * (row_gain - k * x2[i])).clamp(0.0, 1.0);
-            out[i] = (srgb255(v) + noise[i] + 0.5).clamp(0.0, 255.0) as u8;
+            let v = (rgb[i] * (gain - k * x2[i])).clamp(0.0, 1.0);
+            rgb[i] = (srgb255(v) + noise[i] + 0.5).clamp(0.0, 255.0);
+        }
+        for (o, v) in out.iter_mut().zip(rgb.iter()) {
+            *o = *v as i32 as u8;
         }
     }
 }

@@ -351,3 +351,24 @@ fn bad_parameters_are_refused_by_field() {
     assert_eq!((parsed.noise_sigma, parsed.threads, parsed.rate_hz), (0.01, 1, 10.0));
     assert!(toml::from_str::<CameraParams>("nois_sigma = 0.01").is_err());
 }
+
+#[test]
+fn the_simd_build_renders_the_same_bits_as_the_baseline() {
+    let course = Course::robotx2014().unwrap();
+    let world = SimWorld::robotx(&course, Environment::CALM).unwrap();
+    let b = SceneBuilder::new(&world, &Catalogue::robotx().unwrap(), &course, 1);
+    let mut scene = Scene::default();
+    b.update(&world, &mut scene);
+    let c = calib();
+    let mut turning = body(0.0, 0.0, -0.3);
+    turning.yaw_rate = 0.6;
+    let mut frames = Vec::new();
+    for simd in [false, true] {
+        let mut cam = CameraSim::new(c.clone(), CameraParams::default(), 8).unwrap();
+        cam.avx2 = simd && simd_available();
+        let mut img = Vec::new();
+        cam.render(&scene, &turning, Stamp::ZERO, &mut img);
+        frames.push(img);
+    }
+    assert!(frames[0] == frames[1], "the AVX2 and baseline builds differ");
+}
