@@ -43,6 +43,21 @@ pub struct RayHit {
     pub local: [f64; 3],
 }
 
+/// Where the 2D ray `from + t d` meets the line through `a` and `b`: `(t, s)` with the point at
+/// `a + s (b - a)` (`s` in 0..=1 on the segment), or `None` when they are parallel. Solves
+/// `from + t d = a + s e`, `e = b - a`, by 2D cross products: `t = (w x e) / (d x e)`,
+/// `s = (w x d) / (d x e)`, `w = a - from`.
+#[inline]
+pub fn ray_segment_2d(from: [f64; 2], d: [f64; 2], a: [f64; 2], b: [f64; 2]) -> Option<(f64, f64)> {
+    let e = [b[0] - a[0], b[1] - a[1]];
+    let den = d[0] * e[1] - d[1] * e[0];
+    if den.abs() < 1e-12 {
+        return None;
+    }
+    let w = [a[0] - from[0], a[1] - from[1]];
+    Some(((w[0] * e[1] - w[1] * e[0]) / den, (w[0] * d[1] - w[1] * d[0]) / den))
+}
+
 #[inline]
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]

@@ -8,7 +8,7 @@
 
 use crate::catalogue::{Catalogue, Class, Solid};
 use crate::course::Course;
-use crate::sensors::geometry::{RayHit, Shape3};
+use crate::sensors::geometry::{RayHit, Shape3, ray_segment_2d};
 use crate::sensors::noise::FastRng;
 use crate::world::SimWorld;
 use robotx_msgs::{Colour, Shape};
@@ -144,16 +144,8 @@ impl Shore {
             for k in first..=last {
                 let bin = k.rem_euclid(bins as i64) as usize;
                 let az = k as f64 * step;
-                let d = [az.cos(), az.sin()];
-                // from + t d = a + s (b - a)
-                let e = [b[0] - a[0], b[1] - a[1]];
-                let den = d[0] * e[1] - d[1] * e[0];
-                if den.abs() < 1e-12 {
-                    continue;
-                }
-                let w = [a[0] - from[0], a[1] - from[1]];
-                let t = (w[0] * e[1] - w[1] * e[0]) / den;
-                let s = ((w[0] * d[1] - w[1] * d[0]) / den).clamp(0.0, 1.0);
+                let Some((t, s)) = ray_segment_2d(from, [az.cos(), az.sin()], a, b) else { continue };
+                let s = s.clamp(0.0, 1.0);
                 if t > 0.0 && (t as f32) < out.range_m[bin] {
                     out.range_m[bin] = t as f32;
                     out.height_m[bin] = (ha + s * (hb - ha)) as f32;
@@ -167,15 +159,7 @@ impl Shore {
 fn polygon_exit(poly: &[[f64; 2]], c: [f64; 2], d: [f64; 2]) -> Option<f64> {
     let mut best: Option<f64> = None;
     for i in 0..poly.len() {
-        let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
-        let e = [b[0] - a[0], b[1] - a[1]];
-        let den = d[0] * e[1] - d[1] * e[0];
-        if den.abs() < 1e-12 {
-            continue;
-        }
-        let w = [a[0] - c[0], a[1] - c[1]];
-        let t = (w[0] * e[1] - w[1] * e[0]) / den;
-        let s = (w[0] * d[1] - w[1] * d[0]) / den;
+        let Some((t, s)) = ray_segment_2d(c, d, poly[i], poly[(i + 1) % poly.len()]) else { continue };
         if t > 0.0 && (0.0..=1.0).contains(&s) {
             best = Some(best.map_or(t, |b: f64| b.max(t)));
         }

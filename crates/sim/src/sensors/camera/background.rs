@@ -23,6 +23,7 @@
 
 use super::objects::RowBuffers;
 use super::{CameraParams, FrameCtx, GRID};
+use crate::sensors::geometry::ray_segment_2d;
 use crate::sensors::noise::FastRng;
 use crate::sensors::scene::{Scene, Shore};
 
@@ -376,13 +377,8 @@ impl ShoreColumns {
                 for k in first..=last {
                     let bin = k.rem_euclid(n as i64) as usize;
                     let d = pseudo_dir((bin as f64 + 0.5) / bins);
-                    let den = d[0] * e[1] - d[1] * e[0];
-                    if den.abs() < 1e-12 {
-                        continue;
-                    }
-                    let w = [a[0] - eye[0], a[1] - eye[1]];
-                    let t = (w[0] * e[1] - w[1] * e[0]) / den;
-                    let s = ((w[0] * d[1] - w[1] * d[0]) / den).clamp(0.0, 1.0);
+                    let Some((t, s)) = ray_segment_2d(eye, d, a, b) else { continue };
+                    let s = s.clamp(0.0, 1.0);
                     if t > 1.0 && (t as f32) < self.range[bin] {
                         self.range[bin] = t as f32;
                         self.top[bin] = (ha + s * (hb - ha)) as f32;
