@@ -244,3 +244,79 @@ fn camera_frames_arrive_at_ten_hertz_and_a_dropout_loses_them() {
     // Noise and exposure make every frame differ.
     assert!(frames.windows(2).all(|w| w[0].1 != w[1].1));
 }
+
+/// Mean absolute difference of the top-left 64x64 patch (sky) between consecutive frames.
+fn sky_flicker(a: &[u8], b: &[u8]) -> f64 {
+    let mut sum = 0u64;
+    for y in 0..64 {
+        for x in 0..64 * 3 {
+            let i = y * 1280 * 3 + x;
+            sum += (a[i] as i64 - b[i] as i64).unsigned_abs();
+        }
+    }
+    sum as f64 / (64.0 * 64.0 * 3.0)
+}
+
+#[test]
+fn noise_bursts_raise_the_gps_and_camera_noise_only_while_they_last() {
+    let text = format!(
+        "{}\n{}",
+        robotx_sim::course::ROBOTX2014_TOML,
+        r#"
+[[faults]]
+sensor = "gps"
+start_s = 2.0
+duration_s = 2.0
+kind = { type = "noise_burst", gain = 10.0 }
+
+[[faults]]
+sensor = "camera"
+start_s = 0.6
+duration_s = 0.5
+kind = { type = "noise_burst", gain = 8.0 }
+"#
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bursts.toml");
+    std::fs::write(&path, text).unwrap();
+    let course = Course::from_file(&path, &Catalogue::robotx().unwrap(), WAMV_BEAM_M).unwrap();
+    let mut config = SensorConfig::robotx().unwrap();
+    (config.enabled.lidar, config.enabled.hydrophones) = (false, false);
+    config.camera.auto_exposure = false;
+    config.camera.exposure_jitter = 0.0;
+    let calib = Calibration::wamv().unwrap();
+    let (sim, _) = SimNode::with_sensors(&course, Environment::CALM, config, &calib, 5).unwrap();
+    let mut ls = LockStep::new();
+    ls.add(sim).unwrap();
+    type Frames = Vec<(f64, Vec<u8>)>;
+    let frames: Rc<RefCell<Frames>> = Rc::default();
+    let f = frames.clone();
+    ls.tap_slice::<topic::CameraFrame>(move |_, m, px| f.borrow_mut().push((m.stamp.secs_f64(), px.to_vec()))).unwrap();
+    let fixes: Rc<RefCell<Vec<GpsFix>>> = Rc::default();
+    let g = fixes.clone();
+    ls.tap::<topic::Fix>(move |_, m| g.borrow_mut().push(*m)).unwrap();
+    ls.run_for(Duration::from_secs_f64(6.0));
+    drop(ls);
+    // GPS: fix-to-fix steps (the white part of the error) ten times larger in the burst.
+    let o = course.origin;
+    let fixes = fixes.borrow();
+    let step_rms = |lo: f64, hi: f64| {
+        let e: Vec<(f64, f64)> = fixes
+            .iter()
+            .filter(|f| (lo..hi).contains(&f.stamp.secs_f64()))
+            .map(|f| o.to_enu(f.lat_deg, f.lon_deg))
+            .collect();
+        let s: f64 = e.windows(2).map(|w| (w[1].0 - w[0].0).powi(2) + (w[1].1 - w[0].1).powi(2)).sum();
+        (s / (e.len() - 1) as f64).sqrt()
+    };
+    let (calm, burst, after) = (step_rms(0.1, 2.0), step_rms(2.05, 4.0), step_rms(4.05, 6.0));
+    assert!(burst > 6.0 * calm && burst > 6.0 * after, "steps {calm} {burst} {after} m");
+    // Camera: the sky patch flickers more between frames inside the burst.
+    let frames = frames.borrow();
+    let flicker = |lo: f64, hi: f64| {
+        let in_win: Vec<&(f64, Vec<u8>)> = frames.iter().filter(|(t, _)| (lo..hi).contains(t)).collect();
+        in_win.windows(2).map(|w| sky_flicker(&w[0].1, &w[1].1)).sum::<f64>() / (in_win.len() - 1) as f64
+    };
+    let (quiet, noisy) = (flicker(1.2, 2.0), flicker(0.6, 1.1));
+    assert!(noisy > 4.0 * quiet, "sky flicker {quiet} vs {noisy}");
+}

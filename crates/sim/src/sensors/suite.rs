@@ -65,7 +65,6 @@ pub struct SensorSuite {
     next_camera_s: f64,
     pixels: Vec<u8>,
     last_frame: Option<CameraFrameMeta>,
-    burst_rng: FastRng,
     hydrophones: Option<HydrophoneSim>,
     pinger: PingerSource,
     samples: Vec<i16>,
@@ -138,7 +137,6 @@ impl SensorSuite {
             next_camera_s: first_camera,
             pixels: Vec::new(),
             last_frame: None,
-            burst_rng: FastRng::stream(seed, 0xB0257),
             hydrophones,
             pinger,
             samples: Vec::new(),
@@ -245,17 +243,11 @@ impl SensorSuite {
         }
         self.pose_scene(world);
         let Some(cam) = self.camera.as_mut() else { return };
-        let meta = cam.render(&self.scene, body, now, &mut self.pixels);
-        if cond.noise_gain > 1.0 {
-            // A noise burst (spray, interference): extra noise of (gain - 1) times the sensor's,
-            // uniform with that standard deviation.
-            let sigma = (cond.noise_gain - 1.0) * self.config.camera.noise_sigma as f64 * 255.0;
-            let half = (sigma * 3f64.sqrt()) as f32;
-            for px in self.pixels.iter_mut() {
-                let n = (self.burst_rng.uniform() as f32 * 2.0 - 1.0) * half;
-                *px = (*px as f32 + n).round().clamp(0.0, 255.0) as u8;
-            }
+        // A noise burst (spray, interference) scales the sensor's noise, as the hydrophones'.
+        if cam.set_noise_gain(cond.noise_gain as f32).is_err() {
+            tracing::warn!(gain = cond.noise_gain, "camera noise gain refused");
         }
+        let meta = cam.render(&self.scene, body, now, &mut self.pixels);
         sink.camera(&meta, &self.pixels);
         self.last_frame = Some(meta);
     }

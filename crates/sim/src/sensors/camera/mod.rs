@@ -242,6 +242,8 @@ pub struct CameraSim {
     scratch: Vec<Scratch>,
     rects: Vec<ObjectRect>,
     row_noise: Vec<u32>,
+    /// Multiplier of the sensor noise (a fault's noise burst).
+    noise_gain: f32,
     avx2: bool,
 }
 
@@ -310,8 +312,19 @@ impl CameraSim {
             scratch,
             rects: Vec::new(),
             row_noise: Vec::new(),
+            noise_gain: 1.0,
             avx2: simd_available(),
         })
+    }
+
+    /// Multiplies the sensor noise from the next frame on (a fault's noise burst; 1 = healthy).
+    /// A gain that is not finite or below 0 is refused.
+    pub fn set_noise_gain(&mut self, gain: f32) -> Result<(), CameraError> {
+        if !(gain.is_finite() && gain >= 0.0) {
+            return Err(CameraError::Invalid(format!("noise gain {gain} must be finite and >= 0")));
+        }
+        self.noise_gain = gain;
+        Ok(())
     }
 
     /// The calibration it renders through.
@@ -374,7 +387,12 @@ impl CameraSim {
             shore: &self.shore,
             rects: &self.rects,
             post: &self.post,
-            expose: post::ExposeFrame { scale: multiplier as f32, blur, row_noise: &self.row_noise },
+            expose: post::ExposeFrame {
+                scale: multiplier as f32,
+                blur,
+                row_noise: &self.row_noise,
+                noise_gain: self.noise_gain,
+            },
             calib: &self.calib,
             led_radiance: self.params.led_radiance,
             avx2: self.avx2,

@@ -51,6 +51,8 @@ pub(crate) struct ExposeFrame<'a> {
     pub blur: [usize; 2],
     /// Noise buffer offset of each row.
     pub row_noise: &'a [u32],
+    /// Multiplier of the sensor noise (1; more during a fault's noise burst).
+    pub noise_gain: f32,
 }
 
 /// Per-thread buffers of the post-processing.
@@ -93,20 +95,22 @@ impl Post {
         let k = scale * self.vignette;
         let off = (ctx.expose.row_noise[y] as usize) % NOISE;
         let n = rgb.len();
-        encode_row(ctx.avx2, &mut rgb[..n], &self.x2[..n], &self.noise[off..off + n], &mut out[..n], row_gain, k);
+        let noise = &self.noise[off..off + n];
+        let ng = ctx.expose.noise_gain;
+        encode_row(ctx.avx2, &mut rgb[..n], &self.x2[..n], noise, &mut out[..n], row_gain, k, ng);
     }
 }
 
 super::simd_kernel! {
-    /// Exposes (`gain - k x2`: exposure and vignetting), encodes to sRGB and adds noise, into
-    /// `out`; `rgb` is consumed as scratch.
-    fn encode_row(rgb: &mut [f32], x2: &[f32], noise: &[f32], out: &mut [u8], gain: f32, k: f32) {
+    /// Exposes (`gain - k x2`: exposure and vignetting), encodes to sRGB and adds noise times
+    /// `ng`, into `out`; `rgb` is consumed as scratch.
+    fn encode_row(rgb: &mut [f32], x2: &[f32], noise: &[f32], out: &mut [u8], gain: f32, k: f32, ng: f32) {
         let n = rgb.len();
         let (x2, noise, out) = (&x2[..n], &noise[..n], &mut out[..n]);
         // Two simple loops (encode in place, then convert) so each vectorises on its own.
         for i in 0..n {
             let v = (rgb[i] * (gain - k * x2[i])).clamp(0.0, 1.0);
-            rgb[i] = (srgb255(v) + noise[i] + 0.5).clamp(0.0, 255.0);
+            rgb[i] = (srgb255(v) + ng * noise[i] + 0.5).clamp(0.0, 255.0);
         }
         for (o, v) in out.iter_mut().zip(rgb.iter()) {
             *o = *v as i32 as u8;
