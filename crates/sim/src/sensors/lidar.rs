@@ -432,6 +432,22 @@ mod tests {
         let rms = (sq / on.len() as f64).sqrt();
         assert!(rms < 0.02 && rms > 0.003, "rms {rms}");
         assert!(on.iter().all(|p| p.intensity > 100.0));
+        // A noise burst of gain 10 scales the range noise with it.
+        l.scan(&scene, &body, Stamp(1_100_000_000), 10.0, &mut pts);
+        let mut sq10 = 0.0;
+        let mut n10 = 0;
+        for (p, _) in pts.iter().zip(l.labels()).filter(|(_, l)| **l == 0) {
+            let d = [p.x as f64, p.y as f64, p.z as f64];
+            let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            let u = [d[0] / r, d[1] / r, d[2] / r];
+            let s = Shape3::Sphere { centre: [20.0, 0.0, 0.0], radius: 1.0 };
+            if let Some(h) = s.intersect([0.0; 3], u, 0.0, 200.0) {
+                sq10 += (r - h.t).powi(2);
+                n10 += 1;
+            }
+        }
+        let rms10 = (sq10 / n10 as f64).sqrt();
+        assert!(rms10 > 5.0 * rms && rms10 < 0.2, "burst rms {rms10} vs {rms}");
     }
 
     #[test]
