@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 fn peer(args: &[&str]) -> std::process::Child {
     let mut child = Command::new(env!("CARGO_BIN_EXE_robotx-bus-peer"))
         .args(args)
+        .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .spawn()
         .expect("spawn peer");
@@ -63,6 +64,7 @@ fn two_processes_exchange_one_mebibyte_slices() {
     let p = wait_for(Duration::from_secs(10), || pong_f.take().unwrap()).expect("fixed echo");
     assert_eq!(p, Probe { seq: 99, checksum: 7 });
     assert_eq!(pong.missed(), 0);
+    drop(child.stdin.take()); // we have every echo: the peer may exit
     let status = child.wait().unwrap();
     assert!(status.success());
 }

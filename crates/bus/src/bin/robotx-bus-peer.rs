@@ -1,7 +1,8 @@
 //! The other process of the bus's tests and benchmarks.
 //!
 //! - `echo PREFIX N`: answers N pings: a slice ping is checked and echoed whole, a fixed ping is
-//!   answered with its probe. Exits after N, or after 20 s without a ping.
+//!   answered with its probe. After N it waits for its stdin to close (its last echoes live only
+//!   as long as its process), then exits; or after 20 s without a ping.
 //! - `pong PREFIX bus|raw|both`: answers every ping (16 B or slice) with a 16-byte pong,
 //!   busy-polling, through the bus, raw iceoryx2 services, or both; exits after 20 s idle.
 //! - `record FILE`: records synthetic navigation and lidar messages to FILE until killed.
@@ -69,6 +70,14 @@ fn echo(args: &[String]) -> R {
             std::thread::sleep(Duration::from_micros(50));
         }
     }
+    // A publisher's samples go with its process: stay until the parent says it has read the
+    // last echo by closing our stdin (or IDLE passes).
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = std::io::copy(&mut std::io::stdin().lock(), &mut std::io::sink());
+        let _ = tx.send(());
+    });
+    let _ = rx.recv_timeout(IDLE);
     Ok(())
 }
 
