@@ -17,8 +17,8 @@
 //!   water keeps its glitter path instead of aliasing.
 //! - Haze: `L = L T + L_haze (1 - T)`, `T = (1 - haze)^(range / 1 km)`.
 //!
-//! Water is shaded at every other pixel of every other row and interpolated ([`WaterRow`]); tiles
-//! of the ray grid that can only show water or only sky skip the per-pixel classification
+//! All of it is shaded at every other pixel of every other row and interpolated ([`SampleRow`]);
+//! tiles of the ray grid that can only show water or only sky skip the per-sample classification
 //! ([`TileKind`]); the row passes are written as structure-of-arrays loops without calls so they
 //! vectorise, float-to-index conversions go through the float adder ([`floor_u22`]) because
 //! saturating casts do not vectorise, and the gathers (shore bins, texels) sit in their own loops.
@@ -580,101 +580,123 @@ impl SkyFrame {
     }
 }
 
-/// Water shaded at every other pixel of every other row (a quarter of the pixels; the rest
-/// interpolate): water is three quarters of a frame, and its colour varies smoothly between
-/// samples except in the near field, where one texel of the ripple map spans several pixels
-/// anyway. One sample row, `w / 2 + 1` samples at `x = 0, 2, .., w`.
+/// The background (sky, shore and water) shaded at every other pixel of every other row, a
+/// quarter of the pixels, and interpolated in between; the objects are drawn over it at every
+/// pixel. Sky and water vary smoothly from sample to sample; the skyline and the waterline soften
+/// over two pixels, about what the lens does anyway; in the near field one texel of the ripple
+/// map spans several pixels. One sample row: `w / 2 + 1` samples at `x = 0, 2, .., w`.
 #[derive(Default)]
-pub(crate) struct WaterRow {
+pub(crate) struct SampleRow {
     /// Image row of the samples.
     pub y: usize,
     /// Linear colour after haze.
     pub rgb: [Vec<f32>; 3],
-    /// Range to the ground point, m.
+    /// What each sample shows: [`SKY`], [`WALL`] or [`WATER`].
+    pub class: Vec<u8>,
+    /// Range to the wall where a sample shows it, m.
+    pub wall_t: Vec<f32>,
+    /// Water: range to the ground point, m.
     pub t: Vec<f32>,
-    /// Fresnel weight of the reflection after haze.
+    /// Water: Fresnel weight of the reflection after haze.
     pub fres: Vec<f32>,
-    /// Ground point, m.
+    /// Water: ground point, m.
     pub g: [Vec<f32>; 2],
-    /// Reflected ray.
+    /// Water: reflected ray.
     pub r: [Vec<f32>; 3],
-    /// What the reflection shows.
+    /// Water: what the reflection shows.
     pub refl: [Vec<f32>; 3],
 }
 
-impl WaterRow {
+impl SampleRow {
     fn resize(&mut self, n: usize) {
         for v in self.rgb.iter_mut().chain(self.g.iter_mut()).chain(self.r.iter_mut()).chain(self.refl.iter_mut()) {
             v.resize(n, 0.0);
         }
+        self.class.resize(n, SKY);
+        self.wall_t.resize(n, f32::INFINITY);
         self.t.resize(n, 0.0);
         self.fres.resize(n, 0.0);
     }
 }
 
-/// Per-pixel working arrays of one row (structure of arrays, so the passes vectorise).
+/// Working arrays of one row (structure of arrays, so the passes vectorise): the sample rows and
+/// their scratch at `w / 2 + 1` samples, the rays at every pixel where objects are drawn.
 #[derive(Default)]
 pub(crate) struct RowSoa {
-    /// Unit world ray.
+    /// Unit world ray of every pixel (rows that objects may cover).
     pub d: [Vec<f32>; 3],
+    /// The sample rows at and around this one: the even image rows.
+    pub samples: [SampleRow; 2],
+    /// Unit world ray of each sample.
+    wd: [Vec<f32>; 3],
+    /// Elevation tangent, shore bin, cloud texel and density, sky colour of each sample.
     tan_el: Vec<f32>,
-    pa: Vec<f32>,
-    /// Sky, wall or water (set where objects may cover the row).
-    pub class: Vec<u8>,
     bin: Vec<u32>,
     cloud_idx: Vec<u32>,
     dens: Vec<f32>,
-    /// One mixed tile's wall: height, range, the bins' textures, the colour.
-    wz: [f32; GRID],
-    wdepth: [f32; GRID],
-    warc: [f32; GRID],
-    wtop: [f32; GRID],
-    wkind: [f32; GRID],
-    wtrans: [f32; GRID],
-    wb: [[f32; GRID]; 3],
-    wout: [[f32; GRID]; 3],
-    /// Water sample rows: the even rows at and around this one.
-    pub water: [WaterRow; 2],
+    sky: [Vec<f32>; 3],
+    /// The wall under a run of samples: height, range, the bins' textures, the colour.
+    wz: Vec<f32>,
+    wdepth: Vec<f32>,
+    warc: Vec<f32>,
+    wtop: Vec<f32>,
+    wkind: Vec<f32>,
+    wtrans: Vec<f32>,
+    wb: [Vec<f32>; 3],
+    wout: [Vec<f32>; 3],
     /// Range of the nearest part seen in each sample's reflection.
     refl_t: Vec<f32>,
-    /// Scratch of a water sample row.
-    wd: [Vec<f32>; 3],
+    /// Water: the shore bin of each sample, slopes, footprint.
     wbin: Vec<u32>,
     slope: [Vec<f32>; 3],
     fp2: Vec<f32>,
-    /// Per tile: texel index, mip level, texel.
+    /// Per wave tile: texel index, mip level, texel.
     texel: [Vec<u32>; 2],
     level: [Vec<u32>; 2],
     q: [Vec<[i8; 2]>; 2],
-    /// The shore in each water sample's azimuth: range, top, mean colour.
+    /// The shore in each sample's azimuth: range, top, mean colour.
     wshore: [Vec<f32>; 5],
-    /// This row's water colour at the sample columns, and at every pixel.
+    /// This row's colour at the sample columns.
     wcol: [Vec<f32>; 3],
-    water_px: [Vec<f32>; 3],
 }
 
 impl RowSoa {
     pub(crate) fn resize(&mut self, w: usize) {
-        for v in self.d.iter_mut().chain(self.water_px.iter_mut()) {
+        for v in &mut self.d {
             v.resize(w, 0.0);
         }
-        self.tan_el.resize(w, 0.0);
-        self.dens.resize(w, 0.0);
-        self.cloud_idx.resize(w, 0);
-        self.pa.resize(w, 0.0);
-        self.class.resize(w, 0);
-        self.bin.resize(w, 0);
         let n = w / 2 + 1;
-        for wr in &mut self.water {
-            wr.resize(n);
+        for s in &mut self.samples {
+            s.resize(n);
         }
-        for v in
-            self.wd.iter_mut().chain(self.slope.iter_mut()).chain(self.wcol.iter_mut()).chain(self.wshore.iter_mut())
+        for v in self
+            .wd
+            .iter_mut()
+            .chain(self.sky.iter_mut())
+            .chain(self.wb.iter_mut())
+            .chain(self.wout.iter_mut())
+            .chain(self.slope.iter_mut())
+            .chain(self.wcol.iter_mut())
+            .chain(self.wshore.iter_mut())
         {
             v.resize(n, 0.0);
         }
-        self.wbin.resize(n, 0);
-        self.fp2.resize(n, 0.0);
+        for v in [
+            &mut self.tan_el,
+            &mut self.dens,
+            &mut self.wz,
+            &mut self.wdepth,
+            &mut self.warc,
+            &mut self.wtop,
+            &mut self.wkind,
+            &mut self.wtrans,
+            &mut self.fp2,
+        ] {
+            v.resize(n, 0.0);
+        }
+        for v in [&mut self.bin, &mut self.cloud_idx, &mut self.wbin] {
+            v.resize(n, 0);
+        }
         for v in self.texel.iter_mut().chain(self.level.iter_mut()) {
             v.resize(n, 0);
         }
@@ -684,12 +706,10 @@ impl RowSoa {
     }
 }
 
+/// What a sample shows.
 const SKY: u8 = 0;
 const WALL: u8 = 1;
-/// A pixel showing a course object (set by the object pass).
-pub(crate) const OBJECT: u8 = 3;
-/// A pixel showing water.
-pub(crate) const WATER: u8 = 2;
+const WATER: u8 = 2;
 
 /// Offset that keeps texel coordinates positive (a multiple of every tile side): coordinates
 /// clamped to `+-LIMIT` then lie in `[0, 2^22)`, where [`floor_u22`] works.
@@ -779,9 +799,126 @@ fn pseudo_sel(dx: f32, dy: f32) -> f32 {
     if dx >= 0.0 { right } else { 2.0 - q }
 }
 
-/// Shades the water samples of image row `y` into `out` (see [`WaterRow`] and the module doc).
+/// Shades the background samples of image row `y` (see [`SampleRow`]) into slot `which`: the
+/// water over the row unless it is all sky, the sky over the runs of tiles that are not all
+/// water, the wall over the runs of mixed tiles, each kept where the sample shows it.
 #[inline(always)]
-pub(crate) fn water_row(ctx: &FrameCtx, y: usize, a: &mut RowSoa, which: usize) {
+pub(crate) fn sample_row(ctx: &FrameCtx, y: usize, a: &mut RowSoa, which: usize) {
+    let n = ctx.width / 2 + 1;
+    let cells = ctx.gw - 1;
+    let band = (y / GRID).min(ctx.tiles.len() / cells - 1);
+    let tiles = &ctx.tiles[band * cells..(band + 1) * cells];
+    rays(ctx, y, 2, &mut a.wd, n);
+    a.samples[which].y = y;
+    if !tiles.iter().all(|&k| k == TileKind::Sky) {
+        water_samples(ctx, y, a, which);
+    }
+    if tiles.iter().all(|&k| k == TileKind::Water) {
+        a.samples[which].class[..n].fill(WATER);
+        return;
+    }
+    // The samples of tile `c` (the last also takes the sample at `x = w`).
+    const S: usize = GRID / 2;
+    let span = |c: usize| c * S..if c + 1 == cells { n } else { (c + 1) * S };
+    // Runs of tiles `first..end` where `pick` holds.
+    let runs = |pick: fn(TileKind) -> bool| {
+        let mut c = 0;
+        std::iter::from_fn(move || {
+            while c < cells && !pick(tiles[c]) {
+                c += 1;
+            }
+            let start = c;
+            while c < cells && pick(tiles[c]) {
+                c += 1;
+            }
+            (c > start).then(|| span(start).start..span(c - 1).end)
+        })
+    };
+    for xs in runs(|k| k != TileKind::Water) {
+        sky_samples(ctx, a, xs);
+    }
+    // Classify: whole tiles by kind, mixed ones per sample (the shore bin's bounds in one gather).
+    let shore = ctx.shore;
+    let ez = shore.eye_z;
+    let bins_per_unit = SHORE_BINS as f32 / 4.0;
+    let RowSoa { samples, wd, tan_el, bin, sky, wz, wdepth, warc, wtop, wkind, wtrans, wb, wout, .. } = a;
+    let out = &mut samples[which];
+    for (c, &kind) in tiles.iter().enumerate() {
+        let xs = span(c);
+        match kind {
+            TileKind::Water => out.class[xs].fill(WATER),
+            TileKind::Sky => out.class[xs].fill(SKY),
+            TileKind::Mixed => {
+                for k in xs {
+                    let b = (floor_u22(pseudo_sel(wd[0][k], wd[1][k]) * bins_per_unit) as usize).min(SHORE_BINS - 1);
+                    bin[k] = b as u32;
+                    let te = tan_el[k];
+                    let [lo, hi] = shore.lohi[b];
+                    out.class[k] = if te > hi {
+                        SKY
+                    } else if te >= lo {
+                        WALL
+                    } else {
+                        WATER
+                    };
+                }
+            }
+        }
+    }
+    // The wall over each run of mixed tiles: its bins' textures gathered, shaded as planes.
+    for xs in runs(|k| k == TileKind::Mixed) {
+        if !out.class[xs.clone()].contains(&WALL) {
+            continue;
+        }
+        let (x0, m) = (xs.start, xs.len());
+        for (i, k) in xs.clone().enumerate() {
+            let b = bin[k] as usize;
+            let wall = &shore.wall[b];
+            let r = shore.range[b];
+            let te = tan_el[k];
+            wz[i] = if r.is_finite() { ez + te * r } else { 0.0 };
+            wdepth[i] = r * (1.0 + te * te).sqrt();
+            (warc[i], wtop[i], wkind[i], wtrans[i]) = (wall.arc, wall.top, wall.kind, wall.trans);
+            (wb[0][i], wb[1][i], wb[2][i]) = (wall.base[0], wall.base[1], wall.base[2]);
+        }
+        let [o0, o1, o2] = wout;
+        wall_rows(
+            ctx.simd,
+            &wz[..m],
+            &warc[..m],
+            &wtop[..m],
+            &wkind[..m],
+            &wtrans[..m],
+            &wb[0][..m],
+            &wb[1][..m],
+            &wb[2][..m],
+            &mut o0[..m],
+            &mut o1[..m],
+            &mut o2[..m],
+        );
+        let class = &out.class[xs.clone()];
+        for (plane, o) in out.rgb.iter_mut().zip(wout.iter()) {
+            for ((p, &v), &c) in plane[xs.clone()].iter_mut().zip(&o[..m]).zip(class) {
+                *p = if c == WALL { v } else { *p };
+            }
+        }
+        for ((t, &v), &c) in out.wall_t[xs].iter_mut().zip(&wdepth[..m]).zip(class) {
+            *t = if c == WALL { v } else { f32::INFINITY };
+        }
+        debug_assert!(x0 + m <= n);
+    }
+    // The sky where it shows.
+    let class = &out.class[..n];
+    for (plane, s) in out.rgb.iter_mut().zip(sky.iter()) {
+        for ((p, &v), &c) in plane[..n].iter_mut().zip(&s[..n]).zip(class) {
+            *p = if c == SKY { v } else { *p };
+        }
+    }
+}
+
+/// Shades row `y`'s samples as water (see the module doc) into slot `which`, the rays in `a.wd`.
+#[inline(always)]
+fn water_samples(ctx: &FrameCtx, y: usize, a: &mut RowSoa, which: usize) {
     let n = ctx.width / 2 + 1;
     let bg = ctx.background;
     let sky = &ctx.sky;
@@ -793,9 +930,7 @@ pub(crate) fn water_row(ctx: &FrameCtx, y: usize, a: &mut RowSoa, which: usize) 
     let fp_k = 4.0 * inv_f * inv_f / ez;
     let bins_per_unit = SHORE_BINS as f32 / 4.0;
     let sun = sky.sun;
-    rays(ctx, y, 2, &mut a.wd, n);
-    let out = &mut a.water[which];
-    out.y = y;
+    let out = &mut a.samples[which];
     let [dxs, dys, dzs] = &a.wd;
     let (dxs, dys, dzs) = (&dxs[..n], &dys[..n], &dzs[..n]);
     // Geometry: range, ground point, footprint^2 = t^2 / (f^2 sin dep); the shore bin.
@@ -1133,18 +1268,18 @@ super::simd_kernel! {
     }
 }
 
-/// Makes sure the water sample rows around image row `y` are shaded (sample rows are the even
-/// image rows; row `y` needs `y` itself if even, else `y - 1` and `y + 1`).
+/// Makes sure the sample rows around image row `y` are shaded (sample rows are the even image
+/// rows; row `y` needs `y` itself if even, else `y - 1` and `y + 1`); `fresh` says which slots
+/// hold rows of this chunk.
 #[inline(always)]
-pub(crate) fn ensure_water(ctx: &FrameCtx, y: usize, a: &mut RowSoa, fresh: &mut [bool; 2]) {
+pub(crate) fn ensure_samples(ctx: &FrameCtx, y: usize, a: &mut RowSoa, fresh: &mut [bool; 2]) {
     let need: &[usize] = if y.is_multiple_of(2) { &[y, y] } else { &[y - 1, y + 1] };
     for &ys in need {
-        let have = (0..2).any(|i| fresh[i] && a.water[i].y == ys);
+        let have = (0..2).any(|i| fresh[i] && a.samples[i].y == ys);
         if !have {
             // Replace the row that is not needed.
-            let keep = need;
-            let slot = (0..2).find(|&i| !fresh[i] || !keep.contains(&a.water[i].y)).unwrap_or(0);
-            water_row(ctx, ys, a, slot);
+            let slot = (0..2).find(|&i| !fresh[i] || !need.contains(&a.samples[i].y)).unwrap_or(0);
+            sample_row(ctx, ys, a, slot);
             fresh[slot] = true;
         }
     }
@@ -1214,15 +1349,15 @@ pub(crate) fn tile_kinds(grid_world: &[[f32; 3]], gw: usize, shore: &ShoreColumn
     }
 }
 
-/// The sky of row `y` into `rgb` (planar): gradient, halo, clouds, sun; `a.d` holds its rays and
-/// `a.tan_el` gets their elevations.
+/// The sky at samples `xs` of the sample rays into `a.sky` (planar): gradient, halo, clouds,
+/// sun; `a.tan_el` gets their elevations.
 #[inline(always)]
-fn sky_into(ctx: &FrameCtx, a: &mut RowSoa, rgb: &mut [Vec<f32>; 3], xs: std::ops::Range<usize>) {
+fn sky_samples(ctx: &FrameCtx, a: &mut RowSoa, xs: std::ops::Range<usize>) {
     let sky = &ctx.sky;
     let bg = ctx.background;
-    let [dxs, dys, dzs] = &a.d;
+    let [dxs, dys, dzs] = &a.wd;
     let (dxs, dys, dzs) = (&dxs[xs.clone()], &dys[xs.clone()], &dzs[xs.clone()]);
-    let [s0, s1, s2] = rgb;
+    let [s0, s1, s2] = &mut a.sky;
     let (s0, s1, s2) = (&mut s0[xs.clone()], &mut s1[xs.clone()], &mut s2[xs.clone()]);
     let tan_el = &mut a.tan_el[xs.clone()];
     sky_row(ctx.simd, sky.sun, sky.sun_rgb, dxs, dys, dzs, tan_el, s0, s1, s2);
@@ -1240,18 +1375,21 @@ fn sky_into(ctx: &FrameCtx, a: &mut RowSoa, rgb: &mut [Vec<f32>; 3], xs: std::op
     cloud_sky(ctx.simd, sky.sun, sky.sun_rgb, bg.cover, dxs, dys, dzs, tan_el, dens, s0, s1, s2);
 }
 
-/// The water colour of row `y` into `rgb` (planar) from the sample rows around it: bilinear, the
-/// weights 0 or 1/2.
+/// Renders the background of row `y` into `rows`: its colour (planar) from the sample rows
+/// around it, bilinear with weights 0 or 1/2; where objects may cover the row, also the rays
+/// and the background's range at every pixel for their depth test. `fresh` tracks the sample
+/// rows within a chunk ([`ensure_samples`]).
 #[inline(always)]
-fn water_into(ctx: &FrameCtx, y: usize, a: &mut RowSoa, fresh: &mut [bool; 2], rgb: &mut [Vec<f32>; 3]) {
-    ensure_water(ctx, y, a, fresh);
+pub(crate) fn render_row(ctx: &FrameCtx, y: usize, rows: &mut RowBuffers, fresh: &mut [bool; 2]) {
     let w = ctx.width;
+    let a = &mut rows.soa;
+    ensure_samples(ctx, y, a, fresh);
     let base = y - y % 2;
-    let ia = if a.water[0].y == base { 0 } else { 1 };
+    let ia = if a.samples[0].y == base { 0 } else { 1 };
     let fy = if y % 2 == 1 { 0.5 } else { 0.0 };
-    let (lo, hi) = (&a.water[ia], &a.water[1 - ia]);
+    let (lo, hi) = (&a.samples[ia], &a.samples[1 - ia]);
     let n = w / 2 + 1;
-    for (c, out) in rgb.iter_mut().enumerate() {
+    for (c, out) in rows.rgb.iter_mut().enumerate() {
         let (l, h) = (&lo.rgb[c][..n], &hi.rgb[c][..n]);
         let col = &mut a.wcol[c][..n];
         for k in 0..n {
@@ -1266,135 +1404,22 @@ fn water_into(ctx: &FrameCtx, y: usize, a: &mut RowSoa, fresh: &mut [bool; 2], r
             out[w - 1] = col[w / 2];
         }
     }
-}
-
-/// Renders the background of row `y` into `rows` (planar colour; where objects may cover the
-/// row, also its rays, classes and depths). Water comes from the sample rows, which `fresh`
-/// tracks within a chunk; `tiles` are the kinds of the row's tiles ([`tile_kinds`]).
-#[inline(always)]
-pub(crate) fn render_row(ctx: &FrameCtx, y: usize, tiles: &[TileKind], rows: &mut RowBuffers, fresh: &mut [bool; 2]) {
-    let w = ctx.width;
-    let shore = ctx.shore;
-    let ez = shore.eye_z;
     let yy = y as u32;
-    let objects = ctx.rects.iter().any(|r| r.y0 <= yy && yy < r.y1);
-    let a = &mut rows.soa;
-    let span = |c: usize| c * GRID..((c + 1) * GRID).min(w);
-    if tiles.iter().all(|&k| k == TileKind::Water) {
-        water_into(ctx, y, a, fresh, &mut rows.rgb);
-        if objects {
-            rays(ctx, y, 1, &mut a.d, w);
-            a.class[..w].iter_mut().for_each(|c| *c = WATER);
-            for (t, dz) in rows.depth[..w].iter_mut().zip(&a.d[2][..w]) {
-                *t = ez / (-dz).max(1e-4);
-            }
-        }
+    if !ctx.rects.iter().any(|r| !r.mirror && r.y0 <= yy && yy < r.y1) {
         return;
     }
     rays(ctx, y, 1, &mut a.d, w);
-    // The sky over each run of tiles that are not all water.
-    let mut c = 0;
-    while c < tiles.len() {
-        if tiles[c] == TileKind::Water {
-            c += 1;
-            continue;
-        }
-        let start = c;
-        while c < tiles.len() && tiles[c] != TileKind::Water {
-            c += 1;
-        }
-        sky_into(ctx, a, &mut rows.rgb, span(start).start..span(c - 1).end);
-    }
-    // Classify: whole tiles by kind, mixed ones per pixel (the shore bin's bounds in one gather).
-    let bins_per_unit = SHORE_BINS as f32 / 4.0;
-    let mut any_water = false;
-    for (c, &kind) in tiles.iter().enumerate() {
-        let xs = span(c);
-        match kind {
-            TileKind::Water => {
-                a.class[xs].iter_mut().for_each(|k| *k = WATER);
-                any_water = true;
-            }
-            TileKind::Sky => a.class[xs].iter_mut().for_each(|k| *k = SKY),
-            TileKind::Mixed => {
-                for x in xs {
-                    let bin =
-                        (floor_u22(pseudo_sel(a.d[0][x], a.d[1][x]) * bins_per_unit) as usize).min(SHORE_BINS - 1);
-                    a.bin[x] = bin as u32;
-                    let te = a.tan_el[x];
-                    let [lo, hi] = shore.lohi[bin];
-                    let class = if te > hi {
-                        SKY
-                    } else if te >= lo {
-                        WALL
-                    } else {
-                        WATER
-                    };
-                    a.class[x] = class;
-                    any_water |= class == WATER;
-                }
-            }
-        }
-    }
-    if any_water {
-        let mut water_px = std::mem::take(&mut a.water_px);
-        water_into(ctx, y, a, fresh, &mut water_px);
-        let class = &a.class[..w];
-        for (out, wat) in rows.rgb.iter_mut().zip(&water_px) {
-            for ((o, &v), &c) in out[..w].iter_mut().zip(&wat[..w]).zip(class) {
-                *o = if c == WATER { v } else { *o };
-            }
-        }
-        a.water_px = water_px;
-    }
-    {
-        let (class, dz) = (&a.class[..w], &a.d[2][..w]);
-        for ((t, &c), &dz) in rows.depth[..w].iter_mut().zip(class).zip(dz) {
-            *t = if c == WATER { ez / (-dz).max(1e-4) } else { f32::INFINITY };
-        }
-    }
-    // The wall: its bins' textures gathered per mixed tile, shaded as planes, kept where WALL.
-    for (c, &kind) in tiles.iter().enumerate() {
-        if kind != TileKind::Mixed {
-            continue;
-        }
-        let xs = span(c);
-        if !a.class[xs.clone()].contains(&WALL) {
-            continue;
-        }
-        let m = xs.len();
-        for (i, x) in xs.clone().enumerate() {
-            let bin = a.bin[x] as usize;
-            let wb = &shore.wall[bin];
-            let r = shore.range[bin];
-            let te = a.tan_el[x];
-            a.wz[i] = if r.is_finite() { ez + te * r } else { 0.0 };
-            a.wdepth[i] = r * (1.0 + te * te).sqrt();
-            (a.warc[i], a.wtop[i], a.wkind[i], a.wtrans[i]) = (wb.arc, wb.top, wb.kind, wb.trans);
-            (a.wb[0][i], a.wb[1][i], a.wb[2][i]) = (wb.base[0], wb.base[1], wb.base[2]);
-        }
-        let [o0, o1, o2] = &mut a.wout;
-        wall_rows(
-            ctx.simd,
-            &a.wz[..m],
-            &a.warc[..m],
-            &a.wtop[..m],
-            &a.wkind[..m],
-            &a.wtrans[..m],
-            &a.wb[0][..m],
-            &a.wb[1][..m],
-            &a.wb[2][..m],
-            &mut o0[..m],
-            &mut o1[..m],
-            &mut o2[..m],
-        );
-        for (i, x) in xs.enumerate() {
-            if a.class[x] == WALL {
-                for (plane, o) in rows.rgb.iter_mut().zip(&a.wout) {
-                    plane[x] = o[i];
-                }
-                rows.depth[x] = a.wdepth[i];
-            }
-        }
+    // The water plane along the pixel's own ray (a crisp waterline on the buoys); the wall's
+    // range or open sky from the sample row at or above.
+    let ez = ctx.shore.eye_z;
+    let s = &a.samples[ia];
+    let (class, wall_t) = (&s.class[..n], &s.wall_t[..n]);
+    for (x, (t, &dz)) in rows.depth[..w].iter_mut().zip(&a.d[2][..w]).enumerate() {
+        let k = x / 2;
+        *t = match class[k] {
+            SKY => f32::INFINITY,
+            WALL => wall_t[k],
+            _ => ez / (-dz).max(1e-4),
+        };
     }
 }

@@ -22,9 +22,12 @@
 //! Speed: rays are bilinear in a 16-px grid of exactly back-projected pixel rays (the distortion
 //! is smooth: the interpolation error is under 0.01 px); each 16 x 16 tile of that grid is
 //! classified from its corner rays and the shore's bounds in its azimuth span as all water, all
-//! sky or mixed, and only mixed tiles (the skyline and the waterline) classify pixel by pixel;
-//! water, three quarters of a frame, is shaded at every other pixel of every other row and
-//! interpolated, and objects are mirrored in it at those samples; rows are kept as colour planes
+//! sky or mixed, and only mixed tiles (the skyline and the waterline) classify sample by sample;
+//! the background (sky, shore, water) is shaded at every other pixel of every other row and
+//! interpolated (the skyline and waterline soften over two pixels, as through a real lens), and
+//! objects are mirrored in the water at those samples; the objects themselves are cast and
+//! shaded at every pixel, depth-tested against the water plane along each pixel's own ray, so
+//! their outlines and the buoys' waterlines stay sharp; rows are kept as colour planes
 //! and rendered, post-processed and encoded while they sit in cache, in structure-of-arrays
 //! passes that vectorise (AVX2 and AVX-512 builds of them are picked at run time where the CPU
 //! has them, bit-identical to the baseline one); 32-row chunks go to [`CameraParams::threads`]
@@ -572,10 +575,7 @@ fn render_chunk_impl(ctx: &FrameCtx, y0: usize, bytes: &mut [u8], s: &mut Scratc
         meter: &mut (f64, u64),
         fresh: &mut [bool; 2],
     ) {
-        let cells = ctx.gw - 1;
-        let band = (y / GRID).min(ctx.tiles.len() / cells - 1);
-        let tiles = &ctx.tiles[band * cells..(band + 1) * cells];
-        background::render_row(ctx, y, tiles, rows, fresh);
+        background::render_row(ctx, y, rows, fresh);
         objects::render_row(ctx, y, rows);
         if y.is_multiple_of(4) {
             let m = post::meter_row(&rows.rgb, ctx.width);

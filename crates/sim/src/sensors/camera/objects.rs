@@ -16,7 +16,7 @@
 //! footprint on the board: `coverage = clamp(1/2 - sd / footprint)`.
 
 use super::FrameCtx;
-use super::background::{OBJECT, WaterRow};
+use super::background::SampleRow;
 use crate::sensors::geometry::{RayHit, Shape3};
 use crate::sensors::scene::{Prim, Scene, Surface};
 use robotx_calib::{CameraCalib, Iso3};
@@ -248,7 +248,6 @@ pub(crate) fn render_row(ctx: &FrameCtx, y: usize, rows: &mut RowBuffers) {
         for k in 0..3 {
             rows.rgb[k][x] = c[k] * tr + hz[k] * (1.0 - tr);
         }
-        soa.class[x] = OBJECT;
     }
 }
 
@@ -256,7 +255,7 @@ pub(crate) fn render_row(ctx: &FrameCtx, y: usize, rows: &mut RowBuffers) {
 /// `y - 1 ..= y + 1`): each sample's reflected ray is cast from its ground point at the parts'
 /// mirror rectangles, and the nearest hit replaces the sky or shore in its reflection, weighted
 /// by the water's Fresnel term. At the samples' resolution, as the water's shading is.
-pub(crate) fn reflect_samples(ctx: &FrameCtx, y: usize, row: &mut WaterRow, refl_t: &mut Vec<f32>) {
+pub(crate) fn reflect_samples(ctx: &FrameCtx, y: usize, row: &mut SampleRow, refl_t: &mut Vec<f32>) {
     let yy = y as u32;
     let n = row.t.len();
     let mut fresh = true;
