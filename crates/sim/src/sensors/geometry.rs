@@ -149,97 +149,115 @@ impl OriginCast {
     /// The nearest hit along unit `d` with `t_min < t < t_max`, entering from outside.
     #[inline]
     pub fn hit(&self, d: [f64; 3], t_min: f64, t_max: f64) -> Option<RayHit> {
+        let t = self.t(d, t_min, t_max);
+        (t < f64::INFINITY).then(|| self.hit_at(d, t))
+    }
+
+    /// The range of [`OriginCast::hit`] alone (`INFINITY`: none). Free of branches, so a loop of
+    /// it over many rays vectorises.
+    #[inline(always)]
+    pub fn t(&self, d: [f64; 3], t_min: f64, t_max: f64) -> f64 {
         match *self {
-            OriginCast::Sphere { oc, c, r } => {
-                // |o + t d - c|^2 = r^2: t = -b -+ sqrt(b^2 - (|o-c|^2 - r^2)), b = d.(o-c).
-                let b = dot(d, oc);
-                let disc = b * b - c;
-                if disc < 0.0 {
-                    return None;
-                }
-                let t = -b - disc.sqrt();
-                if !(t > t_min && t < t_max) {
-                    return None;
-                }
+            OriginCast::Sphere { oc, c, .. } => sphere_t(oc, c, d, t_min, t_max),
+            OriginCast::Cylinder { ob, c, r, h } => cylinder_t(ob, c, r, h, d, t_min, t_max),
+            OriginCast::Box { lo, sc, half } => box_t(lo, sc, half, d, t_min, t_max),
+        }
+    }
+
+    /// The hit at range `t` along `d`, which [`OriginCast::t`] returned for this ray: the point in
+    /// the shape's frame and the outward normal (world).
+    pub fn hit_at(&self, d: [f64; 3], t: f64) -> RayHit {
+        match *self {
+            OriginCast::Sphere { oc, r, .. } => {
                 let local = [oc[0] + t * d[0], oc[1] + t * d[1], oc[2] + t * d[2]];
                 let inv = 1.0 / r;
-                Some(RayHit { t, normal: [local[0] * inv, local[1] * inv, local[2] * inv], local })
+                RayHit { t, normal: [local[0] * inv, local[1] * inv, local[2] * inv], local }
             }
-            OriginCast::Cylinder { ob, c, r, h } => {
-                let mut best: Option<RayHit> = None;
-                // Side: |(o + t d - b)_xy|^2 = r^2.
-                let a = d[0] * d[0] + d[1] * d[1];
-                if a > 1e-12 {
-                    let b = ob[0] * d[0] + ob[1] * d[1];
-                    let disc = b * b - a * c;
-                    if disc >= 0.0 {
-                        let t = (-b - disc.sqrt()) / a;
-                        let z = ob[2] + t * d[2];
-                        if t > t_min && t < t_max && (0.0..=h).contains(&z) {
-                            let lx = ob[0] + t * d[0];
-                            let ly = ob[1] + t * d[1];
-                            let inv = 1.0 / r;
-                            best = Some(RayHit { t, normal: [lx * inv, ly * inv, 0.0], local: [lx, ly, z] });
-                        }
-                    }
+            OriginCast::Cylinder { ob, r, h, .. } => {
+                let (lx, ly) = (ob[0] + t * d[0], ob[1] + t * d[1]);
+                // An end if the end's plane gave this range (the same arithmetic as `cylinder_t`).
+                let zc = if d[2] < 0.0 { h } else { 0.0 };
+                if d[2].abs() > 1e-12 && (zc - ob[2]) / d[2] == t {
+                    let nz = if d[2] < 0.0 { 1.0 } else { -1.0 };
+                    return RayHit { t, normal: [0.0, 0.0, nz], local: [lx, ly, zc] };
                 }
-                // Ends: the top seen from above, the bottom from below.
-                if d[2].abs() > 1e-12 {
-                    let (zc, nz) = if d[2] < 0.0 { (h, 1.0) } else { (0.0, -1.0) };
-                    let t = (zc - ob[2]) / d[2];
-                    if t > t_min && t < best.map_or(t_max, |hit| hit.t) {
-                        let lx = ob[0] + t * d[0];
-                        let ly = ob[1] + t * d[1];
-                        if lx * lx + ly * ly <= r * r {
-                            best = Some(RayHit { t, normal: [0.0, 0.0, nz], local: [lx, ly, zc] });
-                        }
-                    }
-                }
-                best
+                let inv = 1.0 / r;
+                RayHit { t, normal: [lx * inv, ly * inv, 0.0], local: [lx, ly, ob[2] + t * d[2]] }
             }
             OriginCast::Box { lo, sc: (s, c), half } => {
-                // Into the box frame, then slabs.
                 let ld = [c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]];
-                let (mut t0, mut t1) = (t_min, t_max);
-                let mut axis = 0usize;
-                let mut sign = 1.0;
+                // The face: the slab whose entry is the range (the first on a tie, an edge).
+                let (mut axis, mut sign, mut best) = (0usize, 1.0, f64::NEG_INFINITY);
                 for k in 0..3 {
                     if ld[k].abs() < 1e-12 {
-                        if lo[k].abs() > half[k] {
-                            return None;
-                        }
                         continue;
                     }
                     let inv = 1.0 / ld[k];
-                    let (mut ta, mut tb) = ((-half[k] - lo[k]) * inv, (half[k] - lo[k]) * inv);
-                    let mut sg = -1.0;
-                    if ta > tb {
-                        std::mem::swap(&mut ta, &mut tb);
-                        sg = 1.0;
-                    }
-                    if ta > t0 {
-                        t0 = ta;
-                        axis = k;
-                        sign = sg;
-                    }
-                    t1 = t1.min(tb);
-                    if t0 > t1 {
-                        return None;
+                    let (ta, tb) = ((-half[k] - lo[k]) * inv, (half[k] - lo[k]) * inv);
+                    let near = ta.min(tb);
+                    if near > best {
+                        (axis, sign, best) = (k, if ta > tb { 1.0 } else { -1.0 }, near);
                     }
                 }
-                if t0 <= t_min {
-                    return None; // starts inside or behind
-                }
-                let mut local = [lo[0] + t0 * ld[0], lo[1] + t0 * ld[1], lo[2] + t0 * ld[2]];
+                let mut local = [lo[0] + t * ld[0], lo[1] + t * ld[1], lo[2] + t * ld[2]];
                 // On the face exactly: shading tells the faces apart by this coordinate.
                 local[axis] = sign * half[axis];
                 let mut ln = [0.0; 3];
                 ln[axis] = sign;
                 let normal = [c * ln[0] - s * ln[1], s * ln[0] + c * ln[1], ln[2]];
-                Some(RayHit { t: t0, normal, local })
+                RayHit { t, normal, local }
             }
         }
     }
+}
+
+/// A sphere's entry range: `|oc + t d|^2 = r^2` gives `t = -b - sqrt(b^2 - c)`, `b = d.oc`,
+/// `c = |oc|^2 - r^2` (`INFINITY`: none in `(t_min, t_max)`).
+#[inline(always)]
+pub fn sphere_t(oc: [f64; 3], c: f64, d: [f64; 3], t_min: f64, t_max: f64) -> f64 {
+    let b = dot(d, oc);
+    let disc = b * b - c;
+    let t = -b - disc.max(0.0).sqrt();
+    if disc >= 0.0 && t > t_min && t < t_max { t } else { f64::INFINITY }
+}
+
+/// A vertical cylinder's entry range from `ob = o - base` (`c = |ob_xy|^2 - r^2`): the side
+/// `|ob_xy + t d_xy| = r` with `0 <= z <= h`, or the end the ray faces (the top from above,
+/// the bottom from below) where it comes first and inside the rim.
+#[inline(always)]
+pub fn cylinder_t(ob: [f64; 3], c: f64, r: f64, h: f64, d: [f64; 3], t_min: f64, t_max: f64) -> f64 {
+    let a = d[0] * d[0] + d[1] * d[1];
+    let b = ob[0] * d[0] + ob[1] * d[1];
+    let disc = b * b - a * c;
+    let ts = (-b - disc.max(0.0).sqrt()) / a;
+    let z = ob[2] + ts * d[2];
+    let side = a > 1e-12 && disc >= 0.0 && ts > t_min && ts < t_max && z >= 0.0 && z <= h;
+    let t_side = if side { ts } else { f64::INFINITY };
+    let zc = if d[2] < 0.0 { h } else { 0.0 };
+    let te = (zc - ob[2]) / d[2];
+    let (lx, ly) = (ob[0] + te * d[0], ob[1] + te * d[1]);
+    let end = d[2].abs() > 1e-12 && te > t_min && te < t_side.min(t_max) && lx * lx + ly * ly <= r * r;
+    if end { te } else { t_side }
+}
+
+/// A yawed box's entry range by slabs in its frame (`lo` the origin there, `sc` the yaw's
+/// `(sin, cos)`): `t_in = max(t_min, near_k)`, `t_out = min(t_max, far_k)`, a hit when
+/// `t_in <= t_out` and the ray starts outside. A ray parallel to a slab misses unless inside it.
+#[inline(always)]
+pub fn box_t(lo: [f64; 3], sc: (f64, f64), half: [f64; 3], d: [f64; 3], t_min: f64, t_max: f64) -> f64 {
+    let (s, c) = sc;
+    let ld = [c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]];
+    let (mut t0, mut t1) = (t_min, t_max);
+    let mut ok = true;
+    for k in 0..3 {
+        let par = ld[k].abs() < 1e-12;
+        let inv = 1.0 / ld[k];
+        let (ta, tb) = ((-half[k] - lo[k]) * inv, (half[k] - lo[k]) * inv);
+        ok &= !(par && lo[k].abs() > half[k]);
+        t0 = if par { t0 } else { t0.max(ta.min(tb)) };
+        t1 = if par { t1 } else { t1.min(ta.max(tb)) };
+    }
+    if ok && t0 <= t1 && t0 > t_min { t0 } else { f64::INFINITY }
 }
 
 #[cfg(test)]

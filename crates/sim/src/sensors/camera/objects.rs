@@ -17,7 +17,7 @@
 
 use super::FrameCtx;
 use super::background::SampleRow;
-use crate::sensors::geometry::{RayHit, Shape3};
+use crate::sensors::geometry::{self, OriginCast, RayHit, Shape3};
 use crate::sensors::scene::{Prim, Scene, Surface};
 use robotx_calib::{CameraCalib, Iso3};
 use robotx_msgs::Shape;
@@ -29,9 +29,9 @@ pub(crate) struct RowBuffers {
     pub rgb: [Vec<f32>; 3],
     /// Range to what the pixel shows, m.
     pub depth: Vec<f32>,
-    /// The nearest part each pixel's ray meets (`u32::MAX`: none) and the hit, before shading.
+    /// The nearest part each pixel's ray meets (`u32::MAX`: none) and its range, before shading.
     hit_prim: Vec<u32>,
-    hits: Vec<RayHit>,
+    ts: Vec<f64>,
     /// The background's working arrays.
     pub soa: super::background::RowSoa,
 }
@@ -43,7 +43,7 @@ impl RowBuffers {
         }
         self.depth.resize(w, 0.0);
         self.hit_prim.resize(w, u32::MAX);
-        self.hits.resize(w, RayHit { t: 0.0, normal: [0.0; 3], local: [0.0; 3] });
+        self.ts.resize(w, 0.0);
         self.soa.resize(w);
     }
 }
@@ -219,17 +219,18 @@ pub(crate) fn render_row(ctx: &FrameCtx, y: usize, rows: &mut RowBuffers) {
             }
             (lo, hi) = (lo.min(x0), hi.max(x1));
         }
-        let cast = &ctx.casts[r.prim];
-        let soa = &rows.soa;
-        for x in x0..x1 {
-            // Unit already (normalised in f32).
-            let d = [soa.d[0][x] as f64, soa.d[1][x] as f64, soa.d[2][x] as f64];
-            if let Some(hit) = cast.hit(d, NEAR_M, rows.depth[x] as f64) {
-                rows.depth[x] = hit.t as f32;
-                rows.hit_prim[x] = r.prim as u32;
-                rows.hits[x] = hit;
-            }
-        }
+        let [dx, dy, dz] = &rows.soa.d;
+        cast_span(
+            ctx.simd,
+            &ctx.casts[r.prim],
+            r.prim as u32,
+            &dx[x0..x1],
+            &dy[x0..x1],
+            &dz[x0..x1],
+            &mut rows.depth[x0..x1],
+            &mut rows.ts[x0..x1],
+            &mut rows.hit_prim[x0..x1],
+        );
     }
     if lo == usize::MAX {
         return;
@@ -240,13 +241,65 @@ pub(crate) fn render_row(ctx: &FrameCtx, y: usize, rows: &mut RowBuffers) {
         if p == u32::MAX {
             continue;
         }
-        let soa = &mut rows.soa;
+        let soa = &rows.soa;
+        // Unit already (normalised in f32).
         let d = [soa.d[0][x] as f64, soa.d[1][x] as f64, soa.d[2][x] as f64];
-        let hit = &rows.hits[x];
-        let c = shade(ctx, &ctx.scene.prims[p as usize], hit, d);
+        let hit = ctx.casts[p as usize].hit_at(d, rows.ts[x]);
+        let c = shade(ctx, &ctx.scene.prims[p as usize], &hit, d);
         let tr = ctx.background.haze_t(hit.t as f32);
         for k in 0..3 {
             rows.rgb[k][x] = c[k] * tr + hz[k] * (1.0 - tr);
+        }
+    }
+}
+
+super::simd_kernel! {
+    /// Casts the rays `(dx, dy, dz)` of a span (unit, f32) at one part, `cast`, numbered `id`:
+    /// where it is hit nearer than `depth`, its range goes into `depth` and `ts` and `id` into
+    /// `prim`. One shape per call, so the loop is free of branches and vectorises.
+    fn cast_span(
+        cast: &OriginCast,
+        id: u32,
+        dx: &[f32],
+        dy: &[f32],
+        dz: &[f32],
+        depth: &mut [f32],
+        ts: &mut [f64],
+        prim: &mut [u32],
+    ) {
+        #[inline(always)]
+        fn each(
+            dx: &[f32],
+            dy: &[f32],
+            dz: &[f32],
+            depth: &mut [f32],
+            ts: &mut [f64],
+            prim: &mut [u32],
+            id: u32,
+            t_of: impl Fn([f64; 3], f64) -> f64,
+        ) {
+            let n = dx.len();
+            let (dy, dz, depth, ts, prim) = (&dy[..n], &dz[..n], &mut depth[..n], &mut ts[..n], &mut prim[..n]);
+            for x in 0..n {
+                let d = [dx[x] as f64, dy[x] as f64, dz[x] as f64];
+                let far = depth[x] as f64;
+                let t = t_of(d, far);
+                let hit = t < far;
+                depth[x] = if hit { t as f32 } else { depth[x] };
+                ts[x] = if hit { t } else { ts[x] };
+                prim[x] = if hit { id } else { prim[x] };
+            }
+        }
+        match *cast {
+            OriginCast::Sphere { oc, c, .. } => {
+                each(dx, dy, dz, depth, ts, prim, id, |d, far| geometry::sphere_t(oc, c, d, NEAR_M, far))
+            }
+            OriginCast::Cylinder { ob, c, r, h } => {
+                each(dx, dy, dz, depth, ts, prim, id, |d, far| geometry::cylinder_t(ob, c, r, h, d, NEAR_M, far))
+            }
+            OriginCast::Box { lo, sc, half } => {
+                each(dx, dy, dz, depth, ts, prim, id, |d, far| geometry::box_t(lo, sc, half, d, NEAR_M, far))
+            }
         }
     }
 }

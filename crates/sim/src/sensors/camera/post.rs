@@ -23,10 +23,26 @@ const SRGB_Q: [f32; 5] = [-16.756_12, 52.063_9, 281.095_5, -80.091_26, 18.697_88
 /// `255 * sRGB(x)` for `x` in `[0, 1]`.
 #[inline(always)]
 pub(crate) fn srgb255(x: f32) -> f32 {
-    let q = x.sqrt().sqrt();
+    let q = quartic_root(x);
     let poly = SRGB_Q[0] + q * (SRGB_Q[1] + q * (SRGB_Q[2] + q * (SRGB_Q[3] + q * SRGB_Q[4])));
     if x <= 0.003_130_8 { 12.92 * 255.0 * x } else { poly }
 }
+/// `x^(1/4)` for `x` in `[0.003, 1]` within 5e-5 (relative), from multiplies and adds only:
+/// `y ~ x^(-1/4)` from the float's bits (the exponent field is a scaled `log2`, so
+/// `K - bits(x) / 4` is a first guess within 10 %), two Newton steps `y <- y (5/4 - x y^4 / 4)`,
+/// then `x^(1/4) = x y^3`. Two square roots cost twice as much in a vector loop, and this gives
+/// the same bits in every build.
+#[inline(always)]
+fn quartic_root(x: f32) -> f32 {
+    const K: u32 = 0x4F58_2000;
+    let mut y = f32::from_bits(K.wrapping_sub(x.to_bits() >> 2));
+    for _ in 0..2 {
+        let y2 = y * y;
+        y *= 1.25 - 0.25 * x * (y2 * y2);
+    }
+    x * (y * y * y)
+}
+
 /// Noise buffer length (plus a row's worth so a row never wraps).
 pub(crate) const NOISE: usize = 1 << 18;
 /// Longest blur box, px.
