@@ -186,20 +186,17 @@ impl OriginCast {
             }
             OriginCast::Box { lo, sc: (s, c), half } => {
                 let ld = [c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]];
-                // The face: the slab whose entry is the range (the first on a tie, an edge).
-                let (mut axis, mut sign, mut best) = (0usize, 1.0, f64::NEG_INFINITY);
+                let mut local = [lo[0] + t * ld[0], lo[1] + t * ld[1], lo[2] + t * ld[2]];
+                // The face: the entry point lies on it and inside the other slabs, so it is the
+                // coordinate nearest its face (the first on a tie, an edge).
+                let (mut axis, mut best) = (0usize, f64::NEG_INFINITY);
                 for k in 0..3 {
-                    if ld[k].abs() < 1e-12 {
-                        continue;
-                    }
-                    let inv = 1.0 / ld[k];
-                    let (ta, tb) = ((-half[k] - lo[k]) * inv, (half[k] - lo[k]) * inv);
-                    let near = ta.min(tb);
-                    if near > best {
-                        (axis, sign, best) = (k, if ta > tb { 1.0 } else { -1.0 }, near);
+                    let gap = local[k].abs() - half[k];
+                    if gap > best {
+                        (axis, best) = (k, gap);
                     }
                 }
-                let mut local = [lo[0] + t * ld[0], lo[1] + t * ld[1], lo[2] + t * ld[2]];
+                let sign = if local[axis] < 0.0 { -1.0 } else { 1.0 };
                 // On the face exactly: shading tells the faces apart by this coordinate.
                 local[axis] = sign * half[axis];
                 let mut ln = [0.0; 3];
@@ -226,6 +223,12 @@ pub fn sphere_t(oc: [f64; 3], c: f64, d: [f64; 3], t_min: f64, t_max: f64) -> f6
 /// the bottom from below) where it comes first and inside the rim.
 #[inline(always)]
 pub fn cylinder_t(ob: [f64; 3], c: f64, r: f64, h: f64, d: [f64; 3], t_min: f64, t_max: f64) -> f64 {
+    cylinder_hit(ob, c, r, h, d, t_min, t_max).0
+}
+
+/// [`cylinder_t`] and whether the hit is on an end.
+#[inline(always)]
+pub fn cylinder_hit(ob: [f64; 3], c: f64, r: f64, h: f64, d: [f64; 3], t_min: f64, t_max: f64) -> (f64, bool) {
     let a = d[0] * d[0] + d[1] * d[1];
     let b = ob[0] * d[0] + ob[1] * d[1];
     let disc = b * b - a * c;
@@ -237,7 +240,7 @@ pub fn cylinder_t(ob: [f64; 3], c: f64, r: f64, h: f64, d: [f64; 3], t_min: f64,
     let te = (zc - ob[2]) / d[2];
     let (lx, ly) = (ob[0] + te * d[0], ob[1] + te * d[1]);
     let end = d[2].abs() > 1e-12 && te > t_min && te < t_side.min(t_max) && lx * lx + ly * ly <= r * r;
-    if end { te } else { t_side }
+    (if end { te } else { t_side }, end)
 }
 
 /// A yawed box's entry range by slabs in its frame (`lo` the origin there, `sc` the yaw's

@@ -197,12 +197,11 @@ impl Background {
         }
     }
 
-    /// Transmittance of `d` metres of air.
-    #[inline]
-    pub(crate) fn haze_t(&self, d: f32) -> f32 {
-        // 1 / (1 + x + x^2 / 2) is exp(-x) within 2 % for x < 0.5 (and still monotonic beyond).
-        let x = self.haze_k * d;
-        1.0 / (1.0 + x + 0.5 * x * x)
+    /// Extinction of the haze per metre: `d` metres of air pass `T = exp(-k d)`, which the
+    /// shading takes as `1 / (1 + x + x^2 / 2)`, `x = k d` (within 2 % for `x < 0.5`, and still
+    /// monotonic beyond).
+    pub(crate) fn haze_k(&self) -> f32 {
+        self.haze_k
     }
 }
 

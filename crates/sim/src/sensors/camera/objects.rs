@@ -29,9 +29,15 @@ pub(crate) struct RowBuffers {
     pub rgb: [Vec<f32>; 3],
     /// Range to what the pixel shows, m.
     pub depth: Vec<f32>,
-    /// The nearest part each pixel's ray meets (`u32::MAX`: none) and its range, before shading.
+    /// The nearest part each pixel's ray meets (`u32::MAX`: none).
     hit_prim: Vec<u32>,
-    ts: Vec<f64>,
+    /// The hit's outward normal (world) and point in the part's frame.
+    n: [Vec<f32>; 3],
+    l: [Vec<f32>; 3],
+    /// The hit's surface.
+    albedo: [Vec<f32>; 3],
+    gloss: Vec<f32>,
+    emit: [Vec<f32>; 3],
     /// The background's working arrays.
     pub soa: super::background::RowSoa,
 }
@@ -43,7 +49,10 @@ impl RowBuffers {
         }
         self.depth.resize(w, 0.0);
         self.hit_prim.resize(w, u32::MAX);
-        self.ts.resize(w, 0.0);
+        for v in self.n.iter_mut().chain(self.l.iter_mut()).chain(self.albedo.iter_mut()).chain(self.emit.iter_mut()) {
+            v.resize(w, 0.0);
+        }
+        self.gloss.resize(w, 0.0);
         self.soa.resize(w);
     }
 }
@@ -220,22 +229,21 @@ pub(crate) fn render_row(ctx: &FrameCtx, y: usize, rows: &mut RowBuffers) {
             (lo, hi) = (lo.min(x0), hi.max(x1));
         }
         let [dx, dy, dz] = &rows.soa.d;
-        cast_span(
-            ctx.simd,
-            &ctx.casts[r.prim],
-            r.prim as u32,
-            &dx[x0..x1],
-            &dy[x0..x1],
-            &dz[x0..x1],
-            &mut rows.depth[x0..x1],
-            &mut rows.ts[x0..x1],
-            &mut rows.hit_prim[x0..x1],
-        );
+        let [n0, n1, n2] = &mut rows.n;
+        let [l0, l1, l2] = &mut rows.l;
+        let out = SpanHits {
+            depth: &mut rows.depth[x0..x1],
+            prim: &mut rows.hit_prim[x0..x1],
+            n: [&mut n0[x0..x1], &mut n1[x0..x1], &mut n2[x0..x1]],
+            l: [&mut l0[x0..x1], &mut l1[x0..x1], &mut l2[x0..x1]],
+        };
+        cast_span(ctx.simd, &ctx.casts[r.prim], r.prim as u32, &dx[x0..x1], &dy[x0..x1], &dz[x0..x1], out);
     }
     if lo == usize::MAX {
         return;
     }
-    let hz = super::background::haze_rgb();
+    // What each hit pixel's surface is (scalar: a few loads for paint), then the light (a
+    // vector pass over the span).
     for x in lo..hi {
         let p = rows.hit_prim[x];
         if p == u32::MAX {
@@ -243,64 +251,243 @@ pub(crate) fn render_row(ctx: &FrameCtx, y: usize, rows: &mut RowBuffers) {
         }
         let soa = &rows.soa;
         // Unit already (normalised in f32).
-        let d = [soa.d[0][x] as f64, soa.d[1][x] as f64, soa.d[2][x] as f64];
-        let hit = ctx.casts[p as usize].hit_at(d, rows.ts[x]);
-        let c = shade(ctx, &ctx.scene.prims[p as usize], &hit, d);
-        let tr = ctx.background.haze_t(hit.t as f32);
+        let d = [soa.d[0][x], soa.d[1][x], soa.d[2][x]];
+        let n = [rows.n[0][x], rows.n[1][x], rows.n[2][x]];
+        let l = [rows.l[0][x], rows.l[1][x], rows.l[2][x]];
+        let m = surface(ctx, &ctx.scene.prims[p as usize], rows.depth[x], n, l, d);
         for k in 0..3 {
-            rows.rgb[k][x] = c[k] * tr + hz[k] * (1.0 - tr);
+            rows.albedo[k][x] = m.albedo[k];
+            rows.emit[k][x] = m.emit[k];
         }
+        rows.gloss[x] = m.gloss;
+    }
+    let light = Light::new(ctx);
+    let span = lo..hi;
+    let [d0, d1, d2] = &rows.soa.d;
+    let [n0, n1, n2] = &rows.n;
+    let [a0, a1, a2] = &rows.albedo;
+    let [e0, e1, e2] = &rows.emit;
+    let [c0, c1, c2] = &mut rows.rgb;
+    light_span(
+        ctx.simd,
+        &light,
+        &rows.hit_prim[span.clone()],
+        &rows.depth[span.clone()],
+        [&d0[span.clone()], &d1[span.clone()], &d2[span.clone()]],
+        [&n0[span.clone()], &n1[span.clone()], &n2[span.clone()]],
+        [&a0[span.clone()], &a1[span.clone()], &a2[span.clone()]],
+        &rows.gloss[span.clone()],
+        [&e0[span.clone()], &e1[span.clone()], &e2[span.clone()]],
+        [&mut c0[span.clone()], &mut c1[span.clone()], &mut c2[span]],
+    );
+}
+
+/// The light of one frame as the parts' shading needs it, by value.
+#[derive(Clone, Copy)]
+struct Light {
+    sun: [f32; 3],
+    sun_rgb: [f32; 3],
+    sky_ambient: [f32; 3],
+    water_ambient: [f32; 3],
+    haze: [f32; 3],
+    haze_k: f32,
+}
+
+impl Light {
+    fn new(ctx: &FrameCtx) -> Self {
+        let sky = &ctx.sky;
+        Self {
+            sun: sky.sun,
+            sun_rgb: sky.sun_rgb,
+            sky_ambient: sky.sky_ambient,
+            water_ambient: sky.water_ambient,
+            haze: super::background::haze_rgb(),
+            haze_k: ctx.background.haze_k(),
+        }
+    }
+
+    /// Radiance after haze of a surface `m` at range `t` with outward normal `n`, seen along `d`
+    /// (see the module doc). Free of branches and calls, so a loop of it vectorises.
+    #[inline(always)]
+    fn radiance(&self, t: f32, n: [f32; 3], d: [f32; 3], m: &Material) -> [f32; 3] {
+        let (s, v) = (self.sun, [-d[0], -d[1], -d[2]]);
+        let ns = n[0] * s[0] + n[1] * s[1] + n[2] * s[2];
+        let up = 0.5 + 0.5 * n[2];
+        let sun_k = ns.max(0.0);
+        let h = [s[0] + v[0], s[1] + v[1], s[2] + v[2]];
+        let hl = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt().max(1e-6);
+        let nh = ((n[0] * h[0] + n[1] * h[1] + n[2] * h[2]) / hl).max(0.0);
+        let mut p = nh;
+        for _ in 0..6 {
+            p *= p; // nh^64
+        }
+        let spec = if ns > 0.0 { m.gloss * p } else { 0.0 };
+        let x = self.haze_k * t;
+        let tr = 1.0 / (1.0 + x + 0.5 * x * x);
+        std::array::from_fn(|k| {
+            let c = m.albedo[k]
+                * (self.sun_rgb[k] * sun_k + self.sky_ambient[k] * up + self.water_ambient[k] * (1.0 - up))
+                + spec * self.sun_rgb[k]
+                + m.emit[k];
+            c * tr + self.haze[k] * (1.0 - tr)
+        })
     }
 }
 
 super::simd_kernel! {
-    /// Casts the rays `(dx, dy, dz)` of a span (unit, f32) at one part, `cast`, numbered `id`:
-    /// where it is hit nearer than `depth`, its range goes into `depth` and `ts` and `id` into
-    /// `prim`. One shape per call, so the loop is free of branches and vectorises.
-    fn cast_span(
-        cast: &OriginCast,
-        id: u32,
-        dx: &[f32],
-        dy: &[f32],
-        dz: &[f32],
-        depth: &mut [f32],
-        ts: &mut [f64],
-        prim: &mut [u32],
+    /// The parts' light over a span: where `prim` names a part, `rgb` becomes [`Light::radiance`]
+    /// of the pixel's hit (range `t`, normal `n`, ray `d`) and surface (`albedo`, `gloss`, `emit`).
+    fn light_span(
+        light: &Light,
+        prim: &[u32],
+        t: &[f32],
+        d: [&[f32]; 3],
+        n: [&[f32]; 3],
+        albedo: [&[f32]; 3],
+        gloss: &[f32],
+        emit: [&[f32]; 3],
+        rgb: [&mut [f32]; 3],
     ) {
+        let len = prim.len();
+        let (t, gloss) = (&t[..len], &gloss[..len]);
+        let [d0, d1, d2] = d.map(|v| &v[..len]);
+        let [n0, n1, n2] = n.map(|v| &v[..len]);
+        let [a0, a1, a2] = albedo.map(|v| &v[..len]);
+        let [e0, e1, e2] = emit.map(|v| &v[..len]);
+        let [c0, c1, c2] = rgb;
+        let (c0, c1, c2) = (&mut c0[..len], &mut c1[..len], &mut c2[..len]);
+        let light = *light;
+        for x in 0..len {
+            let m = Material { albedo: [a0[x], a1[x], a2[x]], gloss: gloss[x], emit: [e0[x], e1[x], e2[x]] };
+            let c = light.radiance(t[x], [n0[x], n1[x], n2[x]], [d0[x], d1[x], d2[x]], &m);
+            let hit = prim[x] != u32::MAX;
+            c0[x] = if hit { c[0] } else { c0[x] };
+            c1[x] = if hit { c[1] } else { c1[x] };
+            c2[x] = if hit { c[2] } else { c2[x] };
+        }
+    }
+}
+
+/// Where a span's rays meet their nearest part: range (f32 is plenty for the shading), index, and the hit's outward normal
+/// (world) and point in the part's frame, for the shading.
+pub(crate) struct SpanHits<'a> {
+    pub depth: &'a mut [f32],
+    pub prim: &'a mut [u32],
+    pub n: [&'a mut [f32]; 3],
+    pub l: [&'a mut [f32]; 3],
+}
+
+super::simd_kernel! {
+    /// Casts the rays `(dx, dy, dz)` of a span (unit, f32) at one part, `cast`, numbered `id`:
+    /// where it is hit nearer than `depth`, the hit goes into `out` (the same arithmetic as
+    /// [`OriginCast::hit`]). One shape per call, so the loop is free of branches and vectorises.
+    fn cast_span(cast: &OriginCast, id: u32, dx: &[f32], dy: &[f32], dz: &[f32], out: SpanHits) {
         #[inline(always)]
         fn each(
             dx: &[f32],
             dy: &[f32],
             dz: &[f32],
-            depth: &mut [f32],
-            ts: &mut [f64],
-            prim: &mut [u32],
+            out: SpanHits,
             id: u32,
-            t_of: impl Fn([f64; 3], f64) -> f64,
+            shape: impl SpanCast,
         ) {
             let n = dx.len();
-            let (dy, dz, depth, ts, prim) = (&dy[..n], &dz[..n], &mut depth[..n], &mut ts[..n], &mut prim[..n]);
+            let SpanHits { depth, prim, n: [n0, n1, n2], l: [l0, l1, l2] } = out;
+            let (dy, dz, depth, prim) = (&dy[..n], &dz[..n], &mut depth[..n], &mut prim[..n]);
+            let (n0, n1, n2, l0, l1, l2) = (&mut n0[..n], &mut n1[..n], &mut n2[..n], &mut l0[..n], &mut l1[..n], &mut l2[..n]);
             for x in 0..n {
                 let d = [dx[x] as f64, dy[x] as f64, dz[x] as f64];
                 let far = depth[x] as f64;
-                let t = t_of(d, far);
+                let (t, nv, lv) = shape.hit(d, far);
                 let hit = t < far;
                 depth[x] = if hit { t as f32 } else { depth[x] };
-                ts[x] = if hit { t } else { ts[x] };
                 prim[x] = if hit { id } else { prim[x] };
+                n0[x] = if hit { nv[0] as f32 } else { n0[x] };
+                n1[x] = if hit { nv[1] as f32 } else { n1[x] };
+                n2[x] = if hit { nv[2] as f32 } else { n2[x] };
+                l0[x] = if hit { lv[0] as f32 } else { l0[x] };
+                l1[x] = if hit { lv[1] as f32 } else { l1[x] };
+                l2[x] = if hit { lv[2] as f32 } else { l2[x] };
             }
         }
         match *cast {
-            OriginCast::Sphere { oc, c, .. } => {
-                each(dx, dy, dz, depth, ts, prim, id, |d, far| geometry::sphere_t(oc, c, d, NEAR_M, far))
-            }
-            OriginCast::Cylinder { ob, c, r, h } => {
-                each(dx, dy, dz, depth, ts, prim, id, |d, far| geometry::cylinder_t(ob, c, r, h, d, NEAR_M, far))
-            }
-            OriginCast::Box { lo, sc, half } => {
-                each(dx, dy, dz, depth, ts, prim, id, |d, far| geometry::box_t(lo, sc, half, d, NEAR_M, far))
-            }
+            OriginCast::Sphere { oc, c, r } => each(dx, dy, dz, out, id, SphereSpan { oc, c, r }),
+            OriginCast::Cylinder { ob, c, r, h } => each(dx, dy, dz, out, id, CylinderSpan { ob, c, r, h }),
+            OriginCast::Box { lo, sc, half } => each(dx, dy, dz, out, id, BoxSpan { lo, sc, half }),
         }
+    }
+}
+
+/// One shape's ray test for [`cast_span`]: range, normal, local point (a trait rather than a
+/// closure so it inlines into the vector loop).
+trait SpanCast {
+    fn hit(&self, d: [f64; 3], far: f64) -> (f64, [f64; 3], [f64; 3]);
+}
+
+struct SphereSpan {
+    oc: [f64; 3],
+    c: f64,
+    r: f64,
+}
+
+impl SpanCast for SphereSpan {
+    #[inline(always)]
+    fn hit(&self, d: [f64; 3], far: f64) -> (f64, [f64; 3], [f64; 3]) {
+        let Self { oc, c, r } = *self;
+        let t = geometry::sphere_t(oc, c, d, NEAR_M, far);
+        let l = [oc[0] + t * d[0], oc[1] + t * d[1], oc[2] + t * d[2]];
+        let inv = 1.0 / r;
+        (t, [l[0] * inv, l[1] * inv, l[2] * inv], l)
+    }
+}
+
+struct CylinderSpan {
+    ob: [f64; 3],
+    c: f64,
+    r: f64,
+    h: f64,
+}
+
+impl SpanCast for CylinderSpan {
+    #[inline(always)]
+    fn hit(&self, d: [f64; 3], far: f64) -> (f64, [f64; 3], [f64; 3]) {
+        let Self { ob, c, r, h } = *self;
+        let (t, end) = geometry::cylinder_hit(ob, c, r, h, d, NEAR_M, far);
+        let (lx, ly) = (ob[0] + t * d[0], ob[1] + t * d[1]);
+        let (zc, nz) = if d[2] < 0.0 { (h, 1.0) } else { (0.0, -1.0) };
+        let inv = 1.0 / r;
+        let n = if end { [0.0, 0.0, nz] } else { [lx * inv, ly * inv, 0.0] };
+        (t, n, [lx, ly, if end { zc } else { ob[2] + t * d[2] }])
+    }
+}
+
+struct BoxSpan {
+    lo: [f64; 3],
+    sc: (f64, f64),
+    half: [f64; 3],
+}
+
+impl SpanCast for BoxSpan {
+    #[inline(always)]
+    fn hit(&self, d: [f64; 3], far: f64) -> (f64, [f64; 3], [f64; 3]) {
+        let Self { lo, sc, half } = *self;
+        let t = geometry::box_t(lo, sc, half, d, NEAR_M, far);
+        let (s, c) = sc;
+        let ld = [c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]];
+        let l = [lo[0] + t * ld[0], lo[1] + t * ld[1], lo[2] + t * ld[2]];
+        // The face as `OriginCast::hit_at` picks it, in selects.
+        let g = [l[0].abs() - half[0], l[1].abs() - half[1], l[2].abs() - half[2]];
+        let a0 = g[0] >= g[1] && g[0] >= g[2];
+        let a1 = !a0 && g[1] >= g[2];
+        let a2 = !a0 && !a1;
+        let sg = |v: f64| if v < 0.0 { -1.0 } else { 1.0 };
+        let ln = [if a0 { sg(l[0]) } else { 0.0 }, if a1 { sg(l[1]) } else { 0.0 }, if a2 { sg(l[2]) } else { 0.0 }];
+        let l = [
+            if a0 { ln[0] * half[0] } else { l[0] },
+            if a1 { ln[1] * half[1] } else { l[1] },
+            if a2 { ln[2] * half[2] } else { l[2] },
+        ];
+        (t, [c * ln[0] - s * ln[1], s * ln[0] + c * ln[1], ln[2]], l)
     }
 }
 
@@ -324,7 +511,7 @@ pub(crate) fn reflect_samples(ctx: &FrameCtx, y: usize, row: &mut SampleRow, ref
             let g = [row.g[0][k] as f64, row.g[1][k] as f64, 0.0];
             let d = unit64([row.r[0][k], row.r[1][k], row.r[2][k]]);
             if let Some(hit) = prim.intersect(g, d, 0.01, *t_near as f64) {
-                let c = shade(ctx, prim, &hit, d);
+                let c = shade_hit(ctx, prim, &hit, d);
                 let f = row.fres[k];
                 for ((rgb, refl), c) in row.rgb.iter_mut().zip(row.refl.iter_mut()).zip(c) {
                     rgb[k] += f * (c - refl[k]);
@@ -344,13 +531,27 @@ fn unit64(d: [f32; 3]) -> [f64; 3] {
 }
 
 /// Radiance of a part at `hit` seen along `d` (unit, world).
-fn shade(ctx: &FrameCtx, prim: &Prim, hit: &RayHit, d: [f64; 3]) -> [f32; 3] {
-    let sky = &ctx.sky;
-    let n = [hit.normal[0] as f32, hit.normal[1] as f32, hit.normal[2] as f32];
-    let v = [-d[0] as f32, -d[1] as f32, -d[2] as f32];
-    let s = sky.sun;
-    let ns = n[0] * s[0] + n[1] * s[1] + n[2] * s[2];
-    let nv = (n[0] * v[0] + n[1] * v[1] + n[2] * v[2]).max(0.0);
+#[inline]
+fn shade_hit(ctx: &FrameCtx, prim: &Prim, hit: &RayHit, d: [f64; 3]) -> [f32; 3] {
+    let f = |v: [f64; 3]| v.map(|c| c as f32);
+    let (t, n, d) = (hit.t as f32, f(hit.normal), f(d));
+    let m = surface(ctx, prim, t, n, f(hit.local), d);
+    Light::new(ctx).radiance(t, n, d, &m)
+}
+
+/// What a part's surface is at a hit: colour, gloss, emission.
+struct Material {
+    albedo: [f32; 3],
+    gloss: f32,
+    emit: [f32; 3],
+}
+
+/// The surface of `prim` at a hit of range `t`, outward normal `n` (world), point in the part's
+/// frame `local`, seen along `d`: paint, a placard's board with its symbol anti-aliased over the
+/// pixel's footprint, or an LED panel's lit face.
+#[inline]
+fn surface(ctx: &FrameCtx, prim: &Prim, t: f32, n: [f32; 3], local: [f32; 3], d: [f32; 3]) -> Material {
+    let nv = (-(n[0] * d[0] + n[1] * d[1] + n[2] * d[2])).max(0.0);
     let mut albedo = prim.rgb;
     let mut emit = [0.0f32; 3];
     let mut gloss = 0.3f32;
@@ -359,10 +560,10 @@ fn shade(ctx: &FrameCtx, prim: &Prim, hit: &RayHit, d: [f64; 3]) -> [f32; 3] {
         Surface::Placard { symbol, symbol_rgb, circle_radius_m, cross_bar_m, triangle_side_m } => {
             gloss = 0.05; // matte board
             if let Shape3::Box { half, .. } = prim.shape
-                && hit.local[0] <= -half[0] + 1e-6
+                && local[0] <= (-half[0] + 1e-6) as f32
             {
                 // Seen from -x: the board's +y is on the viewer's left.
-                let (u, w) = (-hit.local[1] as f32, hit.local[2] as f32);
+                let (u, w) = (-local[1], local[2]);
                 let sd = match symbol {
                     Shape::Circle => (u * u + w * w).sqrt() - circle_radius_m,
                     Shape::Cross => {
@@ -379,7 +580,7 @@ fn shade(ctx: &FrameCtx, prim: &Prim, hit: &RayHit, d: [f64; 3]) -> [f32; 3] {
                     Shape::Unknown => f32::INFINITY,
                 };
                 // Footprint of the pixel on the board, m.
-                let fp = (hit.t as f32 / ctx.calib.fx as f32) / nv.max(0.2);
+                let fp = (t / ctx.calib.fx as f32) / nv.max(0.2);
                 let cover = (0.5 - sd / fp).clamp(0.0, 1.0);
                 albedo = std::array::from_fn(|k| albedo[k] + (symbol_rgb[k] - albedo[k]) * cover);
             }
@@ -387,31 +588,14 @@ fn shade(ctx: &FrameCtx, prim: &Prim, hit: &RayHit, d: [f64; 3]) -> [f32; 3] {
         Surface::Led { lit, .. } => {
             gloss = 0.5;
             if let (Shape3::Box { half, .. }, Some(rgb)) = (prim.shape, lit)
-                && hit.local[0] >= half[0] - 1e-6
+                && local[0] >= (half[0] - 1e-6) as f32
             {
                 let k = ctx.led_radiance * (0.5 + 0.5 * nv);
                 emit = rgb.map(|c| c * k);
             }
         }
     }
-    let up = 0.5 + 0.5 * n[2];
-    let sun_k = ns.max(0.0);
-    let mut spec = 0.0;
-    if ns > 0.0 {
-        let h = [s[0] + v[0], s[1] + v[1], s[2] + v[2]];
-        let hl = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt().max(1e-6);
-        let nh = ((n[0] * h[0] + n[1] * h[1] + n[2] * h[2]) / hl).max(0.0);
-        let mut p = nh;
-        for _ in 0..6 {
-            p *= p; // nh^64
-        }
-        spec = gloss * p;
-    }
-    std::array::from_fn(|k| {
-        albedo[k] * (sky.sun_rgb[k] * sun_k + sky.sky_ambient[k] * up + sky.water_ambient[k] * (1.0 - up))
-            + spec * sky.sun_rgb[k]
-            + emit[k]
-    })
+    Material { albedo, gloss, emit }
 }
 
 /// Signed distance from `(u, v)` to a centred box of half sizes `(a, b)`.
