@@ -250,17 +250,22 @@ pub fn cylinder_hit(ob: [f64; 3], c: f64, r: f64, h: f64, d: [f64; 3], t_min: f6
 pub fn box_t(lo: [f64; 3], sc: (f64, f64), half: [f64; 3], d: [f64; 3], t_min: f64, t_max: f64) -> f64 {
     let (s, c) = sc;
     let ld = [c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]];
-    let (mut t0, mut t1) = (t_min, t_max);
-    let mut ok = true;
-    for k in 0..3 {
-        let par = ld[k].abs() < 1e-12;
-        let inv = 1.0 / ld[k];
-        let (ta, tb) = ((-half[k] - lo[k]) * inv, (half[k] - lo[k]) * inv);
-        ok &= !(par && lo[k].abs() > half[k]);
-        t0 = if par { t0 } else { t0.max(ta.min(tb)) };
-        t1 = if par { t1 } else { t1.min(ta.max(tb)) };
+    // Per slab `(near, far, misses)`; compares rather than `f64::max` (whose NaN rule does not
+    // vectorise): a parallel slab's NaN ranges are never selected.
+    #[inline(always)]
+    fn slab(lo: f64, half: f64, ld: f64, t0: f64, t1: f64) -> (f64, f64, bool) {
+        let par = ld.abs() < 1e-12;
+        let inv = 1.0 / ld;
+        let (ta, tb) = ((-half - lo) * inv, (half - lo) * inv);
+        let (near, far) = if ta < tb { (ta, tb) } else { (tb, ta) };
+        let t0 = if !par && near > t0 { near } else { t0 };
+        let t1 = if !par && far < t1 { far } else { t1 };
+        (t0, t1, par && lo.abs() > half)
     }
-    if ok && t0 <= t1 && t0 > t_min { t0 } else { f64::INFINITY }
+    let (t0, t1, m0) = slab(lo[0], half[0], ld[0], t_min, t_max);
+    let (t0, t1, m1) = slab(lo[1], half[1], ld[1], t0, t1);
+    let (t0, t1, m2) = slab(lo[2], half[2], ld[2], t0, t1);
+    if !(m0 | m1 | m2) && t0 <= t1 && t0 > t_min { t0 } else { f64::INFINITY }
 }
 
 #[cfg(test)]
