@@ -249,12 +249,17 @@ pub(crate) fn render_row(ctx: &FrameCtx, y: usize, rows: &mut RowBuffers) {
         if p == u32::MAX {
             continue;
         }
-        let soa = &rows.soa;
-        // Unit already (normalised in f32).
-        let d = [soa.d[0][x], soa.d[1][x], soa.d[2][x]];
-        let n = [rows.n[0][x], rows.n[1][x], rows.n[2][x]];
-        let l = [rows.l[0][x], rows.l[1][x], rows.l[2][x]];
-        let m = surface(ctx, &ctx.scene.prims[p as usize], rows.depth[x], n, l, d);
+        let prim = &ctx.scene.prims[p as usize];
+        let m = if let Surface::Paint = prim.surface {
+            Material { albedo: prim.rgb, gloss: PAINT_GLOSS, emit: [0.0; 3] }
+        } else {
+            let soa = &rows.soa;
+            // Unit already (normalised in f32).
+            let d = [soa.d[0][x], soa.d[1][x], soa.d[2][x]];
+            let n = [rows.n[0][x], rows.n[1][x], rows.n[2][x]];
+            let l = [rows.l[0][x], rows.l[1][x], rows.l[2][x]];
+            surface(ctx, prim, rows.depth[x], n, l, d)
+        };
         for k in 0..3 {
             rows.albedo[k][x] = m.albedo[k];
             rows.emit[k][x] = m.emit[k];
@@ -539,6 +544,9 @@ fn shade_hit(ctx: &FrameCtx, prim: &Prim, hit: &RayHit, d: [f64; 3]) -> [f32; 3]
     Light::new(ctx).radiance(t, n, d, &m)
 }
 
+/// Specular weight of gloss paint (`k_s` in the module doc).
+const PAINT_GLOSS: f32 = 0.3;
+
 /// What a part's surface is at a hit: colour, gloss, emission.
 struct Material {
     albedo: [f32; 3],
@@ -554,7 +562,7 @@ fn surface(ctx: &FrameCtx, prim: &Prim, t: f32, n: [f32; 3], local: [f32; 3], d:
     let nv = (-(n[0] * d[0] + n[1] * d[1] + n[2] * d[2])).max(0.0);
     let mut albedo = prim.rgb;
     let mut emit = [0.0f32; 3];
-    let mut gloss = 0.3f32;
+    let mut gloss = PAINT_GLOSS;
     match prim.surface {
         Surface::Paint => {}
         Surface::Placard { symbol, symbol_rgb, circle_radius_m, cross_bar_m, triangle_side_m } => {
