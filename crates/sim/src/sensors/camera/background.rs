@@ -409,20 +409,20 @@ impl ShoreColumns {
         self.window = window;
         self.eye_z = eye_z.max(0.05) as f32;
         let n = SHORE_BINS;
-        for v in [&mut self.arc, &mut self.top] {
-            v.clear();
-            v.resize(n, 0.0);
-        }
-        self.range.clear();
+        // The window's bins back to "no shore" (the frame reads no others: resetting all 16k
+        // bins of every table was most of the cost of a moving camera's update).
+        let no_refl = ReflBin { range: f32::INFINITY, top: 0.0, mean: HAZE };
+        self.arc.resize(n, 0.0);
+        self.top.resize(n, 0.0);
         self.range.resize(n, f32::INFINITY);
-        self.lohi.clear();
         self.lohi.resize(n, [f32::INFINITY, -1e-30]);
-        self.refl.clear();
-        self.refl.resize(n, ReflBin { range: f32::INFINITY, top: 0.0, mean: HAZE });
-        self.wall.clear();
+        self.refl.resize(n, no_refl);
         self.wall.resize(n, WallBin::default());
-        self.block_lohi.clear();
         self.block_lohi.resize(n / BLOCK, [f32::INFINITY, 0.0]);
+        for b in window.bins() {
+            (self.arc[b], self.top[b], self.range[b]) = (0.0, 0.0, f32::INFINITY);
+            (self.lohi[b], self.refl[b], self.wall[b]) = ([f32::INFINITY, -1e-30], no_refl, WallBin::default());
+        }
         let verts = &shore.vertices;
         let m = verts.len();
         if m >= 2 && shore.heights.len() == m {
