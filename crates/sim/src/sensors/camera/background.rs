@@ -643,8 +643,8 @@ pub(crate) struct RowSoa {
     wtrans: Vec<f32>,
     wb: [Vec<f32>; 3],
     wout: [Vec<f32>; 3],
-    /// Range of the nearest part seen in each sample's reflection.
-    refl_t: Vec<f32>,
+    /// The parts seen in the samples' reflections.
+    mirror: super::objects::MirrorScratch,
     /// Water: the shore bin of each sample, slopes, footprint.
     wbin: Vec<u32>,
     slope: [Vec<f32>; 3],
@@ -1021,7 +1021,7 @@ fn water_samples(ctx: &FrameCtx, y: usize, a: &mut RowSoa, which: usize) {
         &mut r1[..n],
         &mut r2[..n],
     );
-    super::objects::reflect_samples(ctx, y, out, &mut a.refl_t);
+    super::objects::reflect_samples(ctx, y, out, &mut a.mirror);
 }
 
 /// Where the level of `side` texels a side starts in [`WaveTile::texels`]: after the levels

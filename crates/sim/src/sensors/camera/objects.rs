@@ -17,7 +17,7 @@
 
 use super::FrameCtx;
 use super::background::SampleRow;
-use crate::sensors::geometry::{self, OriginCast, RayHit, Shape3};
+use crate::sensors::geometry::{self, OriginCast, Shape3};
 use crate::sensors::scene::{Prim, Scene, Surface};
 use robotx_calib::{CameraCalib, Iso3};
 use robotx_msgs::Shape;
@@ -403,7 +403,7 @@ super::simd_kernel! {
             for x in 0..n {
                 let d = [dx[x] as f64, dy[x] as f64, dz[x] as f64];
                 let far = depth[x] as f64;
-                let (t, nv, lv) = shape.hit(d, far);
+                let (t, nv, lv) = shape.hit(d, NEAR_M, far);
                 let hit = t < far;
                 depth[x] = if hit { t as f32 } else { depth[x] };
                 prim[x] = if hit { id } else { prim[x] };
@@ -426,7 +426,7 @@ super::simd_kernel! {
 /// One shape's ray test for [`cast_span`]: range, normal, local point (a trait rather than a
 /// closure so it inlines into the vector loop).
 trait SpanCast {
-    fn hit(&self, d: [f64; 3], far: f64) -> (f64, [f64; 3], [f64; 3]);
+    fn hit(&self, d: [f64; 3], t_min: f64, far: f64) -> (f64, [f64; 3], [f64; 3]);
 }
 
 struct SphereSpan {
@@ -437,9 +437,9 @@ struct SphereSpan {
 
 impl SpanCast for SphereSpan {
     #[inline(always)]
-    fn hit(&self, d: [f64; 3], far: f64) -> (f64, [f64; 3], [f64; 3]) {
+    fn hit(&self, d: [f64; 3], t_min: f64, far: f64) -> (f64, [f64; 3], [f64; 3]) {
         let Self { oc, c, r } = *self;
-        let t = geometry::sphere_t(oc, c, d, NEAR_M, far);
+        let t = geometry::sphere_t(oc, c, d, t_min, far);
         let l = [oc[0] + t * d[0], oc[1] + t * d[1], oc[2] + t * d[2]];
         let inv = 1.0 / r;
         (t, [l[0] * inv, l[1] * inv, l[2] * inv], l)
@@ -455,9 +455,9 @@ struct CylinderSpan {
 
 impl SpanCast for CylinderSpan {
     #[inline(always)]
-    fn hit(&self, d: [f64; 3], far: f64) -> (f64, [f64; 3], [f64; 3]) {
+    fn hit(&self, d: [f64; 3], t_min: f64, far: f64) -> (f64, [f64; 3], [f64; 3]) {
         let Self { ob, c, r, h } = *self;
-        let (t, end) = geometry::cylinder_hit(ob, c, r, h, d, NEAR_M, far);
+        let (t, end) = geometry::cylinder_hit(ob, c, r, h, d, t_min, far);
         let (lx, ly) = (ob[0] + t * d[0], ob[1] + t * d[1]);
         let (zc, nz) = if d[2] < 0.0 { (h, 1.0) } else { (0.0, -1.0) };
         let inv = 1.0 / r;
@@ -474,9 +474,9 @@ struct BoxSpan {
 
 impl SpanCast for BoxSpan {
     #[inline(always)]
-    fn hit(&self, d: [f64; 3], far: f64) -> (f64, [f64; 3], [f64; 3]) {
+    fn hit(&self, d: [f64; 3], t_min: f64, far: f64) -> (f64, [f64; 3], [f64; 3]) {
         let Self { lo, sc, half } = *self;
-        let t = geometry::box_t(lo, sc, half, d, NEAR_M, far);
+        let t = geometry::box_t(lo, sc, half, d, t_min, far);
         let (s, c) = sc;
         let ld = [c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]];
         let l = [lo[0] + t * ld[0], lo[1] + t * ld[1], lo[2] + t * ld[2]];
@@ -499,49 +499,232 @@ impl SpanCast for BoxSpan {
 /// Mirrors the parts in the water samples of sample row `y` (which stands for image rows
 /// `y - 1 ..= y + 1`): each sample's reflected ray is cast from its ground point at the parts'
 /// mirror rectangles, and the nearest hit replaces the sky or shore in its reflection, weighted
-/// by the water's Fresnel term. At the samples' resolution, as the water's shading is.
-pub(crate) fn reflect_samples(ctx: &FrameCtx, y: usize, row: &mut SampleRow, refl_t: &mut Vec<f32>) {
+/// by the water's Fresnel term. At the samples' resolution, as the water's shading is; casts and
+/// light in vector passes, as for the parts themselves.
+pub(crate) fn reflect_samples(ctx: &FrameCtx, y: usize, row: &mut SampleRow, m: &mut MirrorScratch) {
     let yy = y as u32;
     let n = row.t.len();
-    let mut fresh = true;
+    let (mut lo, mut hi) = (usize::MAX, 0);
     for r in ctx.rects.iter().filter(|r| r.mirror && r.y0 <= yy + 1 && yy < r.y1 + 1) {
-        if fresh {
-            refl_t.clear();
-            refl_t.resize(n, f32::INFINITY);
-            fresh = false;
+        let (k0, k1) = ((r.x0 / 2) as usize, ((r.x1 as usize).div_ceil(2) + 1).min(n));
+        if k0 >= k1 {
+            continue;
+        }
+        if lo == usize::MAX {
+            m.resize(n);
+            m.clear(k0..k1);
+            (lo, hi) = (k0, k1);
+        } else {
+            // Clear what the union of spans gains.
+            m.clear(k0.min(lo)..lo);
+            m.clear(hi..k1.max(hi));
+            (lo, hi) = (lo.min(k0), hi.max(k1));
         }
         let prim = &ctx.scene.prims[r.prim];
-        let (k0, k1) = ((r.x0 / 2) as usize, ((r.x1 as usize).div_ceil(2) + 1).min(n));
-        for (k, t_near) in refl_t.iter_mut().enumerate().take(k1).skip(k0) {
-            let g = [row.g[0][k] as f64, row.g[1][k] as f64, 0.0];
-            let d = unit64([row.r[0][k], row.r[1][k], row.r[2][k]]);
-            if let Some(hit) = prim.intersect(g, d, 0.01, *t_near as f64) {
-                let c = shade_hit(ctx, prim, &hit, d);
-                let f = row.fres[k];
-                for ((rgb, refl), c) in row.rgb.iter_mut().zip(row.refl.iter_mut()).zip(c) {
-                    rgb[k] += f * (c - refl[k]);
-                    refl[k] = c;
-                }
-                *t_near = hit.t as f32;
-            }
+        let [gx, gy] = &row.g;
+        let [rx, ry, rz] = &row.r;
+        let [n0, n1, n2] = &mut m.n;
+        let [l0, l1, l2] = &mut m.l;
+        let out = SpanHits {
+            depth: &mut m.t[k0..k1],
+            prim: &mut m.prim[k0..k1],
+            n: [&mut n0[k0..k1], &mut n1[k0..k1], &mut n2[k0..k1]],
+            l: [&mut l0[k0..k1], &mut l1[k0..k1], &mut l2[k0..k1]],
+        };
+        let rays = [&rx[k0..k1], &ry[k0..k1], &rz[k0..k1]];
+        mirror_span(ctx.simd, &prim.shape, prim.yaw_sc, r.prim as u32, &gx[k0..k1], &gy[k0..k1], rays, out);
+    }
+    if lo == usize::MAX {
+        return;
+    }
+    let span = lo..hi;
+    {
+        let [rx, ry, rz] = &row.r;
+        let [dx, dy, dz] = &mut m.d;
+        for k in span.clone() {
+            let inv = 1.0 / (rx[k] * rx[k] + ry[k] * ry[k] + rz[k] * rz[k]).sqrt();
+            (dx[k], dy[k], dz[k]) = (rx[k] * inv, ry[k] * inv, rz[k] * inv);
+        }
+    }
+    for k in span.clone() {
+        let p = m.prim[k];
+        if p == u32::MAX {
+            continue;
+        }
+        let prim = &ctx.scene.prims[p as usize];
+        let mat = if let Surface::Paint = prim.surface {
+            Material { albedo: prim.rgb, gloss: PAINT_GLOSS, emit: [0.0; 3] }
+        } else {
+            let d = [m.d[0][k], m.d[1][k], m.d[2][k]];
+            surface(ctx, prim, m.t[k], [m.n[0][k], m.n[1][k], m.n[2][k]], [m.l[0][k], m.l[1][k], m.l[2][k]], d)
+        };
+        for c in 0..3 {
+            m.albedo[c][k] = mat.albedo[c];
+            m.emit[c][k] = mat.emit[c];
+        }
+        m.gloss[k] = mat.gloss;
+    }
+    let light = Light::new(ctx);
+    let [d0, d1, d2] = &m.d;
+    let [n0, n1, n2] = &m.n;
+    let [a0, a1, a2] = &m.albedo;
+    let [e0, e1, e2] = &m.emit;
+    let [c0, c1, c2] = &mut m.c;
+    light_span(
+        ctx.simd,
+        &light,
+        &m.prim[span.clone()],
+        &m.t[span.clone()],
+        [&d0[span.clone()], &d1[span.clone()], &d2[span.clone()]],
+        [&n0[span.clone()], &n1[span.clone()], &n2[span.clone()]],
+        [&a0[span.clone()], &a1[span.clone()], &a2[span.clone()]],
+        &m.gloss[span.clone()],
+        [&e0[span.clone()], &e1[span.clone()], &e2[span.clone()]],
+        [&mut c0[span.clone()], &mut c1[span.clone()], &mut c2[span.clone()]],
+    );
+    // The part replaces the background in the reflection.
+    for c in 0..3 {
+        let (rgb, refl, col) = (&mut row.rgb[c][span.clone()], &row.refl[c][span.clone()], &m.c[c][span.clone()]);
+        let (fres, prim) = (&row.fres[span.clone()], &m.prim[span.clone()]);
+        for k in 0..rgb.len() {
+            let v = rgb[k] + fres[k] * (col[k] - refl[k]);
+            rgb[k] = if prim[k] != u32::MAX { v } else { rgb[k] };
         }
     }
 }
 
-#[inline]
-fn unit64(d: [f32; 3]) -> [f64; 3] {
-    let v = [d[0] as f64, d[1] as f64, d[2] as f64];
-    let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    [v[0] / n, v[1] / n, v[2] / n]
+/// Per-thread buffers of the reflections of one sample row: the nearest part each sample's
+/// reflected ray meets, its hit, surface and light.
+#[derive(Default)]
+pub(crate) struct MirrorScratch {
+    prim: Vec<u32>,
+    t: Vec<f32>,
+    n: [Vec<f32>; 3],
+    l: [Vec<f32>; 3],
+    d: [Vec<f32>; 3],
+    albedo: [Vec<f32>; 3],
+    gloss: Vec<f32>,
+    emit: [Vec<f32>; 3],
+    c: [Vec<f32>; 3],
 }
 
-/// Radiance of a part at `hit` seen along `d` (unit, world).
-#[inline]
-fn shade_hit(ctx: &FrameCtx, prim: &Prim, hit: &RayHit, d: [f64; 3]) -> [f32; 3] {
-    let f = |v: [f64; 3]| v.map(|c| c as f32);
-    let (t, n, d) = (hit.t as f32, f(hit.normal), f(d));
-    let m = surface(ctx, prim, t, n, f(hit.local), d);
-    Light::new(ctx).radiance(t, n, d, &m)
+impl MirrorScratch {
+    fn resize(&mut self, n: usize) {
+        self.prim.resize(n, u32::MAX);
+        self.t.resize(n, f32::INFINITY);
+        self.gloss.resize(n, 0.0);
+        let planes = self.n.iter_mut().chain(&mut self.l).chain(&mut self.d).chain(&mut self.albedo);
+        for v in planes.chain(&mut self.emit).chain(&mut self.c) {
+            v.resize(n, 0.0);
+        }
+    }
+
+    /// No hit yet at samples `ks`.
+    fn clear(&mut self, ks: std::ops::Range<usize>) {
+        self.prim[ks.clone()].fill(u32::MAX);
+        self.t[ks].fill(f32::INFINITY);
+    }
+}
+
+/// Nearest distance a reflected ray may meet a part at, m (it starts on the water).
+const MIRROR_NEAR_M: f64 = 0.01;
+
+super::simd_kernel! {
+    /// [`cast_span`] for reflected rays: from the ground points `(gx, gy, 0)` along `rays`
+    /// (any length, f32) at one part, `shape` (its yaw's `sc`), numbered `id`.
+    fn mirror_span(
+        shape: &Shape3,
+        sc: (f64, f64),
+        id: u32,
+        gx: &[f32],
+        gy: &[f32],
+        rays: [&[f32]; 3],
+        out: SpanHits,
+    ) {
+        #[inline(always)]
+        fn each<A: MirrorAt>(gx: &[f32], gy: &[f32], rays: [&[f32]; 3], out: SpanHits, id: u32, at: A) {
+            let n = gx.len();
+            let SpanHits { depth, prim, n: [n0, n1, n2], l: [l0, l1, l2] } = out;
+            let [rx, ry, rz] = rays.map(|v| &v[..n]);
+            let (gy, depth, prim) = (&gy[..n], &mut depth[..n], &mut prim[..n]);
+            let (n0, n1, n2, l0, l1, l2) = (&mut n0[..n], &mut n1[..n], &mut n2[..n], &mut l0[..n], &mut l1[..n], &mut l2[..n]);
+            for k in 0..n {
+                let o = [gx[k] as f64, gy[k] as f64, 0.0];
+                let d = [rx[k] as f64, ry[k] as f64, rz[k] as f64];
+                let inv = 1.0 / (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                let d = [d[0] * inv, d[1] * inv, d[2] * inv];
+                let far = depth[k] as f64;
+                let (t, nv, lv) = at.at(o).hit(d, MIRROR_NEAR_M, far);
+                let hit = t < far;
+                depth[k] = if hit { t as f32 } else { depth[k] };
+                prim[k] = if hit { id } else { prim[k] };
+                n0[k] = if hit { nv[0] as f32 } else { n0[k] };
+                n1[k] = if hit { nv[1] as f32 } else { n1[k] };
+                n2[k] = if hit { nv[2] as f32 } else { n2[k] };
+                l0[k] = if hit { lv[0] as f32 } else { l0[k] };
+                l1[k] = if hit { lv[1] as f32 } else { l1[k] };
+                l2[k] = if hit { lv[2] as f32 } else { l2[k] };
+            }
+        }
+        match *shape {
+            Shape3::Sphere { centre, radius } => each(gx, gy, rays, out, id, SphereAt { centre, r: radius }),
+            Shape3::Cylinder { base, radius, height } => {
+                each(gx, gy, rays, out, id, CylinderAt { base, r: radius, h: height })
+            }
+            Shape3::Box { centre, half, .. } => each(gx, gy, rays, out, id, BoxAt { centre, sc, half }),
+        }
+    }
+}
+
+/// A shape set up per ray origin ([`OriginCast::new`]'s arithmetic, inlined into the loop).
+trait MirrorAt {
+    type Cast: SpanCast;
+    fn at(&self, o: [f64; 3]) -> Self::Cast;
+}
+
+struct SphereAt {
+    centre: [f64; 3],
+    r: f64,
+}
+
+impl MirrorAt for SphereAt {
+    type Cast = SphereSpan;
+    #[inline(always)]
+    fn at(&self, o: [f64; 3]) -> SphereSpan {
+        let oc = [o[0] - self.centre[0], o[1] - self.centre[1], o[2] - self.centre[2]];
+        SphereSpan { oc, c: oc[0] * oc[0] + oc[1] * oc[1] + oc[2] * oc[2] - self.r * self.r, r: self.r }
+    }
+}
+
+struct CylinderAt {
+    base: [f64; 3],
+    r: f64,
+    h: f64,
+}
+
+impl MirrorAt for CylinderAt {
+    type Cast = CylinderSpan;
+    #[inline(always)]
+    fn at(&self, o: [f64; 3]) -> CylinderSpan {
+        let ob = [o[0] - self.base[0], o[1] - self.base[1], o[2] - self.base[2]];
+        CylinderSpan { ob, c: ob[0] * ob[0] + ob[1] * ob[1] - self.r * self.r, r: self.r, h: self.h }
+    }
+}
+
+struct BoxAt {
+    centre: [f64; 3],
+    sc: (f64, f64),
+    half: [f64; 3],
+}
+
+impl MirrorAt for BoxAt {
+    type Cast = BoxSpan;
+    #[inline(always)]
+    fn at(&self, o: [f64; 3]) -> BoxSpan {
+        let (s, c) = self.sc;
+        let w = [o[0] - self.centre[0], o[1] - self.centre[1], o[2] - self.centre[2]];
+        BoxSpan { lo: [c * w[0] + s * w[1], -s * w[0] + c * w[1], w[2]], sc: self.sc, half: self.half }
+    }
 }
 
 /// Specular weight of gloss paint (`k_s` in the module doc).
