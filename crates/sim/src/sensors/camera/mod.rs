@@ -451,20 +451,24 @@ impl CameraSim {
                 .collect();
             let next = std::sync::atomic::AtomicUsize::new(0);
             let (ctx, jobs, next) = (&ctx, &jobs, &next);
-            std::thread::scope(|scope| {
-                for s in self.scratch.iter_mut().take(threads) {
-                    scope.spawn(move || {
-                        loop {
-                            let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                            let Some(job) = jobs.get(i) else { break };
-                            // Each index is taken once, so the lock is never contended.
-                            let taken = job.lock().map(|mut j| j.take()).unwrap_or(None);
-                            if let Some((k, bytes, m)) = taken {
-                                *m = render_chunk(ctx, k * CHUNK_ROWS, bytes, s);
-                            }
-                        }
-                    });
+            let work = move |s: &mut Scratch| {
+                loop {
+                    let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some(job) = jobs.get(i) else { break };
+                    // Each index is taken once, so the lock is never contended.
+                    let taken = job.lock().map(|mut j| j.take()).unwrap_or(None);
+                    if let Some((k, bytes, m)) = taken {
+                        *m = render_chunk(ctx, k * CHUNK_ROWS, bytes, s);
+                    }
                 }
+            };
+            // The calling thread is one of the workers.
+            let (mine, others) = self.scratch.split_at_mut(1);
+            std::thread::scope(|scope| {
+                for s in others.iter_mut().take(threads - 1) {
+                    scope.spawn(move || work(s));
+                }
+                work(&mut mine[0]);
             });
         }
         let (sum, n) = meter.iter().fold((0.0, 0u64), |a, m| (a.0 + m.0, a.1 + m.1));
