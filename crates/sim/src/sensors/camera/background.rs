@@ -36,7 +36,7 @@ const LEVELS: usize = 9;
 /// Room for a tile's mip chain (`4/3 TILE^2` texels), rounded up to a power of two.
 const TEXELS: usize = 1 << 17;
 /// Pseudo-angle bins of the shore over a full turn.
-pub(crate) const SHORE_BINS: usize = 16384;
+pub(crate) const SHORE_BINS: usize = 8192;
 /// Shore bins per block of [`ShoreColumns`]'s coarse bounds (divides [`SHORE_BINS`]).
 const BLOCK: usize = 32;
 
@@ -245,7 +245,7 @@ pub(crate) struct ShoreColumns {
     pub range: Vec<f32>,
     /// Position along the shoreline, m (world-anchored: the texture stays put as the boat moves).
     arc: Vec<f32>,
-    /// Height of the shore polygon's top at the hit, m (the wall's own top is in `refl`).
+    /// Height of the shore polygon's top at the hit, m (the wall's own top is in `reach`).
     top: Vec<f32>,
     /// Per bin `(lo, hi)`: sky above `hi`, wall from `lo` up, water below (tan elevation). A bin
     /// without shore holds `(inf, -1e-30)`: sky from the horizon up, water below. One gather.
@@ -253,8 +253,10 @@ pub(crate) struct ShoreColumns {
     /// The lowest `lo` and highest `hi` of each block of [`BLOCK`] bins: conservative bounds
     /// for a span of bins in two or three reads.
     block_lohi: Vec<[f32; 2]>,
-    /// Per bin what a water sample's reflection needs: range, top, mean colour. One gather.
-    refl: Vec<ReflBin>,
+    /// Per bin what a water sample's reflection needs first: range and top (one gather).
+    reach: Vec<[f32; 2]>,
+    /// Per bin the wall's mean colour, for the water samples whose reflection shows it.
+    mean: Vec<[f32; 3]>,
     /// Per bin what the wall's texture needs ([`wall_rows`]). One gather.
     wall: Vec<WallBin>,
     eye_z: f32,
@@ -273,14 +275,6 @@ struct WallBin {
     trans: f32,
     /// Colour before shading and haze.
     base: [f32; 3],
-}
-
-/// The shore in one bin as a water sample's reflection sees it.
-#[derive(Clone, Copy, Debug, Default)]
-struct ReflBin {
-    range: f32,
-    top: f32,
-    mean: [f32; 3],
 }
 
 /// A run of shore bins, `count` of them from `start`, wrapping; whole [`BLOCK`]s.
@@ -409,19 +403,20 @@ impl ShoreColumns {
         self.window = window;
         self.eye_z = eye_z.max(0.05) as f32;
         let n = SHORE_BINS;
-        // The window's bins back to "no shore" (the frame reads no others: resetting all 16k
+        // The window's bins back to "no shore" (the frame reads no others: resetting all
         // bins of every table was most of the cost of a moving camera's update).
-        let no_refl = ReflBin { range: f32::INFINITY, top: 0.0, mean: HAZE };
         self.arc.resize(n, 0.0);
         self.top.resize(n, 0.0);
         self.range.resize(n, f32::INFINITY);
         self.lohi.resize(n, [f32::INFINITY, -1e-30]);
-        self.refl.resize(n, no_refl);
+        self.reach.resize(n, [f32::INFINITY, 0.0]);
+        self.mean.resize(n, HAZE);
         self.wall.resize(n, WallBin::default());
         self.block_lohi.resize(n / BLOCK, [f32::INFINITY, 0.0]);
         for b in window.bins() {
             (self.arc[b], self.top[b], self.range[b]) = (0.0, 0.0, f32::INFINITY);
-            (self.lohi[b], self.refl[b], self.wall[b]) = ([f32::INFINITY, -1e-30], no_refl, WallBin::default());
+            (self.lohi[b], self.reach[b], self.mean[b]) = ([f32::INFINITY, -1e-30], [f32::INFINITY, 0.0], HAZE);
+            self.wall[b] = WallBin::default();
         }
         let verts = &shore.vertices;
         let m = verts.len();
@@ -489,7 +484,7 @@ impl ShoreColumns {
             let shade = 0.8;
             let mean = std::array::from_fn(|c| base[c] * shade * trans + HAZE[c] * (1.0 - trans));
             self.lohi[b] = [-z / r, (top - z) / r];
-            self.refl[b] = ReflBin { range: r, top, mean };
+            (self.reach[b], self.mean[b]) = ([r, top], mean);
             self.wall[b] = WallBin { arc, top: top.max(0.1), kind, trans, base };
         }
         for b in window.bins().step_by(BLOCK) {
@@ -653,8 +648,8 @@ pub(crate) struct RowSoa {
     texel: [Vec<u32>; 2],
     level: [Vec<u32>; 2],
     q: [Vec<[i8; 2]>; 2],
-    /// The shore in each sample's azimuth: range, top, mean colour.
-    wshore: [Vec<f32>; 5],
+    /// The shore in each sample's azimuth: range, top; whether its reflection shows it.
+    wshore: [Vec<f32>; 3],
     /// This row's colour at the sample columns.
     wcol: [Vec<f32>; 3],
 }
@@ -958,18 +953,13 @@ fn water_samples(ctx: &FrameCtx, y: usize, a: &mut RowSoa, which: usize) {
             texel_index(ctx.simd, tile.xf(), t_now, gx, gy, &a.fp2[..n], &mut idx[..n], &mut lvl[..n]);
         }
         let [sxs, sys, s2s] = &mut a.slope;
-        let [wr, wt, wm0, wm1, wm2] = &mut a.wshore;
+        let [wr, wt, _] = &mut a.wshore;
         let [q0, q1] = &mut a.q;
         let [i0, i1] = &a.texel;
         let [l0, l1] = &a.level;
         let [tile0, tile1] = &bg.tiles;
         for (k, &b) in a.wbin[..n].iter().enumerate() {
-            let rb = &shore.refl[(b as usize).min(SHORE_BINS - 1)];
-            wr[k] = rb.range;
-            wt[k] = rb.top;
-            wm0[k] = rb.mean[0];
-            wm1[k] = rb.mean[1];
-            wm2[k] = rb.mean[2];
+            [wr[k], wt[k]] = shore.reach[(b as usize).min(SHORE_BINS - 1)];
         }
         let (q0, q1, s2s) = (&mut q0[..n], &mut q1[..n], &mut s2s[..n]);
         let (i0, i1, l0, l1) = (&i0[..n], &i1[..n], &l0[..n], &l1[..n]);
@@ -991,7 +981,7 @@ fn water_samples(ctx: &FrameCtx, y: usize, a: &mut RowSoa, which: usize) {
         haze_k: bg.haze_k,
     };
     let [sxs, sys, s2s] = &a.slope;
-    let [wr, wt, wm0, wm1, wm2] = &a.wshore;
+    let [wr, wt, walls] = &mut a.wshore;
     let [w0, w1, w2] = &mut out.rgb;
     let [r0, r1, r2] = &mut out.r;
     let [f0, f1, f2] = &mut out.refl;
@@ -1007,9 +997,7 @@ fn water_samples(ctx: &FrameCtx, y: usize, a: &mut RowSoa, which: usize) {
         &out.t[..n],
         &wr[..n],
         &wt[..n],
-        &wm0[..n],
-        &wm1[..n],
-        &wm2[..n],
+        &mut walls[..n],
         &mut w0[..n],
         &mut w1[..n],
         &mut w2[..n],
@@ -1021,6 +1009,16 @@ fn water_samples(ctx: &FrameCtx, y: usize, a: &mut RowSoa, which: usize) {
         &mut r1[..n],
         &mut r2[..n],
     );
+    // The shore in the reflection where it shows: its mean colour for the sky's.
+    for (k, &wall) in walls[..n].iter().enumerate() {
+        if wall != 0.0 {
+            let m = shore.mean[(a.wbin[k] as usize).min(SHORE_BINS - 1)];
+            for (c, &mc) in m.iter().enumerate() {
+                out.rgb[c][k] += out.fres[k] * (mc - out.refl[c][k]);
+                out.refl[c][k] = mc;
+            }
+        }
+    }
     super::objects::reflect_samples(ctx, y, out, &mut a.mirror);
 }
 
@@ -1187,8 +1185,8 @@ pub(crate) struct WaterLight {
 
 super::simd_kernel! {
     /// Shades water samples: rays, slopes, slope variance, range; the shore in their azimuth
-    /// (range, top, mean colour). Out: colour, reflection, Fresnel weight after haze, reflected
-    /// ray. (Every slice its own argument: the compiler then knows the outputs alias nothing.)
+    /// (range, top). Out: colour and reflection with the sky reflected, whether the shore shows
+    /// in the reflection instead (1 or 0), Fresnel weight after haze, reflected ray. (Every slice its own argument: the compiler then knows the outputs alias nothing.)
     fn shade_water(
         light: &WaterLight,
         dxs: &[f32],
@@ -1200,9 +1198,7 @@ super::simd_kernel! {
         ts: &[f32],
         wr: &[f32],
         wt: &[f32],
-        wm0: &[f32],
-        wm1: &[f32],
-        wm2: &[f32],
+        walls: &mut [f32],
         w0: &mut [f32],
         w1: &mut [f32],
         w2: &mut [f32],
@@ -1216,7 +1212,7 @@ super::simd_kernel! {
     ) {
         let n = w0.len();
         let (dxs, dys, dzs, sxs, sys, s2s, ts) = (&dxs[..n], &dys[..n], &dzs[..n], &sxs[..n], &sys[..n], &s2s[..n], &ts[..n]);
-        let (wr, wt, wm0, wm1, wm2) = (&wr[..n], &wt[..n], &wm0[..n], &wm1[..n], &wm2[..n]);
+        let (wr, wt, walls) = (&wr[..n], &wt[..n], &mut walls[..n]);
         let (w1, w2, f0, f1, f2) = (&mut w1[..n], &mut w2[..n], &mut f0[..n], &mut f1[..n], &mut f2[..n]);
         let (fress, r0, r1, r2) = (&mut fress[..n], &mut r0[..n], &mut r1[..n], &mut r2[..n]);
         let WaterLight { sun, sun_rgb, body, glint, haze_k } = *light;
@@ -1241,7 +1237,9 @@ super::simd_kernel! {
             let wall = (lhs * lhs < top * top * (r[0] * r[0] + r[1] * r[1])) & (reach > 0.0);
             let wgt = r[2] / (r[2] + 0.29);
             let sky = |c: usize| HORIZON[c] + (ZENITH[c] - HORIZON[c]) * wgt;
-            let refl = if wall { [wm0[k], wm1[k], wm2[k]] } else { [sky(0), sky(1), sky(2)] };
+            // The wall's colour, where it shows, is put in afterwards ([`water_samples`]).
+            let refl = [sky(0), sky(1), sky(2)];
+            walls[k] = if wall { 1.0 } else { 0.0 };
             // Glint (Beckmann lobe, see the module doc), with q = |h|^2 / (h.n)^2 = 1 / cos^2.
             let h = [sun[0] - dx, sun[1] - dy, sun[2] - dz];
             let hh = h[0] * h[0] + h[1] * h[1] + h[2] * h[2];
