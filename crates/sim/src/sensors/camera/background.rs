@@ -583,8 +583,11 @@ impl SkyFrame {
 pub(crate) struct SampleRow {
     /// Image row of the samples.
     pub y: usize,
-    /// Linear colour after haze.
+    /// Linear colour after haze; in display counts once the row is done in a frame without
+    /// blur ([`FrameCtx::display`]).
     pub rgb: [Vec<f32>; 3],
+    /// The linear colour, kept for the meter in such a frame.
+    pub lin: [Vec<f32>; 3],
     /// What each sample shows: [`SKY`], [`WALL`] or [`WATER`].
     pub class: Vec<u8>,
     /// Range to the wall where a sample shows it, m.
@@ -603,7 +606,8 @@ pub(crate) struct SampleRow {
 
 impl SampleRow {
     fn resize(&mut self, n: usize) {
-        for v in self.rgb.iter_mut().chain(self.g.iter_mut()).chain(self.r.iter_mut()).chain(self.refl.iter_mut()) {
+        let planes = self.rgb.iter_mut().chain(self.lin.iter_mut()).chain(self.g.iter_mut()).chain(self.r.iter_mut());
+        for v in planes.chain(self.refl.iter_mut()) {
             v.resize(n, 0.0);
         }
         self.class.resize(n, SKY);
@@ -809,6 +813,7 @@ pub(crate) fn sample_row(ctx: &FrameCtx, y: usize, a: &mut RowSoa, which: usize)
     }
     if tiles.iter().all(|&k| k == TileKind::Water) {
         a.samples[which].class[..n].fill(WATER);
+        finish_samples(ctx, y, &mut a.samples[which]);
         return;
     }
     // The samples of tile `c` (the last also takes the sample at `x = w`).
@@ -908,6 +913,39 @@ pub(crate) fn sample_row(ctx: &FrameCtx, y: usize, a: &mut RowSoa, which: usize)
             *p = if c == SKY { v } else { *p };
         }
     }
+    finish_samples(ctx, y, out);
+}
+
+/// Ends a sample row: without motion blur, keeps its linear colour for the meter and encodes it
+/// to display counts ([`FrameCtx::display`]).
+#[inline(always)]
+fn finish_samples(ctx: &FrameCtx, y: usize, out: &mut SampleRow) {
+    if ctx.display {
+        for (lin, c) in out.lin.iter_mut().zip(&out.rgb) {
+            lin.copy_from_slice(c);
+        }
+        ctx.post.encode_samples(ctx, y, &mut out.rgb);
+    }
+}
+
+/// The meter's sum over row `y` (even) in a display-space frame: luminance at every fourth
+/// pixel in linear light (clipped at 2, as the meter sees saturated pixels), the parts' where
+/// they show in `parts`, else the background's sample there; and the count.
+pub(crate) fn meter_row(rows: &RowBuffers, y: usize, parts: std::ops::Range<usize>, w: usize) -> (f64, u64) {
+    let a = &rows.soa;
+    let s = if a.samples[0].y == y { &a.samples[0] } else { &a.samples[1] };
+    let hit = rows.hit_prim();
+    let (mut sum, mut n) = (0.0f64, 0u64);
+    for x in (0..w).step_by(4) {
+        let c = if parts.contains(&x) && hit[x] != u32::MAX {
+            [rows.rgb[0][x], rows.rgb[1][x], rows.rgb[2][x]]
+        } else {
+            [s.lin[0][x / 2], s.lin[1][x / 2], s.lin[2][x / 2]]
+        };
+        sum += (0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]).min(2.0) as f64;
+        n += 1;
+    }
+    (sum, n)
 }
 
 /// Shades row `y`'s samples as water (see the module doc) into slot `which`, the rays in `a.wd`.

@@ -24,8 +24,10 @@
 //! classified from its corner rays and the shore's bounds in its azimuth span as all water, all
 //! sky or mixed, and only mixed tiles (the skyline and the waterline) classify sample by sample;
 //! the background (sky, shore, water) is shaded at every other pixel of every other row and
-//! interpolated (the skyline and waterline soften over two pixels, as through a real lens), and
-//! objects are mirrored in the water at those samples; the objects themselves are cast and
+//! interpolated (the skyline and waterline soften over two pixels, as through a real lens), in
+//! display counts when the frame has no motion blur (the samples are exposed and encoded, so
+//! the costly sRGB step runs on a quarter of the pixels), and objects are mirrored in the water
+//! at those samples; the objects themselves are cast and
 //! shaded at every pixel, depth-tested against the water plane along each pixel's own ray, so
 //! their outlines and the buoys' waterlines stay sharp; rows are kept as colour planes
 //! and rendered, post-processed and encoded while they sit in cache, in structure-of-arrays
@@ -300,6 +302,10 @@ pub(crate) struct FrameCtx<'a> {
     pub led_radiance: f32,
     /// The build of the row passes to run.
     pub simd: Simd,
+    /// No motion blur this frame, so the background is exposed and encoded at its samples and
+    /// interpolated in display counts (a blur must run in linear light: then every pixel is
+    /// encoded after it).
+    pub display: bool,
 }
 
 impl CameraSim {
@@ -428,6 +434,7 @@ impl CameraSim {
             calib: &self.calib,
             led_radiance: self.params.led_radiance,
             simd: self.simd,
+            display: blur == [1, 1],
         };
         debug_assert_eq!(self.grid.len(), self.gw * self.gh);
 
@@ -580,11 +587,21 @@ fn render_chunk_impl(ctx: &FrameCtx, y0: usize, bytes: &mut [u8], s: &mut Scratc
         fresh: &mut [bool; 2],
     ) {
         background::render_row(ctx, y, rows, fresh);
-        objects::render_row(ctx, y, rows);
+        let parts = objects::render_row(ctx, y, rows);
         if y.is_multiple_of(4) {
-            let m = post::meter_row(&rows.rgb, ctx.width);
+            let m = if ctx.display {
+                // Linear light: the background's from its sample row (at `y`: `y` is even), the
+                // parts' before they are encoded.
+                background::meter_row(rows, y, parts.clone(), ctx.width)
+            } else {
+                post::meter_row(&rows.rgb, ctx.width)
+            };
             meter.0 += m.0;
             meter.1 += m.1;
+        }
+        if ctx.display {
+            let (hits, rgb) = rows.hits_and_rgb();
+            ctx.post.encode_hits(ctx, y, parts, hits, rgb);
         }
     }
     if vblur <= 1 {

@@ -43,6 +43,16 @@ pub(crate) struct RowBuffers {
 }
 
 impl RowBuffers {
+    /// The part each pixel of the row's part span shows (`u32::MAX`: none).
+    pub(crate) fn hit_prim(&self) -> &[u32] {
+        &self.hit_prim
+    }
+
+    /// [`RowBuffers::hit_prim`] beside the colour planes, to change them where parts show.
+    pub(crate) fn hits_and_rgb(&mut self) -> (&[u32], &mut [Vec<f32>; 3]) {
+        (&self.hit_prim, &mut self.rgb)
+    }
+
     pub(crate) fn resize(&mut self, w: usize) {
         for c in &mut self.rgb {
             c.resize(w, 0.0);
@@ -206,8 +216,10 @@ fn partly_behind(calib: &CameraCalib, pts: &[[f64; 3]]) -> Option<(f64, f64, f64
 /// Draws the parts over the background of row `y`: the nearest hit of each pixel's ray among
 /// the parts whose rectangles cover it (depth-tested against the background), then one shading
 /// per pixel, so parts hidden behind others cost a cast but no shading.
+/// Returns the span of pixels the parts' rectangles cover on the row (empty: none), where
+/// [`RowBuffers::hit_prim`] says which part each pixel shows.
 #[inline(always)]
-pub(crate) fn render_row(ctx: &FrameCtx, y: usize, rows: &mut RowBuffers) {
+pub(crate) fn render_row(ctx: &FrameCtx, y: usize, rows: &mut RowBuffers) -> std::ops::Range<usize> {
     let yy = y as u32;
     let (mut lo, mut hi) = (usize::MAX, 0);
     for r in ctx.rects.iter().filter(|r| !r.mirror && r.y0 <= yy && yy < r.y1) {
@@ -240,7 +252,7 @@ pub(crate) fn render_row(ctx: &FrameCtx, y: usize, rows: &mut RowBuffers) {
         cast_span(ctx.simd, &ctx.casts[r.prim], r.prim as u32, &dx[x0..x1], &dy[x0..x1], &dz[x0..x1], out);
     }
     if lo == usize::MAX {
-        return;
+        return 0..0;
     }
     // What each hit pixel's surface is (scalar: a few loads for paint), then the light (a
     // vector pass over the span).
@@ -283,8 +295,9 @@ pub(crate) fn render_row(ctx: &FrameCtx, y: usize, rows: &mut RowBuffers) {
         [&a0[span.clone()], &a1[span.clone()], &a2[span.clone()]],
         &rows.gloss[span.clone()],
         [&e0[span.clone()], &e1[span.clone()], &e2[span.clone()]],
-        [&mut c0[span.clone()], &mut c1[span.clone()], &mut c2[span]],
+        [&mut c0[span.clone()], &mut c1[span.clone()], &mut c2[span.clone()]],
     );
+    span
 }
 
 /// The light of one frame as the parts' shading needs it, by value.

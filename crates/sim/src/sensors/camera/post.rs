@@ -6,6 +6,9 @@
 //!   as in a real sensor. At 4 ms and 0.5 rad/s of yaw that is 1.5 px.
 //! - Exposure: `L * m * (1 - vignette r^2)`, `m` the exposure multiplier, `r` the normalised
 //!   image radius (natural vignetting of a wide lens, compensated in part).
+//! - Order: in a frame without blur the background's samples are exposed and encoded before
+//!   they are interpolated (the encoding is then a quarter of the pixels' work), the parts at
+//!   their pixels; with blur, every pixel is blurred in linear light and then encoded.
 //! - sRGB encoding (a call-free quartic in `x^(1/4)`, see [`srgb255`]), then noise: `sigma` of full scale, from a
 //!   precomputed buffer of Irwin-Hall deviates read at a fresh random offset per row and frame
 //!   (cheap, and no pattern repeats from frame to frame), then rounding with saturation: the sun,
@@ -52,9 +55,12 @@ const MAX_BLUR: usize = 16;
 pub(crate) struct Post {
     /// Noise * 255, `NOISE + 3 * width` values.
     noise: Vec<f32>,
-    /// Normalised `x^2` of each column and `y^2` of each row, for vignetting.
+    /// Normalised `x^2` of each column and `y^2` of each row, for vignetting (one past the
+    /// last column and row too: the background's samples reach `x = w`, `y = h`).
     x2: Vec<f32>,
     y2: Vec<f32>,
+    /// `x^2` of the sample columns `x = 0, 2, .., w`.
+    x2_samples: Vec<f32>,
     vignette: f32,
 }
 
@@ -94,13 +100,15 @@ impl Post {
         while noise.len() < NOISE + 3 * w {
             noise.extend(rng.normal4_f32().map(|z| z * sigma));
         }
-        let x2 = (0..w).map(|i| ((i as f64 - calib.cx) / calib.fx).powi(2) as f32).collect();
-        let y2 = (0..calib.height).map(|v| ((v as f64 - calib.cy) / calib.fy).powi(2) as f32).collect();
-        Self { noise, x2, y2, vignette: p.vignette }
+        let x2: Vec<f32> = (0..=w).map(|i| ((i as f64 - calib.cx) / calib.fx).powi(2) as f32).collect();
+        let y2 = (0..=calib.height).map(|v| ((v as f64 - calib.cy) / calib.fy).powi(2) as f32).collect();
+        let x2_samples = x2.iter().step_by(2).copied().collect();
+        Self { noise, x2, y2, x2_samples, vignette: p.vignette }
     }
 
     /// Blurs, exposes, encodes and adds noise to row `y` (planar linear `rgb`, consumed) into
-    /// `out` (interleaved RGB8).
+    /// `out` (interleaved RGB8); in a frame without blur (`ctx.display`) `rgb` is in display
+    /// counts already and only gets the noise.
     #[inline(always)]
     pub(crate) fn finish_row(
         &self,
@@ -117,18 +125,77 @@ impl Post {
                 box_blur_row(&mut c[..w], hblur, &mut s.sums);
             }
         }
-        let scale = ctx.expose.scale;
-        let row_gain = scale * (1.0 - self.vignette * self.y2[y]);
-        let k = scale * self.vignette;
+        let (row_gain, k) = self.gains(ctx, y);
         let off = (ctx.expose.row_noise[y] as usize) % NOISE;
         let ng = ctx.expose.noise_gain;
         let x2 = &self.x2[..w];
         let [r, g, b] = rgb;
         for (c, ch) in [&mut *r, &mut *g, &mut *b].into_iter().enumerate() {
             let noise = &self.noise[off + c * w..off + (c + 1) * w];
-            encode_row(ctx.simd, &mut ch[..w], x2, noise, row_gain, k, ng);
+            if ctx.display {
+                add_noise(ctx.simd, &mut ch[..w], noise, ng);
+            } else {
+                encode_row(ctx.simd, &mut ch[..w], x2, noise, row_gain, k, ng);
+            }
         }
         interleave(ctx.simd, &r[..w], &g[..w], &b[..w], &mut out[..3 * w]);
+    }
+
+    /// Exposure and vignetting of row `y` (any `y` up to the height): the gain on the optical
+    /// axis's column and its fall-off per unit `x^2`.
+    fn gains(&self, ctx: &FrameCtx, y: usize) -> (f32, f32) {
+        let scale = ctx.expose.scale;
+        (scale * (1.0 - self.vignette * self.y2[y.min(self.y2.len() - 1)]), scale * self.vignette)
+    }
+
+    /// Exposes and encodes a background sample row `y` (linear planes, `w / 2 + 1` samples)
+    /// to display counts in place, before the sensor's noise (which [`Post::finish_row`] adds per
+    /// pixel): the interpolation between samples then runs on what the sensor outputs.
+    pub(crate) fn encode_samples(&self, ctx: &FrameCtx, y: usize, rgb: &mut [Vec<f32>; 3]) {
+        let (row_gain, k) = self.gains(ctx, y);
+        let n = self.x2_samples.len();
+        for ch in rgb.iter_mut() {
+            encode_row(ctx.simd, &mut ch[..n], &self.x2_samples, &self.noise[..n], row_gain, k, 0.0);
+        }
+    }
+
+    /// Exposes and encodes the pixels of row `y` in `xs` where `hit` (the parts, drawn in
+    /// linear light over the display-space background) in place.
+    pub(crate) fn encode_hits(
+        &self,
+        ctx: &FrameCtx,
+        y: usize,
+        xs: std::ops::Range<usize>,
+        hit: &[u32],
+        rgb: &mut [Vec<f32>; 3],
+    ) {
+        let (row_gain, k) = self.gains(ctx, y);
+        for ch in rgb.iter_mut() {
+            encode_where(ctx.simd, &mut ch[xs.clone()], &self.x2[xs.clone()], &hit[xs.clone()], row_gain, k);
+        }
+    }
+}
+
+super::simd_kernel! {
+    /// [`encode_row`] without noise, where `hit` names a part.
+    fn encode_where(ch: &mut [f32], x2: &[f32], hit: &[u32], gain: f32, k: f32) {
+        let n = ch.len();
+        let (x2, hit) = (&x2[..n], &hit[..n]);
+        for i in 0..n {
+            let v = (ch[i] * (gain - k * x2[i])).clamp(0.0, 1.0);
+            ch[i] = if hit[i] != u32::MAX { srgb255(v).clamp(0.0, 255.0) } else { ch[i] };
+        }
+    }
+}
+
+super::simd_kernel! {
+    /// Adds noise times `ng` to display counts, in place, clamped to `[0, 255]`.
+    fn add_noise(ch: &mut [f32], noise: &[f32], ng: f32) {
+        let n = ch.len();
+        let noise = &noise[..n];
+        for i in 0..n {
+            ch[i] = (ch[i] + ng * noise[i]).clamp(0.0, 255.0);
+        }
     }
 }
 

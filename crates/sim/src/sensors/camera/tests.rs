@@ -360,15 +360,19 @@ fn the_simd_build_renders_the_same_bits_as_the_baseline() {
     let mut scene = Scene::default();
     b.update(&world, &mut scene);
     let c = calib();
-    let mut turning = body(0.0, 0.0, -0.3);
+    // Still (the background encoded at its samples) and turning (motion blur: every pixel
+    // encoded after the blur).
+    let still = body(0.0, 0.0, -0.3);
+    let mut turning = still.clone();
     turning.yaw_rate = 0.6;
     let mut frames = Vec::new();
     for simd in Simd::available() {
         let mut cam = CameraSim::new(c.clone(), CameraParams::default(), 8).unwrap();
         cam.simd = simd;
-        let mut img = Vec::new();
-        cam.render(&scene, &turning, Stamp::ZERO, &mut img);
-        frames.push(img);
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        cam.render(&scene, &still, Stamp::ZERO, &mut a);
+        cam.render(&scene, &turning, Stamp::ZERO, &mut b);
+        frames.push((a, b));
     }
     assert!(frames.windows(2).all(|f| f[0] == f[1]), "the builds {:?} differ", Simd::available());
 }
