@@ -363,7 +363,7 @@ fn the_simd_build_renders_the_same_bits_as_the_baseline() {
     // Still (the background encoded at its samples) and turning (motion blur: every pixel
     // encoded after the blur).
     let still = body(0.0, 0.0, -0.3);
-    let mut turning = still.clone();
+    let mut turning = still;
     turning.yaw_rate = 0.6;
     let mut frames = Vec::new();
     for simd in Simd::available() {
