@@ -736,19 +736,20 @@ fn exp_neg(e: f32) -> f32 {
 }
 
 /// Unit world rays of image row `y` (any `y` up to the height) at pixels `x = k step`,
-/// `k < n`, bilinear in the grid (`step` divides [`GRID`]).
+/// `from <= k < n` (`from` a multiple of `GRID / step`), bilinear in the grid (`step` divides
+/// [`GRID`]).
 #[inline(always)]
-fn rays(ctx: &FrameCtx, y: usize, step: usize, out: &mut [Vec<f32>; 3], n: usize) {
+fn rays(ctx: &FrameCtx, y: usize, step: usize, out: &mut [Vec<f32>; 3], from: usize, n: usize) {
     match step {
-        1 => rays_by::<GRID>(ctx, y, out, n),
-        2 => rays_by::<{ GRID / 2 }>(ctx, y, out, n),
+        1 => rays_by::<GRID>(ctx, y, out, from, n),
+        2 => rays_by::<{ GRID / 2 }>(ctx, y, out, from, n),
         _ => unreachable!("rays are cast every pixel or every other one"),
     }
 }
 
 /// [`rays`] with `P = GRID / step` samples a grid cell: fixed-length inner loops vectorise.
 #[inline(always)]
-fn rays_by<const P: usize>(ctx: &FrameCtx, y: usize, out: &mut [Vec<f32>; 3], n: usize) {
+fn rays_by<const P: usize>(ctx: &FrameCtx, y: usize, out: &mut [Vec<f32>; 3], from: usize, n: usize) {
     let gw = ctx.gw;
     let gh = ctx.grid_world.len() / gw;
     let j = (y / GRID).min(gh - 2);
@@ -756,8 +757,10 @@ fn rays_by<const P: usize>(ctx: &FrameCtx, y: usize, out: &mut [Vec<f32>; 3], n:
     let g0 = &ctx.grid_world[j * gw..(j + 1) * gw];
     let g1 = &ctx.grid_world[(j + 1) * gw..(j + 2) * gw];
     // The grid row at y, then along each cell the ray is affine in x.
+    debug_assert!(from.is_multiple_of(P));
+    let c0 = from / P;
     let [ox, oy, oz] = out;
-    let (ox, oy, oz) = (&mut ox[..n], &mut oy[..n], &mut oz[..n]);
+    let (ox, oy, oz) = (&mut ox[from..n], &mut oy[from..n], &mut oz[from..n]);
     #[inline(always)]
     fn ends(g0: &[[f32; 3]], g1: &[[f32; 3]], fy: f32, c: usize, k: usize) -> (f32, f32) {
         let c = c.min(g0.len() - 2);
@@ -766,16 +769,16 @@ fn rays_by<const P: usize>(ctx: &FrameCtx, y: usize, out: &mut [Vec<f32>; 3], n:
         (a, b)
     }
     let ramp: [f32; P] = std::array::from_fn(|i| i as f32 / P as f32);
-    let full = n / P;
+    let full = (n - from) / P;
     for (k, o) in [&mut *ox, &mut *oy, &mut *oz].into_iter().enumerate() {
         for (c, chunk) in o.chunks_exact_mut(P).enumerate() {
-            let (a, b) = ends(g0, g1, fy, c, k);
+            let (a, b) = ends(g0, g1, fy, c0 + c, k);
             let chunk: &mut [f32; P] = chunk.try_into().unwrap_or_else(|_| unreachable!("chunks of P"));
             for (v, r) in chunk.iter_mut().zip(ramp) {
                 *v = a + (b - a) * r;
             }
         }
-        let (a, b) = ends(g0, g1, fy, full, k);
+        let (a, b) = ends(g0, g1, fy, c0 + full, k);
         for (v, r) in o[full * P..].iter_mut().zip(ramp) {
             *v = a + (b - a) * r;
         }
@@ -806,7 +809,7 @@ pub(crate) fn sample_row(ctx: &FrameCtx, y: usize, a: &mut RowSoa, which: usize)
     let cells = ctx.gw - 1;
     let band = (y / GRID).min(ctx.tiles.len() / cells - 1);
     let tiles = &ctx.tiles[band * cells..(band + 1) * cells];
-    rays(ctx, y, 2, &mut a.wd, n);
+    rays(ctx, y, 2, &mut a.wd, 0, n);
     a.samples[which].y = y;
     if !tiles.iter().all(|&k| k == TileKind::Sky) {
         water_samples(ctx, y, a, which);
@@ -1439,18 +1442,25 @@ pub(crate) fn render_row(ctx: &FrameCtx, y: usize, rows: &mut RowBuffers, fresh:
             out[w - 1] = col[w / 2];
         }
     }
+    // The parts' span on this row, from the start of its grid cell.
     let yy = y as u32;
-    if !ctx.rects.iter().any(|r| !r.mirror && r.y0 <= yy && yy < r.y1) {
+    let (lo, hi) = ctx
+        .rects
+        .iter()
+        .filter(|r| !r.mirror && r.y0 <= yy && yy < r.y1)
+        .fold((usize::MAX, 0), |(lo, hi), r| (lo.min(r.x0 as usize), hi.max(r.x1 as usize)));
+    if lo >= hi {
         return;
     }
-    rays(ctx, y, 1, &mut a.d, w);
+    let (lo, hi) = (lo - lo % GRID, hi.min(w));
+    rays(ctx, y, 1, &mut a.d, lo, hi);
     // The water plane along the pixel's own ray (a crisp waterline on the buoys); the wall's
     // range or open sky from the sample row at or above.
     let ez = ctx.shore.eye_z;
     let s = &a.samples[ia];
     let (class, wall_t) = (&s.class[..n], &s.wall_t[..n]);
-    for (x, (t, &dz)) in rows.depth[..w].iter_mut().zip(&a.d[2][..w]).enumerate() {
-        let k = x / 2;
+    for (x, (t, &dz)) in rows.depth[lo..hi].iter_mut().zip(&a.d[2][lo..hi]).enumerate() {
+        let k = (lo + x) / 2;
         *t = match class[k] {
             SKY => f32::INFINITY,
             WALL => wall_t[k],
