@@ -34,10 +34,8 @@ pub(crate) struct RowBuffers {
     /// The hit's outward normal (world) and point in the part's frame.
     n: [Vec<f32>; 3],
     l: [Vec<f32>; 3],
-    /// The hit's surface.
-    albedo: [Vec<f32>; 3],
-    gloss: Vec<f32>,
-    emit: [Vec<f32>; 3],
+    /// The hits' surfaces.
+    materials: Materials,
     /// The background's working arrays.
     pub soa: super::background::RowSoa,
 }
@@ -59,10 +57,10 @@ impl RowBuffers {
         }
         self.depth.resize(w, 0.0);
         self.hit_prim.resize(w, u32::MAX);
-        for v in self.n.iter_mut().chain(self.l.iter_mut()).chain(self.albedo.iter_mut()).chain(self.emit.iter_mut()) {
+        for v in self.n.iter_mut().chain(self.l.iter_mut()) {
             v.resize(w, 0.0);
         }
-        self.gloss.resize(w, 0.0);
+        self.materials.resize(w);
         self.soa.resize(w);
     }
 }
@@ -254,10 +252,51 @@ pub(crate) fn render_row(ctx: &FrameCtx, y: usize, rows: &mut RowBuffers) -> std
     if lo == usize::MAX {
         return 0..0;
     }
-    // What each hit pixel's surface is (scalar: a few loads for paint), then the light (a
-    // vector pass over the span).
-    for x in lo..hi {
-        let p = rows.hit_prim[x];
+    let span = lo..hi;
+    let hits = HitView { prim: &rows.hit_prim, t: &rows.depth, n: rows.n.each_ref(), l: rows.l.each_ref() };
+    let [c0, c1, c2] = &mut rows.rgb;
+    shade_span(ctx, span.clone(), hits, rows.soa.d.each_ref(), &mut rows.materials, [c0, c1, c2]);
+    span
+}
+
+/// Where the rays of a span met their nearest part: which (`u32::MAX`: none), range, outward
+/// normal (world) and point in the part's frame.
+struct HitView<'a> {
+    prim: &'a [u32],
+    t: &'a [f32],
+    n: [&'a Vec<f32>; 3],
+    l: [&'a Vec<f32>; 3],
+}
+
+/// The surfaces of a span's hits, planar.
+#[derive(Default)]
+pub(crate) struct Materials {
+    albedo: [Vec<f32>; 3],
+    gloss: Vec<f32>,
+    emit: [Vec<f32>; 3],
+}
+
+impl Materials {
+    fn resize(&mut self, n: usize) {
+        for v in self.albedo.iter_mut().chain(self.emit.iter_mut()) {
+            v.resize(n, 0.0);
+        }
+        self.gloss.resize(n, 0.0);
+    }
+}
+
+/// Shades the hits of `span` (rays `d`, unit) into `out` where a part shows: each hit's surface
+/// (paint is a copy; placards and LED panels are worked out), then the light in a vector pass.
+fn shade_span(
+    ctx: &FrameCtx,
+    span: std::ops::Range<usize>,
+    hits: HitView,
+    d: [&Vec<f32>; 3],
+    mat: &mut Materials,
+    out: [&mut Vec<f32>; 3],
+) {
+    for x in span.clone() {
+        let p = hits.prim[x];
         if p == u32::MAX {
             continue;
         }
@@ -265,39 +304,32 @@ pub(crate) fn render_row(ctx: &FrameCtx, y: usize, rows: &mut RowBuffers) -> std
         let m = if let Surface::Paint = prim.surface {
             Material { albedo: prim.rgb, gloss: PAINT_GLOSS, emit: [0.0; 3] }
         } else {
-            let soa = &rows.soa;
-            // Unit already (normalised in f32).
-            let d = [soa.d[0][x], soa.d[1][x], soa.d[2][x]];
-            let n = [rows.n[0][x], rows.n[1][x], rows.n[2][x]];
-            let l = [rows.l[0][x], rows.l[1][x], rows.l[2][x]];
-            surface(ctx, prim, rows.depth[x], n, l, d)
+            let at = |v: [&Vec<f32>; 3]| [v[0][x], v[1][x], v[2][x]];
+            surface(ctx, prim, hits.t[x], at(hits.n), at(hits.l), at(d))
         };
         for k in 0..3 {
-            rows.albedo[k][x] = m.albedo[k];
-            rows.emit[k][x] = m.emit[k];
+            mat.albedo[k][x] = m.albedo[k];
+            mat.emit[k][x] = m.emit[k];
         }
-        rows.gloss[x] = m.gloss;
+        mat.gloss[x] = m.gloss;
     }
-    let light = Light::new(ctx);
-    let span = lo..hi;
-    let [d0, d1, d2] = &rows.soa.d;
-    let [n0, n1, n2] = &rows.n;
-    let [a0, a1, a2] = &rows.albedo;
-    let [e0, e1, e2] = &rows.emit;
-    let [c0, c1, c2] = &mut rows.rgb;
+    let s = span;
+    fn part(v: [&Vec<f32>; 3], s: std::ops::Range<usize>) -> [&[f32]; 3] {
+        [&v[0][s.clone()], &v[1][s.clone()], &v[2][s]]
+    }
+    let [c0, c1, c2] = out;
     light_span(
         ctx.simd,
-        &light,
-        &rows.hit_prim[span.clone()],
-        &rows.depth[span.clone()],
-        [&d0[span.clone()], &d1[span.clone()], &d2[span.clone()]],
-        [&n0[span.clone()], &n1[span.clone()], &n2[span.clone()]],
-        [&a0[span.clone()], &a1[span.clone()], &a2[span.clone()]],
-        &rows.gloss[span.clone()],
-        [&e0[span.clone()], &e1[span.clone()], &e2[span.clone()]],
-        [&mut c0[span.clone()], &mut c1[span.clone()], &mut c2[span.clone()]],
+        &Light::new(ctx),
+        &hits.prim[s.clone()],
+        &hits.t[s.clone()],
+        part(d, s.clone()),
+        part(hits.n, s.clone()),
+        part(mat.albedo.each_ref(), s.clone()),
+        &mat.gloss[s.clone()],
+        part(mat.emit.each_ref(), s.clone()),
+        [&mut c0[s.clone()], &mut c1[s.clone()], &mut c2[s.clone()]],
     );
-    span
 }
 
 /// The light of one frame as the parts' shading needs it, by value.
@@ -559,42 +591,9 @@ pub(crate) fn reflect_samples(ctx: &FrameCtx, y: usize, row: &mut SampleRow, m: 
             (dx[k], dy[k], dz[k]) = (rx[k] * inv, ry[k] * inv, rz[k] * inv);
         }
     }
-    for k in span.clone() {
-        let p = m.prim[k];
-        if p == u32::MAX {
-            continue;
-        }
-        let prim = &ctx.scene.prims[p as usize];
-        let mat = if let Surface::Paint = prim.surface {
-            Material { albedo: prim.rgb, gloss: PAINT_GLOSS, emit: [0.0; 3] }
-        } else {
-            let d = [m.d[0][k], m.d[1][k], m.d[2][k]];
-            surface(ctx, prim, m.t[k], [m.n[0][k], m.n[1][k], m.n[2][k]], [m.l[0][k], m.l[1][k], m.l[2][k]], d)
-        };
-        for c in 0..3 {
-            m.albedo[c][k] = mat.albedo[c];
-            m.emit[c][k] = mat.emit[c];
-        }
-        m.gloss[k] = mat.gloss;
-    }
-    let light = Light::new(ctx);
-    let [d0, d1, d2] = &m.d;
-    let [n0, n1, n2] = &m.n;
-    let [a0, a1, a2] = &m.albedo;
-    let [e0, e1, e2] = &m.emit;
+    let hits = HitView { prim: &m.prim, t: &m.t, n: m.n.each_ref(), l: m.l.each_ref() };
     let [c0, c1, c2] = &mut m.c;
-    light_span(
-        ctx.simd,
-        &light,
-        &m.prim[span.clone()],
-        &m.t[span.clone()],
-        [&d0[span.clone()], &d1[span.clone()], &d2[span.clone()]],
-        [&n0[span.clone()], &n1[span.clone()], &n2[span.clone()]],
-        [&a0[span.clone()], &a1[span.clone()], &a2[span.clone()]],
-        &m.gloss[span.clone()],
-        [&e0[span.clone()], &e1[span.clone()], &e2[span.clone()]],
-        [&mut c0[span.clone()], &mut c1[span.clone()], &mut c2[span.clone()]],
-    );
+    shade_span(ctx, span.clone(), hits, m.d.each_ref(), &mut m.materials, [c0, c1, c2]);
     // The part replaces the background in the reflection.
     for c in 0..3 {
         let (rgb, refl, col) = (&mut row.rgb[c][span.clone()], &row.refl[c][span.clone()], &m.c[c][span.clone()]);
@@ -615,9 +614,7 @@ pub(crate) struct MirrorScratch {
     n: [Vec<f32>; 3],
     l: [Vec<f32>; 3],
     d: [Vec<f32>; 3],
-    albedo: [Vec<f32>; 3],
-    gloss: Vec<f32>,
-    emit: [Vec<f32>; 3],
+    materials: Materials,
     c: [Vec<f32>; 3],
 }
 
@@ -625,9 +622,8 @@ impl MirrorScratch {
     fn resize(&mut self, n: usize) {
         self.prim.resize(n, u32::MAX);
         self.t.resize(n, f32::INFINITY);
-        self.gloss.resize(n, 0.0);
-        let planes = self.n.iter_mut().chain(&mut self.l).chain(&mut self.d).chain(&mut self.albedo);
-        for v in planes.chain(&mut self.emit).chain(&mut self.c) {
+        self.materials.resize(n);
+        for v in self.n.iter_mut().chain(&mut self.l).chain(&mut self.d).chain(&mut self.c) {
             v.resize(n, 0.0);
         }
     }
