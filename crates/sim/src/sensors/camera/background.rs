@@ -919,13 +919,15 @@ pub(crate) fn sample_row(ctx: &FrameCtx, y: usize, a: &mut RowSoa, which: usize)
     finish_samples(ctx, y, out);
 }
 
-/// Ends a sample row: without motion blur, keeps its linear colour for the meter and encodes it
-/// to display counts ([`FrameCtx::display`]).
+/// Ends a sample row: without motion blur, keeps its linear colour for the meter (which reads
+/// every fourth row) and encodes it to display counts ([`FrameCtx::display`]).
 #[inline(always)]
 fn finish_samples(ctx: &FrameCtx, y: usize, out: &mut SampleRow) {
     if ctx.display {
-        for (lin, c) in out.lin.iter_mut().zip(&out.rgb) {
-            lin.copy_from_slice(c);
+        if y.is_multiple_of(4) {
+            for (lin, c) in out.lin.iter_mut().zip(&out.rgb) {
+                lin.copy_from_slice(c);
+            }
         }
         ctx.post.encode_samples(ctx, y, &mut out.rgb);
     }

@@ -427,6 +427,33 @@ pub(crate) struct SpanHits<'a> {
     pub l: [&'a mut [f32]; 3],
 }
 
+impl SpanHits<'_> {
+    /// The first `n` of every plane, so a loop over `0..n` sees one length and no bounds checks.
+    #[inline(always)]
+    fn trim(self, n: usize) -> Self {
+        let SpanHits { depth, prim, n: [n0, n1, n2], l: [l0, l1, l2] } = self;
+        SpanHits {
+            depth: &mut depth[..n],
+            prim: &mut prim[..n],
+            n: [&mut n0[..n], &mut n1[..n], &mut n2[..n]],
+            l: [&mut l0[..n], &mut l1[..n], &mut l2[..n]],
+        }
+    }
+
+    /// Keeps part `id`'s hit `(t, normal, local)` at `k` where it is nearer than `depth` (in
+    /// selects, so the caller's loop vectorises).
+    #[inline(always)]
+    fn keep(&mut self, k: usize, id: u32, (t, nv, lv): (f64, [f64; 3], [f64; 3])) {
+        let hit = t < self.depth[k] as f64;
+        self.depth[k] = if hit { t as f32 } else { self.depth[k] };
+        self.prim[k] = if hit { id } else { self.prim[k] };
+        for c in 0..3 {
+            self.n[c][k] = if hit { nv[c] as f32 } else { self.n[c][k] };
+            self.l[c][k] = if hit { lv[c] as f32 } else { self.l[c][k] };
+        }
+    }
+}
+
 super::simd_kernel! {
     /// Casts the rays `(dx, dy, dz)` of a span (unit, f32) at one part, `cast`, numbered `id`:
     /// where it is hit nearer than `depth`, the hit goes into `out` (the same arithmetic as
@@ -442,22 +469,11 @@ super::simd_kernel! {
             shape: impl SpanCast,
         ) {
             let n = dx.len();
-            let SpanHits { depth, prim, n: [n0, n1, n2], l: [l0, l1, l2] } = out;
-            let (dy, dz, depth, prim) = (&dy[..n], &dz[..n], &mut depth[..n], &mut prim[..n]);
-            let (n0, n1, n2, l0, l1, l2) = (&mut n0[..n], &mut n1[..n], &mut n2[..n], &mut l0[..n], &mut l1[..n], &mut l2[..n]);
+            let (dy, dz, mut out) = (&dy[..n], &dz[..n], out.trim(n));
             for x in 0..n {
                 let d = [dx[x] as f64, dy[x] as f64, dz[x] as f64];
-                let far = depth[x] as f64;
-                let (t, nv, lv) = shape.hit(d, NEAR_M, far);
-                let hit = t < far;
-                depth[x] = if hit { t as f32 } else { depth[x] };
-                prim[x] = if hit { id } else { prim[x] };
-                n0[x] = if hit { nv[0] as f32 } else { n0[x] };
-                n1[x] = if hit { nv[1] as f32 } else { n1[x] };
-                n2[x] = if hit { nv[2] as f32 } else { n2[x] };
-                l0[x] = if hit { lv[0] as f32 } else { l0[x] };
-                l1[x] = if hit { lv[1] as f32 } else { l1[x] };
-                l2[x] = if hit { lv[2] as f32 } else { l2[x] };
+                let far = out.depth[x] as f64;
+                out.keep(x, id, shape.hit(d, NEAR_M, far));
             }
         }
         match *cast {
@@ -653,26 +669,15 @@ super::simd_kernel! {
         #[inline(always)]
         fn each<A: MirrorAt>(gx: &[f32], gy: &[f32], rays: [&[f32]; 3], out: SpanHits, id: u32, at: A) {
             let n = gx.len();
-            let SpanHits { depth, prim, n: [n0, n1, n2], l: [l0, l1, l2] } = out;
             let [rx, ry, rz] = rays.map(|v| &v[..n]);
-            let (gy, depth, prim) = (&gy[..n], &mut depth[..n], &mut prim[..n]);
-            let (n0, n1, n2, l0, l1, l2) = (&mut n0[..n], &mut n1[..n], &mut n2[..n], &mut l0[..n], &mut l1[..n], &mut l2[..n]);
+            let (gy, mut out) = (&gy[..n], out.trim(n));
             for k in 0..n {
                 let o = [gx[k] as f64, gy[k] as f64, 0.0];
                 let d = [rx[k] as f64, ry[k] as f64, rz[k] as f64];
                 let inv = 1.0 / (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
                 let d = [d[0] * inv, d[1] * inv, d[2] * inv];
-                let far = depth[k] as f64;
-                let (t, nv, lv) = at.at(o).hit(d, MIRROR_NEAR_M, far);
-                let hit = t < far;
-                depth[k] = if hit { t as f32 } else { depth[k] };
-                prim[k] = if hit { id } else { prim[k] };
-                n0[k] = if hit { nv[0] as f32 } else { n0[k] };
-                n1[k] = if hit { nv[1] as f32 } else { n1[k] };
-                n2[k] = if hit { nv[2] as f32 } else { n2[k] };
-                l0[k] = if hit { lv[0] as f32 } else { l0[k] };
-                l1[k] = if hit { lv[1] as f32 } else { l1[k] };
-                l2[k] = if hit { lv[2] as f32 } else { l2[k] };
+                let far = out.depth[k] as f64;
+                out.keep(k, id, at.at(o).hit(d, MIRROR_NEAR_M, far));
             }
         }
         match *shape {
