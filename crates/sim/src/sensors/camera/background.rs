@@ -1001,8 +1001,10 @@ fn water_samples(ctx: &FrameCtx, y: usize, a: &mut RowSoa, which: usize) {
         let [i0, i1] = &a.texel;
         let [l0, l1] = &a.level;
         let [tile0, tile1] = &bg.tiles;
-        for (k, &b) in a.wbin[..n].iter().enumerate() {
-            [wr[k], wt[k]] = shore.reach[(b as usize).min(SHORE_BINS - 1)];
+        // As a fixed-size table, so the clamped index needs no bounds check in the gather.
+        let reach: &[[f32; 2]; SHORE_BINS] = shore.reach[..].try_into().unwrap_or_else(|_| unreachable!("bins"));
+        for ((r, t), &b) in wr[..n].iter_mut().zip(&mut wt[..n]).zip(&a.wbin[..n]) {
+            [*r, *t] = reach[(b as usize).min(SHORE_BINS - 1)];
         }
         let (q0, q1, s2s) = (&mut q0[..n], &mut q1[..n], &mut s2s[..n]);
         let (i0, i1, l0, l1) = (&i0[..n], &i1[..n], &l0[..n], &l1[..n]);
@@ -1052,13 +1054,21 @@ fn water_samples(ctx: &FrameCtx, y: usize, a: &mut RowSoa, which: usize) {
         &mut r1[..n],
         &mut r2[..n],
     );
-    // The shore in the reflection where it shows: its mean colour for the sky's.
-    for (k, &wall) in walls[..n].iter().enumerate() {
-        if wall != 0.0 {
-            let m = shore.mean[(a.wbin[k] as usize).min(SHORE_BINS - 1)];
-            for (c, &mc) in m.iter().enumerate() {
-                out.rgb[c][k] += out.fres[k] * (mc - out.refl[c][k]);
-                out.refl[c][k] = mc;
+    // The shore in the reflection where it shows: its mean colour for the sky's. Most blocks
+    // of samples show none, which one vector compare per block finds.
+    const B: usize = 16;
+    for (j, block) in walls[..n].chunks(B).enumerate() {
+        if !block.iter().fold(false, |any, &wall| any | (wall != 0.0)) {
+            continue;
+        }
+        for (i, &wall) in block.iter().enumerate() {
+            let k = j * B + i;
+            if wall != 0.0 {
+                let m = shore.mean[(a.wbin[k] as usize).min(SHORE_BINS - 1)];
+                for (c, &mc) in m.iter().enumerate() {
+                    out.rgb[c][k] += out.fres[k] * (mc - out.refl[c][k]);
+                    out.refl[c][k] = mc;
+                }
             }
         }
     }

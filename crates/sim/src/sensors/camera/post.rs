@@ -130,13 +130,16 @@ impl Post {
         let ng = ctx.expose.noise_gain;
         let x2 = &self.x2[..w];
         let [r, g, b] = rgb;
+        let noise = &self.noise[off..off + 3 * w];
+        if ctx.display {
+            // Counts already: the noise and the rounding in the one pass that interleaves.
+            let (nr, rest) = noise.split_at(w);
+            let (ngr, nb) = rest.split_at(w);
+            interleave_noisy(ctx.simd, &r[..w], &g[..w], &b[..w], nr, ngr, nb, ng, &mut out[..3 * w]);
+            return;
+        }
         for (c, ch) in [&mut *r, &mut *g, &mut *b].into_iter().enumerate() {
-            let noise = &self.noise[off + c * w..off + (c + 1) * w];
-            if ctx.display {
-                add_noise(ctx.simd, &mut ch[..w], noise, ng);
-            } else {
-                encode_row(ctx.simd, &mut ch[..w], x2, noise, row_gain, k, ng);
-            }
+            encode_row(ctx.simd, &mut ch[..w], x2, &noise[c * w..(c + 1) * w], row_gain, k, ng);
         }
         interleave(ctx.simd, &r[..w], &g[..w], &b[..w], &mut out[..3 * w]);
     }
@@ -188,17 +191,6 @@ super::simd_kernel! {
     }
 }
 
-super::simd_kernel! {
-    /// Adds noise times `ng` to display counts, in place, clamped to `[0, 255]`.
-    fn add_noise(ch: &mut [f32], noise: &[f32], ng: f32) {
-        let n = ch.len();
-        let noise = &noise[..n];
-        for i in 0..n {
-            ch[i] = (ch[i] + ng * noise[i]).clamp(0.0, 255.0);
-        }
-    }
-}
-
 /// `v + MAGIC` puts `round(v)` (half to even) in the low mantissa bits for `0 <= v < 2^22`: a
 /// float-to-byte conversion without the saturating `as` casts' fix-ups, so it vectorises.
 const MAGIC: f32 = 12_582_912.0;
@@ -225,6 +217,21 @@ super::simd_kernel! {
             px[0] = (r[x] + MAGIC).to_bits() as u8;
             px[1] = (g[x] + MAGIC).to_bits() as u8;
             px[2] = (b[x] + MAGIC).to_bits() as u8;
+        }
+    }
+}
+
+super::simd_kernel! {
+    /// Adds noise times `ng` to three planar rows of display counts, clamps them to `[0, 255]`
+    /// and rounds them into interleaved RGB8.
+    fn interleave_noisy(r: &[f32], g: &[f32], b: &[f32], nr: &[f32], ngr: &[f32], nb: &[f32], ng: f32, out: &mut [u8]) {
+        let n = r.len();
+        let (g, b, out) = (&g[..n], &b[..n], &mut out[..3 * n]);
+        let (nr, ngr, nb) = (&nr[..n], &ngr[..n], &nb[..n]);
+        for (x, px) in out.chunks_exact_mut(3).enumerate() {
+            px[0] = ((r[x] + ng * nr[x]).clamp(0.0, 255.0) + MAGIC).to_bits() as u8;
+            px[1] = ((g[x] + ng * ngr[x]).clamp(0.0, 255.0) + MAGIC).to_bits() as u8;
+            px[2] = ((b[x] + ng * nb[x]).clamp(0.0, 255.0) + MAGIC).to_bits() as u8;
         }
     }
 }
