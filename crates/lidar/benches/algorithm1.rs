@@ -1,5 +1,8 @@
-//! Algorithm 1 on the real HDL-32E capture: the whole detector per rotation, and its steps.
+//! Algorithm 1, the whole detector per scan, single-threaded: on the real HDL-32E capture's
+//! first rotation (44.6k points) and on the peers' dense synthetic HDL-32E scan (72k points).
 //! (Not run in CI: `cargo bench -p robotx-lidar`.)
+
+mod scene;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use robotx_drivers::pcap::PcapReader;
@@ -11,7 +14,8 @@ use std::hint::black_box;
 
 const CAPTURE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/lidar/hdl32_example.pcap");
 
-fn first_rotation() -> Option<Vec<LidarPoint>> {
+/// The capture's largest full rotation (44,590 points; the one the Open3D peer times too).
+fn largest_rotation() -> Option<Vec<LidarPoint>> {
     let mut reader = PcapReader::open(CAPTURE).ok()?;
     let mut asm = FrameAssembler::new(FrameConfig::new(VelodyneModel::Hdl32e));
     let mut frames = Vec::new();
@@ -21,11 +25,11 @@ fn first_rotation() -> Option<Vec<LidarPoint>> {
             let _ = asm.push(d.payload, d.time, &mut sink);
         }
     }
-    frames.into_iter().next()
+    frames.into_iter().max_by_key(Vec::len)
 }
 
 fn bench(c: &mut Criterion) {
-    let Some(points) = first_rotation() else { return };
+    let Some(points) = largest_rotation() else { return };
     let config = LidarConfig { intensity_min: 0.0, z_min_m: 0.3, max_cluster_size: 100_000, ..Default::default() };
     let Ok(mut d) = Detector::new(config) else { return };
     let mount = Mount { z: 1.8, ..Default::default() };
@@ -37,6 +41,64 @@ fn bench(c: &mut Criterion) {
             black_box(d.process(Stamp(k * 100_000_000), black_box(&points), &mount, &pose))
         })
     });
+    eprintln!("real HDL-32E rotation: {:?}", d.process(Stamp((k + 1) * 100_000_000), &points, &mount, &pose));
+    // The same frame with the Open3D peer's parameters: range 1-60 m, intensity > 2, no height
+    // gate (the road and all), voxel 0.2 m, tolerance 0.6 m (a cylinder 0.6 m wide and tall
+    // where DBSCAN's is a 0.6 m sphere).
+    let peer = LidarConfig {
+        range_min_m: 1.0,
+        range_max_m: 60.0,
+        intensity_min: 2.0,
+        z_min_m: -5.0,
+        z_max_m: 50.0,
+        tilt_margin_deg: 0.0,
+        cluster_tolerance_m: 0.6,
+        cluster_tolerance_z_m: 0.6,
+        max_cluster_size: 1_000_000,
+        ..Default::default()
+    };
+    let Ok(mut d) = Detector::new(peer) else { return };
+    c.bench_function("detector_hdl32e_rotation_peer_parameters", |b| {
+        b.iter(|| {
+            k += 1;
+            black_box(d.process(Stamp(k * 100_000_000), black_box(&points), &mount, &pose))
+        })
+    });
+    eprintln!("peer parameters: {:?}", d.process(Stamp((k + 1) * 100_000_000), &points, &mount, &pose));
+    // The dense scan with the marine defaults (the water by intensity and height, far shore by
+    // range), the sensor 1 m above the water as in the peers' scene.
+    let (dense, _) = scene::dense_hdl32(42);
+    let Ok(mut d) = Detector::new(LidarConfig::default()) else { return };
+    let mount = Mount { z: 1.0, ..Default::default() };
+    c.bench_function("detector_dense_hdl32e_72k", |b| {
+        b.iter(|| {
+            k += 1;
+            black_box(d.process(Stamp(k * 100_000_000), black_box(&dense), &mount, &pose))
+        })
+    });
+    eprintln!("dense {} points: {:?}", dense.len(), d.process(Stamp((k + 1) * 100_000_000), &dense, &mount, &pose));
+    // The worst case, as the peers' "raw" rows: nothing culled, every point voxelled and
+    // clustered (the water plane becomes one cluster of ~40k voxels).
+    let raw = LidarConfig {
+        range_min_m: 0.0,
+        range_max_m: 300.0,
+        intensity_min: 0.0,
+        z_min_m: -5.0,
+        z_max_m: 50.0,
+        tilt_margin_deg: 0.0,
+        cluster_tolerance_m: 0.6,
+        cluster_tolerance_z_m: 0.6,
+        max_cluster_size: 1_000_000,
+        ..Default::default()
+    };
+    let Ok(mut d) = Detector::new(raw) else { return };
+    c.bench_function("detector_dense_hdl32e_72k_nothing_culled", |b| {
+        b.iter(|| {
+            k += 1;
+            black_box(d.process(Stamp(k * 100_000_000), black_box(&dense), &mount, &pose))
+        })
+    });
+    eprintln!("nothing culled: {:?}", d.process(Stamp((k + 1) * 100_000_000), &dense, &mount, &pose));
 }
 
 criterion_group!(benches, bench);

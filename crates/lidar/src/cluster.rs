@@ -1,18 +1,28 @@
 //! Step 3: Euclidean clustering of the voxel centroids.
 //!
 //! Two voxels are neighbours when `sqrt(dx^2 + dy^2) <= d_xy` and `|dz| <= d_z`; a cluster is a
-//! connected component of that relation (breadth-first search), kept when its voxel count is in
-//! `[n_min, n_max]`. Neighbours are found on a uniform grid of cells `d_xy x d_xy x d_z`: only
-//! the 27 cells around a voxel can hold its neighbours, so the search is linear-ish (27 binary
-//! searches per voxel). The height tolerance is separate because a 16-beam lidar's rings are
-//! far apart vertically on a distant buoy while buoys stand close together horizontally.
+//! connected component of that relation, kept when its voxel count is in `[n_min, n_max]`. The
+//! height tolerance is separate because a 16-beam lidar's rings are far apart vertically on a
+//! distant buoy while buoys stand close together horizontally.
+//!
+//! The search runs on a grid of cells `s x s x d_z` with `s = d_xy / sqrt(2)`: any two voxels
+//! in one cell are neighbours (the cell's diagonal is `d_xy`), so a cell is one element of a
+//! union-find, and only cells of neighbouring columns (`|di|, |dj| <= 2`, minus the four
+//! corners, whose nearest points are `d_xy` apart) and adjacent layers can join. Cells are
+//! sorted by packed key, so the neighbour columns of each column are found by merge-joins that
+//! only move forward (no hashing, no binary search), and a pair of cells is tested voxel by
+//! voxel only when they are not already joined and their boxes are within the tolerances; the
+//! first close pair joins them. The work is linear in the voxels for sparse scenes and stays
+//! near that for dense walls, where most cell pairs are joined before they are tested.
 
+use crate::grid::{KeyPacker, SortedKeys};
 use crate::math::{Point3, Real};
 use crate::voxel::Voxel;
 
-const AXIS_BITS: u32 = 21;
-const AXIS_OFFSET: i64 = 1 << (AXIS_BITS - 1);
-const AXIS_MAX: i64 = (1 << AXIS_BITS) - 1;
+const NONE: u32 = u32::MAX;
+
+/// Column offsets `(di, dj)` after `(0, 0)` in key order, within 2 cells, corners excluded.
+const FORWARD: [(i64, i64); 10] = [(0, 1), (0, 2), (1, -2), (1, -1), (1, 0), (1, 1), (1, 2), (2, -1), (2, 0), (2, 1)];
 
 /// One cluster of voxels, level frame.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -53,17 +63,51 @@ pub struct ClusterParams {
     pub max_size: u32,
 }
 
+/// A cell's voxels (a range of the sorted order) and their bounding box.
+#[derive(Clone, Copy, Debug, Default)]
+struct Cell {
+    start: u32,
+    end: u32,
+    z: i64,
+    min: Point3,
+    max: Point3,
+}
+
+/// Sums over a cluster's voxels, f64 so long walls lose nothing.
+#[derive(Clone, Copy, Debug)]
+struct Sums {
+    first: u32,
+    s: [f64; 3],
+    si: f64,
+    st: f64,
+    points: u64,
+    voxels: u32,
+    min: Point3,
+    max: Point3,
+}
+
 /// A Euclidean clusterer with buffers reused across scans.
 #[derive(Debug)]
 pub struct Clusterer {
     params: ClusterParams,
+    inv_xy: Real,
+    inv_z: Real,
     /// (cell key, voxel index), sorted.
-    keyed: Vec<(u64, u32)>,
-    /// Occupied cells' keys, sorted, and where each starts in `keyed`.
-    cells: Vec<u64>,
-    starts: Vec<u32>,
-    visited: Vec<bool>,
-    queue: Vec<u32>,
+    keyed: SortedKeys,
+    /// Bits of a key's y and z fields.
+    y_bits: u32,
+    z_bits: u32,
+    /// Voxel positions in sorted order, one array per axis.
+    xs: Vec<Real>,
+    ys: Vec<Real>,
+    zs: Vec<Real>,
+    cells: Vec<Cell>,
+    /// Column keys (cell key without its layer), sorted, and each column's first cell.
+    columns: Vec<u64>,
+    column_start: Vec<u32>,
+    parent: Vec<u32>,
+    slot: Vec<u32>,
+    sums: Vec<Sums>,
 }
 
 impl Clusterer {
@@ -71,117 +115,216 @@ impl Clusterer {
     pub fn new(params: ClusterParams) -> Self {
         Self {
             params,
-            keyed: Vec::new(),
+            inv_xy: std::f32::consts::SQRT_2 / params.tolerance_xy,
+            inv_z: 1.0 / params.tolerance_z,
+            keyed: SortedKeys::default(),
+            y_bits: 0,
+            z_bits: 0,
+            xs: Vec::new(),
+            ys: Vec::new(),
+            zs: Vec::new(),
             cells: Vec::new(),
-            starts: Vec::new(),
-            visited: Vec::new(),
-            queue: Vec::new(),
+            columns: Vec::new(),
+            column_start: Vec::new(),
+            parent: Vec::new(),
+            slot: Vec::new(),
+            sums: Vec::new(),
         }
-    }
-
-    fn coords(&self, p: Point3) -> [i64; 3] {
-        let (xy, z) = (self.params.tolerance_xy, self.params.tolerance_z);
-        [(p[0] / xy).floor() as i64, (p[1] / xy).floor() as i64, (p[2] / z).floor() as i64]
-    }
-
-    fn pack(c: [i64; 3]) -> u64 {
-        let a = |v: i64| (v + AXIS_OFFSET).clamp(0, AXIS_MAX) as u64;
-        (a(c[0]) << (2 * AXIS_BITS)) | (a(c[1]) << AXIS_BITS) | a(c[2])
     }
 
     /// Replaces `out` with the clusters of `voxels`, in order of their first voxel.
     pub fn cluster(&mut self, voxels: &[Voxel], out: &mut Vec<Cluster>) {
         out.clear();
-        self.keyed.clear();
-        for (i, v) in voxels.iter().enumerate() {
-            let key = Self::pack(self.coords(v.p));
-            self.keyed.push((key, i as u32));
-        }
-        self.keyed.sort_unstable();
+        self.sort_into_cells(voxels);
+        self.join_cells();
+        self.summarise(voxels, out);
+    }
+
+    /// Sorts the voxels by cell and builds the cell and column lists.
+    fn sort_into_cells(&mut self, voxels: &[Voxel]) {
+        // Two spare cells each side: a neighbour column's key is a column key plus an offset.
+        let packer = KeyPacker::fit(voxels.iter().map(|v| v.p), [self.inv_xy, self.inv_xy, self.inv_z], 2);
+        [_, self.y_bits, self.z_bits] = packer.field_bits();
+        self.keyed.sort(&packer, voxels.iter().map(|v| v.p));
+        self.xs.clear();
+        self.ys.clear();
+        self.zs.clear();
         self.cells.clear();
-        self.starts.clear();
-        for (i, &(k, _)) in self.keyed.iter().enumerate() {
-            if self.cells.last() != Some(&k) {
-                self.cells.push(k);
-                self.starts.push(i as u32);
-            }
-        }
-        self.starts.push(self.keyed.len() as u32);
-        self.visited.clear();
-        self.visited.resize(voxels.len(), false);
-        let tol_xy2 = self.params.tolerance_xy * self.params.tolerance_xy;
-        let tol_z = self.params.tolerance_z;
-        for seed in 0..voxels.len() {
-            if self.visited[seed] {
+        self.columns.clear();
+        self.column_start.clear();
+        let mut last = None;
+        for k in 0..self.keyed.len() {
+            let (key, i) = self.keyed.get(k);
+            let p = voxels[i as usize].p;
+            self.xs.push(p[0]);
+            self.ys.push(p[1]);
+            self.zs.push(p[2]);
+            if last == Some(key) {
+                if let Some(c) = self.cells.last_mut() {
+                    c.end = k as u32 + 1;
+                    c.min = [c.min[0].min(p[0]), c.min[1].min(p[1]), c.min[2].min(p[2])];
+                    c.max = [c.max[0].max(p[0]), c.max[1].max(p[1]), c.max[2].max(p[2])];
+                }
                 continue;
             }
-            self.visited[seed] = true;
-            self.queue.clear();
-            self.queue.push(seed as u32);
-            let mut head = 0;
-            while head < self.queue.len() {
-                let i = self.queue[head] as usize;
-                head += 1;
-                let p = voxels[i].p;
-                let c = self.coords(p);
-                for dx in -1..=1 {
-                    for dy in -1..=1 {
-                        for dz in -1..=1 {
-                            let Ok(cell) = self.cells.binary_search(&Self::pack([c[0] + dx, c[1] + dy, c[2] + dz]))
-                            else {
-                                continue;
-                            };
-                            let (a, b) = (self.starts[cell] as usize, self.starts[cell + 1] as usize);
-                            for k in a..b {
-                                let j = self.keyed[k].1 as usize;
-                                if self.visited[j] {
-                                    continue;
-                                }
-                                let q = voxels[j].p;
-                                let (ex, ey) = (q[0] - p[0], q[1] - p[1]);
-                                if ex * ex + ey * ey <= tol_xy2 && (q[2] - p[2]).abs() <= tol_z {
-                                    self.visited[j] = true;
-                                    self.queue.push(j as u32);
-                                }
-                            }
-                        }
-                    }
+            let column = key >> self.z_bits;
+            if self.columns.last() != Some(&column) {
+                self.columns.push(column);
+                self.column_start.push(self.cells.len() as u32);
+            }
+            let z = (key & ((1 << self.z_bits) - 1)) as i64;
+            self.cells.push(Cell { start: k as u32, end: k as u32 + 1, z, min: p, max: p });
+            last = Some(key);
+        }
+        self.column_start.push(self.cells.len() as u32);
+        self.parent.clear();
+        self.parent.extend(0..self.cells.len() as u32);
+    }
+
+    /// Joins every pair of neighbouring cells that holds a pair of neighbouring voxels.
+    fn join_cells(&mut self) {
+        let mut cursor = [0usize; FORWARD.len()];
+        for col in 0..self.columns.len() {
+            let (a0, a1) = (self.column_start[col] as usize, self.column_start[col + 1] as usize);
+            // Adjacent layers of the same column.
+            for c in a0..a1.saturating_sub(1) {
+                if self.cells[c + 1].z == self.cells[c].z + 1 {
+                    self.try_join(c, c + 1);
                 }
             }
-            let n = self.queue.len() as u32;
-            if n >= self.params.min_size && n <= self.params.max_size {
-                out.push(summarise(voxels, &self.queue));
+            let key = self.columns[col];
+            for (o, &(di, dj)) in FORWARD.iter().enumerate() {
+                let target = (key as i64 + (di << self.y_bits) + dj) as u64;
+                let p = &mut cursor[o];
+                while *p < self.columns.len() && self.columns[*p] < target {
+                    *p += 1;
+                }
+                if *p < self.columns.len() && self.columns[*p] == target {
+                    let (b0, b1) = (self.column_start[*p] as usize, self.column_start[*p + 1] as usize);
+                    self.join_columns(a0..a1, b0..b1);
+                }
             }
         }
     }
-}
 
-/// Centroid, box, counts and means of the voxels `members`.
-fn summarise(voxels: &[Voxel], members: &[u32]) -> Cluster {
-    let (mut s, mut si, mut st, mut n) = ([0f64; 3], 0f64, 0f64, 0u64);
-    let mut min = [Real::INFINITY; 3];
-    let mut max = [Real::NEG_INFINITY; 3];
-    for &m in members {
-        let v = &voxels[m as usize];
-        let w = v.count as f64;
-        for a in 0..3 {
-            s[a] += v.p[a] as f64 * w;
-            min[a] = min[a].min(v.p[a]);
-            max[a] = max[a].max(v.p[a]);
+    /// Joins the cells of two neighbouring columns whose layers differ by at most one.
+    fn join_columns(&mut self, a: std::ops::Range<usize>, b: std::ops::Range<usize>) {
+        let mut lo = b.start;
+        for i in a {
+            let z = self.cells[i].z;
+            while lo < b.end && self.cells[lo].z < z - 1 {
+                lo += 1;
+            }
+            let mut j = lo;
+            while j < b.end && self.cells[j].z <= z + 1 {
+                self.try_join(i, j);
+                j += 1;
+            }
         }
-        si += v.intensity as f64 * w;
-        st += v.time as f64 * w;
-        n += v.count as u64;
     }
-    let f = 1.0 / n.max(1) as f64;
-    Cluster {
-        centroid: [(s[0] * f) as Real, (s[1] * f) as Real, (s[2] * f) as Real],
-        min,
-        max,
-        voxels: members.len() as u32,
-        points: n as u32,
-        mean_intensity: (si * f) as Real,
-        time: (st * f) as Real,
+
+    fn find(&mut self, mut c: usize) -> usize {
+        while self.parent[c] as usize != c {
+            let up = self.parent[self.parent[c] as usize];
+            self.parent[c] = up;
+            c = up as usize;
+        }
+        c
+    }
+
+    /// Joins cells `a` and `b` if they are not yet one and some voxel pair is close enough.
+    fn try_join(&mut self, a: usize, b: usize) {
+        let (ra, rb) = (self.find(a), self.find(b));
+        if ra == rb || !self.close(a, b) {
+            return;
+        }
+        // The smaller index stays the root: the result does not depend on the join order.
+        let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
+        self.parent[hi] = lo as u32;
+    }
+
+    /// True when some voxel of cell `a` and some voxel of cell `b` are neighbours.
+    fn close(&self, a: usize, b: usize) -> bool {
+        let (ca, cb) = (&self.cells[a], &self.cells[b]);
+        let gap = |k: usize| (cb.min[k] - ca.max[k]).max(ca.min[k] - cb.max[k]).max(0.0);
+        let (tol_xy2, tol_z) = (self.params.tolerance_xy * self.params.tolerance_xy, self.params.tolerance_z);
+        let (gx, gy) = (gap(0), gap(1));
+        if gx * gx + gy * gy > tol_xy2 || gap(2) > tol_z {
+            return false;
+        }
+        let (bs, be) = (cb.start as usize, cb.end as usize);
+        let (bx, by, bz) = (&self.xs[bs..be], &self.ys[bs..be], &self.zs[bs..be]);
+        for i in ca.start as usize..ca.end as usize {
+            let (x, y, z) = (self.xs[i], self.ys[i], self.zs[i]);
+            let mut any = false;
+            for ((&qx, &qy), &qz) in bx.iter().zip(by).zip(bz) {
+                let (ex, ey) = (qx - x, qy - y);
+                any |= ex * ex + ey * ey <= tol_xy2 && (qz - z).abs() <= tol_z;
+            }
+            if any {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// One cluster per union-find root, sized, then ordered by first voxel.
+    fn summarise(&mut self, voxels: &[Voxel], out: &mut Vec<Cluster>) {
+        self.slot.clear();
+        self.slot.resize(self.cells.len(), NONE);
+        self.sums.clear();
+        for c in 0..self.cells.len() {
+            let root = self.find(c);
+            let s = if self.slot[root] == NONE {
+                self.slot[root] = self.sums.len() as u32;
+                self.sums.push(Sums {
+                    first: NONE,
+                    s: [0.0; 3],
+                    si: 0.0,
+                    st: 0.0,
+                    points: 0,
+                    voxels: 0,
+                    min: [Real::INFINITY; 3],
+                    max: [Real::NEG_INFINITY; 3],
+                });
+                self.sums.len() - 1
+            } else {
+                self.slot[root] as usize
+            };
+            let cell = self.cells[c];
+            let sum = &mut self.sums[s];
+            for k in cell.start..cell.end {
+                let i = self.keyed.get(k as usize).1;
+                let v = &voxels[i as usize];
+                let w = v.count as f64;
+                for a in 0..3 {
+                    sum.s[a] += v.p[a] as f64 * w;
+                }
+                sum.si += v.intensity as f64 * w;
+                sum.st += v.time as f64 * w;
+                sum.points += v.count as u64;
+                sum.first = sum.first.min(i);
+            }
+            sum.voxels += cell.end - cell.start;
+            for a in 0..3 {
+                sum.min[a] = sum.min[a].min(cell.min[a]);
+                sum.max[a] = sum.max[a].max(cell.max[a]);
+            }
+        }
+        self.sums.retain(|s| s.voxels >= self.params.min_size && s.voxels <= self.params.max_size);
+        self.sums.sort_unstable_by_key(|s| s.first);
+        out.extend(self.sums.iter().map(|s| {
+            let f = 1.0 / s.points.max(1) as f64;
+            Cluster {
+                centroid: [(s.s[0] * f) as Real, (s.s[1] * f) as Real, (s.s[2] * f) as Real],
+                min: s.min,
+                max: s.max,
+                voxels: s.voxels,
+                points: s.points as u32,
+                mean_intensity: (s.si * f) as Real,
+                time: (s.st * f) as Real,
+            }
+        }));
     }
 }
 
@@ -248,6 +391,71 @@ mod tests {
         let max1 = LidarConfig { max_cluster_size: 1, ..Default::default() };
         Clusterer::new(params(&max1)).cluster(&v, &mut out);
         assert_eq!((out.len(), out[0].centroid[0]), (1, 50.0));
+    }
+
+    /// The components by brute force: every pair tested, labels by smallest member.
+    fn brute_force(v: &[Voxel], p: &ClusterParams) -> Vec<usize> {
+        let mut label: Vec<usize> = (0..v.len()).collect();
+        let near = |a: &Voxel, b: &Voxel| {
+            let (dx, dy) = (a.p[0] - b.p[0], a.p[1] - b.p[1]);
+            dx * dx + dy * dy <= p.tolerance_xy * p.tolerance_xy && (a.p[2] - b.p[2]).abs() <= p.tolerance_z
+        };
+        loop {
+            let mut changed = false;
+            for i in 0..v.len() {
+                for j in 0..v.len() {
+                    if near(&v[i], &v[j]) && label[j] < label[i] {
+                        label[i] = label[j];
+                        changed = true;
+                    }
+                }
+            }
+            if !changed {
+                return label;
+            }
+        }
+    }
+
+    #[test]
+    fn the_grid_finds_exactly_the_brute_force_components() {
+        // Random blobs and scatter, dense enough that cells join through every neighbour offset.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        for trial in 0..20 {
+            let mut v = Vec::new();
+            for _ in 0..40 {
+                let c = [rnd() * 30.0 - 15.0, rnd() * 30.0 - 15.0, rnd() * 4.0];
+                let n = 1 + (rnd() * 8.0) as usize;
+                for _ in 0..n {
+                    let p = [c[0] + rnd() * 1.2, c[1] + rnd() * 1.2, c[2] + rnd() * 2.5];
+                    v.push(Voxel { p, intensity: 10.0, time: 0.0, count: 1 + (rnd() * 3.0) as u32 });
+                }
+            }
+            let p = ClusterParams {
+                tolerance_xy: 0.3 + 0.1 * (trial % 5) as f32,
+                tolerance_z: 0.5 + 0.3 * (trial % 3) as f32,
+                min_size: 1,
+                max_size: 100_000,
+            };
+            let label = brute_force(&v, &p);
+            let mut want: Vec<(usize, u32, u32)> = Vec::new();
+            for root in (0..v.len()).filter(|&i| label[i] == i) {
+                let members = (0..v.len()).filter(|&i| label[i] == root);
+                let (n, pts) = members.fold((0, 0), |(n, s), i| (n + 1, s + v[i].count));
+                want.push((root, n, pts));
+            }
+            let mut out = Vec::new();
+            Clusterer::new(p).cluster(&v, &mut out);
+            let got: Vec<(u32, u32)> = out.iter().map(|c| (c.voxels, c.points)).collect();
+            let want_sizes: Vec<(u32, u32)> = want.iter().map(|w| (w.1, w.2)).collect();
+            assert_eq!(got, want_sizes, "trial {trial}: clusters in order of their first voxel");
+            assert!(want.len() > 5 && want.len() < v.len(), "trial {trial}: {} components", want.len());
+        }
     }
 
     #[test]

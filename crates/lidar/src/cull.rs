@@ -68,23 +68,33 @@ impl CullParams {
 /// frame (`level_from_sensor`). Non-finite points are dropped. Returns how many were kept.
 pub fn cull(scan: &[LidarPoint], p: &CullParams, level_from_sensor: &Transform, out: &mut Vec<LevelPoint>) -> usize {
     let before = out.len();
+    out.resize(before + scan.len(), LevelPoint::default());
+    let n = cull_into(scan, p, level_from_sensor, &mut out[before..]);
+    out.truncate(before + n);
+    n
+}
+
+/// [`cull`] into the front of `out` (at least `scan.len()` long; the rest is scratch, so a
+/// caller keeps one buffer at full size and nothing is cleared per scan). Every point is
+/// written and the count advanced only for the kept ones: no branch on the data, which is
+/// water or not at random.
+pub fn cull_into(scan: &[LidarPoint], p: &CullParams, level_from_sensor: &Transform, out: &mut [LevelPoint]) -> usize {
+    let mut n = 0;
     for q in scan {
         let r2 = q.x * q.x + q.y * q.y + q.z * q.z;
         // Written so that NaN fails every comparison and is dropped.
-        if !(r2 > p.range_min_sq && r2 < p.range_max_sq && q.intensity > p.intensity_min) {
-            continue;
-        }
-        if !p.in_sector(q.y.atan2(q.x)) {
-            continue;
+        let mut keep = r2 > p.range_min_sq && r2 < p.range_max_sq && q.intensity > p.intensity_min;
+        if !p.full_turn {
+            keep &= p.in_sector(q.y.atan2(q.x));
         }
         let l = level_from_sensor.apply([q.x, q.y, q.z]);
         let slack = p.tilt * (q.x * q.x + q.y * q.y).sqrt();
-        if !(l[2] >= p.z_min - slack && l[2] <= p.z_max + slack && l[0].is_finite() && l[1].is_finite()) {
-            continue;
-        }
-        out.push(LevelPoint { p: l, intensity: q.intensity, time: q.time });
+        keep &= l[2] >= p.z_min - slack && l[2] <= p.z_max + slack && l[0].is_finite() && l[1].is_finite();
+        let Some(slot) = out.get_mut(n) else { break };
+        *slot = LevelPoint { p: l, intensity: q.intensity, time: q.time };
+        n += usize::from(keep);
     }
-    out.len() - before
+    n
 }
 
 #[cfg(test)]

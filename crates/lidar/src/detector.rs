@@ -4,7 +4,7 @@
 
 use crate::cluster::{Cluster, ClusterParams, Clusterer};
 use crate::config::{ConfigError, LidarConfig};
-use crate::cull::{CullParams, cull};
+use crate::cull::{CullParams, cull_into};
 use crate::math::{LevelPoint, Transform};
 use crate::persist::{Observation, PersistParams, PersistentList};
 use crate::voxel::{Voxel, VoxelGrid};
@@ -36,6 +36,7 @@ pub struct Detector {
     grid: VoxelGrid,
     clusterer: Clusterer,
     list: PersistentList,
+    /// Culled points at the front, scratch behind (kept at the largest scan's size).
     culled: Vec<LevelPoint>,
     voxels: Vec<Voxel>,
     clusters: Vec<Cluster>,
@@ -82,9 +83,11 @@ impl Detector {
     /// sensor on `mount`, with the vehicle at `pose` (extrapolated to each cluster's time).
     pub fn process(&mut self, stamp: Stamp, points: &[LidarPoint], mount: &Mount, pose: &VehiclePose) -> ScanStats {
         let level = Transform::level_from_sensor(mount, pose.roll, pose.pitch);
-        self.culled.clear();
-        cull(points, &self.cull, &level, &mut self.culled);
-        self.grid.downsample(&self.culled, &mut self.voxels);
+        if self.culled.len() < points.len() {
+            self.culled.resize(points.len(), LevelPoint::default());
+        }
+        let culled = cull_into(points, &self.cull, &level, &mut self.culled);
+        self.grid.downsample(&self.culled[..culled], &mut self.voxels);
         self.clusterer.cluster(&self.voxels, &mut self.clusters);
         self.observations.clear();
         let mut outside = 0;
@@ -111,7 +114,7 @@ impl Detector {
         self.list.update(&self.observations, scan_end);
         ScanStats {
             points: points.len() as u32,
-            culled: self.culled.len() as u32,
+            culled: culled as u32,
             voxels: self.voxels.len() as u32,
             clusters: self.clusters.len() as u32,
             outside,

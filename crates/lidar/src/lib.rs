@@ -11,6 +11,7 @@ pub mod cluster;
 pub mod config;
 pub mod cull;
 pub mod detector;
+pub mod grid;
 pub mod math;
 pub mod node;
 pub mod persist;

@@ -67,12 +67,20 @@ pub struct PersistentList {
     params: PersistParams,
     entries: Vec<Persistent>,
     next_id: u32,
+    /// The entries' (east, index) before this scan, sorted by east: the nearest-entry search
+    /// looks only within `epsilon` in east.
+    by_east: Vec<(f64, u32)>,
 }
 
 impl PersistentList {
     /// An empty list (its memory reserved for `max_entries`).
     pub fn new(params: PersistParams) -> Self {
-        Self { params, entries: Vec::with_capacity(params.max_entries), next_id: 1 }
+        Self {
+            params,
+            entries: Vec::with_capacity(params.max_entries),
+            next_id: 1,
+            by_east: Vec::with_capacity(params.max_entries),
+        }
     }
 
     /// Fuses one scan's clusters, seen at `now`.
@@ -81,16 +89,35 @@ impl PersistentList {
         for e in &mut self.entries {
             e.seen = false;
         }
+        self.by_east.clear();
+        self.by_east.extend(self.entries.iter().enumerate().map(|(i, e)| (e.last.position[0], i as u32)));
+        self.by_east.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let eps = self.params.epsilon_m;
         for o in observations {
-            let nearest = self
-                .entries
-                .iter()
-                .enumerate()
-                .map(|(i, e)| {
-                    (i, (e.last.position[0] - o.position[0]).powi(2) + (e.last.position[1] - o.position[1]).powi(2))
-                })
-                .filter(|&(_, d2)| d2 <= eps2)
-                .min_by(|a, b| a.1.total_cmp(&b.1));
+            // The nearest entry within epsilon, the smallest index on a tie: those known before
+            // this scan through the index, those it added (few once the scene is known) one by one.
+            let from = self.by_east.partition_point(|&(x, _)| x < o.position[0] - eps);
+            let mut nearest: Option<(usize, f64)> = None;
+            for &(x, i) in &self.by_east[from..] {
+                if x > o.position[0] + eps {
+                    break;
+                }
+                let e = &self.entries[i as usize];
+                let d2 = (x - o.position[0]).powi(2) + (e.last.position[1] - o.position[1]).powi(2);
+                let better = match nearest {
+                    None => true,
+                    Some((j, best)) => d2 < best || (d2 == best && (i as usize) < j),
+                };
+                if d2 <= eps2 && better {
+                    nearest = Some((i as usize, d2));
+                }
+            }
+            for (i, e) in self.entries.iter().enumerate().skip(self.by_east.len()) {
+                let d2 = (e.last.position[0] - o.position[0]).powi(2) + (e.last.position[1] - o.position[1]).powi(2);
+                if d2 <= eps2 && nearest.is_none_or(|(_, best)| d2 < best) {
+                    nearest = Some((i, d2));
+                }
+            }
             match nearest {
                 // A second piece of an object already matched this scan: not a new object.
                 Some((i, _)) if self.entries[i].seen => {}

@@ -2,16 +2,12 @@
 //!
 //! A point `p` falls in voxel `k = floor(p / v)` (per axis); each occupied voxel becomes the
 //! centroid `mu = (1/n) sum p_i` of its `n` points, with their mean intensity and firing time.
-//! Points are sorted by packed voxel key rather than hashed: the buffers are kept from scan to
-//! scan, so after the first scans no memory is allocated, and the output order is
-//! deterministic (by key).
+//! Points are sorted by packed voxel key ([`crate::grid`], a radix sort) rather than hashed: the
+//! buffers are kept from scan to scan, so after the first scans no memory is allocated, and the
+//! output order is deterministic (by x, then y, then z cell).
 
+use crate::grid::{KeyPacker, SortedKeys};
 use crate::math::{LevelPoint, Point3, Real};
-
-/// Bits per axis of a packed key; indices are clamped to +-2^20 voxels.
-const AXIS_BITS: u32 = 21;
-const AXIS_OFFSET: i64 = 1 << (AXIS_BITS - 1);
-const AXIS_MAX: i64 = (1 << AXIS_BITS) - 1;
 
 /// One occupied voxel.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -26,39 +22,34 @@ pub struct Voxel {
     pub count: u32,
 }
 
-/// The packed key of the cell of `p` in a grid of edge `1/inv_edge` per axis.
-#[inline]
-pub fn cell_key(p: Point3, inv_edge: [Real; 3]) -> u64 {
-    let axis = |x: Real, inv: Real| ((x * inv).floor() as i64 + AXIS_OFFSET).clamp(0, AXIS_MAX) as u64;
-    (axis(p[0], inv_edge[0]) << (2 * AXIS_BITS)) | (axis(p[1], inv_edge[1]) << AXIS_BITS) | axis(p[2], inv_edge[2])
-}
-
 /// A voxel grid with buffers reused across scans.
 #[derive(Debug, Default)]
 pub struct VoxelGrid {
     inv_edge: Real,
-    keyed: Vec<(u64, u32)>,
+    keyed: SortedKeys,
 }
 
 impl VoxelGrid {
     /// A grid of edge `edge_m` (> 0).
     pub fn new(edge_m: Real) -> Self {
-        Self { inv_edge: 1.0 / edge_m, keyed: Vec::new() }
+        Self { inv_edge: 1.0 / edge_m, keyed: SortedKeys::default() }
     }
 
     /// Replaces `out` with the centroids of the occupied voxels of `points`, ordered by key.
     pub fn downsample(&mut self, points: &[LevelPoint], out: &mut Vec<Voxel>) {
         out.clear();
-        self.keyed.clear();
-        let inv = [self.inv_edge; 3];
-        self.keyed.extend(points.iter().enumerate().map(|(i, p)| (cell_key(p.p, inv), i as u32)));
-        self.keyed.sort_unstable();
+        let packer = KeyPacker::fit(points.iter().map(|p| p.p), [self.inv_edge; 3], 0);
+        self.keyed.sort(&packer, points.iter().map(|p| p.p));
         let mut i = 0;
         while i < self.keyed.len() {
-            let key = self.keyed[i].0;
+            let key = self.keyed.get(i).0;
             let (mut s, mut si, mut st, mut n) = ([0f64; 3], 0f64, 0f64, 0u32);
-            while i < self.keyed.len() && self.keyed[i].0 == key {
-                let p = &points[self.keyed[i].1 as usize];
+            while i < self.keyed.len() {
+                let (k, j) = self.keyed.get(i);
+                if k != key {
+                    break;
+                }
+                let p = &points[j as usize];
                 for (a, x) in s.iter_mut().zip(p.p) {
                     *a += x as f64;
                 }
@@ -112,15 +103,5 @@ mod tests {
         let mut again = Vec::new();
         g.downsample(&pts, &mut again);
         assert_eq!(out, again);
-    }
-
-    #[test]
-    fn keys_differ_per_axis_and_clamp_far_away() {
-        let inv = [5.0; 3];
-        let k = cell_key([0.0, 0.0, 0.0], inv);
-        assert_ne!(k, cell_key([0.2, 0.0, 0.0], inv));
-        assert_ne!(k, cell_key([0.0, 0.2, 0.0], inv));
-        assert_ne!(k, cell_key([0.0, 0.0, 0.2], inv));
-        assert_eq!(cell_key([1e9, 0.0, 0.0], inv), cell_key([2e9, 0.0, 0.0], inv));
     }
 }
