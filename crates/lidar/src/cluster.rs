@@ -76,6 +76,7 @@ struct Cell {
 /// Sums over a cluster's voxels, f64 so long walls lose nothing.
 #[derive(Clone, Copy, Debug)]
 struct Sums {
+    root: u32,
     first: u32,
     s: [f64; 3],
     si: f64,
@@ -108,6 +109,8 @@ pub struct Clusterer {
     parent: Vec<u32>,
     slot: Vec<u32>,
     sums: Vec<Sums>,
+    /// The output cluster of each union-find root (`NONE`: sized out).
+    cluster_of_root: Vec<u32>,
 }
 
 impl Clusterer {
@@ -129,6 +132,7 @@ impl Clusterer {
             parent: Vec::new(),
             slot: Vec::new(),
             sums: Vec::new(),
+            cluster_of_root: Vec::new(),
         }
     }
 
@@ -138,6 +142,24 @@ impl Clusterer {
         self.sort_into_cells(voxels);
         self.join_cells();
         self.summarise(voxels, out);
+    }
+
+    /// Writes into `out` (resized to the voxel count of the last [`Self::cluster`] call) each
+    /// voxel's cluster: its index in that call's output, or `u32::MAX` for a voxel whose
+    /// component was outside the size limits.
+    pub fn labels(&self, out: &mut Vec<u32>) {
+        out.clear();
+        out.resize(self.keyed.len(), NONE);
+        for (c, cell) in self.cells.iter().enumerate() {
+            let mut root = c;
+            while self.parent[root] as usize != root {
+                root = self.parent[root] as usize;
+            }
+            let label = self.cluster_of_root.get(root).copied().unwrap_or(NONE);
+            for k in cell.start..cell.end {
+                out[self.keyed.get(k as usize).1 as usize] = label;
+            }
+        }
     }
 
     /// Sorts the voxels by cell and builds the cell and column lists.
@@ -278,6 +300,7 @@ impl Clusterer {
             let s = if self.slot[root] == NONE {
                 self.slot[root] = self.sums.len() as u32;
                 self.sums.push(Sums {
+                    root: root as u32,
                     first: NONE,
                     s: [0.0; 3],
                     si: 0.0,
@@ -313,6 +336,11 @@ impl Clusterer {
         }
         self.sums.retain(|s| s.voxels >= self.params.min_size && s.voxels <= self.params.max_size);
         self.sums.sort_unstable_by_key(|s| s.first);
+        self.cluster_of_root.clear();
+        self.cluster_of_root.resize(self.cells.len(), NONE);
+        for (k, s) in self.sums.iter().enumerate() {
+            self.cluster_of_root[s.root as usize] = k as u32;
+        }
         out.extend(self.sums.iter().map(|s| {
             let f = 1.0 / s.points.max(1) as f64;
             Cluster {
@@ -450,10 +478,16 @@ mod tests {
                 want.push((root, n, pts));
             }
             let mut out = Vec::new();
-            Clusterer::new(p).cluster(&v, &mut out);
+            let mut c = Clusterer::new(p);
+            c.cluster(&v, &mut out);
             let got: Vec<(u32, u32)> = out.iter().map(|c| (c.voxels, c.points)).collect();
             let want_sizes: Vec<(u32, u32)> = want.iter().map(|w| (w.1, w.2)).collect();
             assert_eq!(got, want_sizes, "trial {trial}: clusters in order of their first voxel");
+            let mut labels = Vec::new();
+            c.labels(&mut labels);
+            for (k, w) in want.iter().enumerate() {
+                assert!((0..v.len()).all(|i| (label[i] == w.0) == (labels[i] == k as u32)), "trial {trial}: labels");
+            }
             assert!(want.len() > 5 && want.len() < v.len(), "trial {trial}: {} components", want.len());
         }
     }

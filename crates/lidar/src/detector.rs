@@ -132,6 +132,12 @@ impl Detector {
         &self.voxels
     }
 
+    /// Writes into `out` each of this scan's voxels' cluster (an index into [`Self::clusters`],
+    /// or `u32::MAX` for a voxel in no cluster of allowed size).
+    pub fn voxel_labels(&self, out: &mut Vec<u32>) {
+        self.clusterer.labels(out);
+    }
+
     /// The persistent cluster list.
     pub fn persistent(&self) -> &PersistentList {
         &self.list
