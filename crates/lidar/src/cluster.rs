@@ -15,7 +15,7 @@
 //! first close pair joins them. The work is linear in the voxels for sparse scenes and stays
 //! near that for dense walls, where most cell pairs are joined before they are tested.
 
-use crate::grid::{KeyPacker, SortedKeys};
+use crate::grid::{Bounds, KeyPacker, SortedKeys};
 use crate::math::{Point3, Real};
 use crate::voxel::Voxel;
 
@@ -98,7 +98,8 @@ pub struct Clusterer {
     /// Bits of a key's y and z fields.
     y_bits: u32,
     z_bits: u32,
-    /// Voxel positions in sorted order, one array per axis.
+    /// The voxels in sorted order, and their positions one array per axis.
+    sorted: Vec<Voxel>,
     xs: Vec<Real>,
     ys: Vec<Real>,
     zs: Vec<Real>,
@@ -123,6 +124,7 @@ impl Clusterer {
             keyed: SortedKeys::default(),
             y_bits: 0,
             z_bits: 0,
+            sorted: Vec::new(),
             xs: Vec::new(),
             ys: Vec::new(),
             zs: Vec::new(),
@@ -138,10 +140,16 @@ impl Clusterer {
 
     /// Replaces `out` with the clusters of `voxels`, in order of their first voxel.
     pub fn cluster(&mut self, voxels: &[Voxel], out: &mut Vec<Cluster>) {
+        self.cluster_within(voxels, &Bounds::of(voxels.iter().map(|v| v.p)), out);
+    }
+
+    /// [`Self::cluster`] of voxels known to lie in `bounds` (centroids lie within the box of
+    /// their points, so the cull's box serves).
+    pub fn cluster_within(&mut self, voxels: &[Voxel], bounds: &Bounds, out: &mut Vec<Cluster>) {
         out.clear();
-        self.sort_into_cells(voxels);
+        self.sort_into_cells(voxels, bounds);
         self.join_cells();
-        self.summarise(voxels, out);
+        self.summarise(out);
     }
 
     /// Writes into `out` (resized to the voxel count of the last [`Self::cluster`] call) each
@@ -163,11 +171,12 @@ impl Clusterer {
     }
 
     /// Sorts the voxels by cell and builds the cell and column lists.
-    fn sort_into_cells(&mut self, voxels: &[Voxel]) {
+    fn sort_into_cells(&mut self, voxels: &[Voxel], bounds: &Bounds) {
         // Two spare cells each side: a neighbour column's key is a column key plus an offset.
-        let packer = KeyPacker::fit(voxels.iter().map(|v| v.p), [self.inv_xy, self.inv_xy, self.inv_z], 2);
+        let packer = KeyPacker::new(bounds, [self.inv_xy, self.inv_xy, self.inv_z], 2);
         [_, self.y_bits, self.z_bits] = packer.field_bits();
         self.keyed.sort(&packer, voxels.iter().map(|v| v.p));
+        self.sorted.clear();
         self.xs.clear();
         self.ys.clear();
         self.zs.clear();
@@ -177,7 +186,9 @@ impl Clusterer {
         let mut last = None;
         for k in 0..self.keyed.len() {
             let (key, i) = self.keyed.get(k);
-            let p = voxels[i as usize].p;
+            let v = voxels[i as usize];
+            let p = v.p;
+            self.sorted.push(v);
             self.xs.push(p[0]);
             self.ys.push(p[1]);
             self.zs.push(p[2]);
@@ -234,12 +245,13 @@ impl Clusterer {
         let mut lo = b.start;
         for i in a {
             let z = self.cells[i].z;
+            let mut ri = self.find(i);
             while lo < b.end && self.cells[lo].z < z - 1 {
                 lo += 1;
             }
             let mut j = lo;
             while j < b.end && self.cells[j].z <= z + 1 {
-                self.try_join(i, j);
+                ri = self.join_from(ri, i, j);
                 j += 1;
             }
         }
@@ -256,13 +268,20 @@ impl Clusterer {
 
     /// Joins cells `a` and `b` if they are not yet one and some voxel pair is close enough.
     fn try_join(&mut self, a: usize, b: usize) {
-        let (ra, rb) = (self.find(a), self.find(b));
+        let ra = self.find(a);
+        self.join_from(ra, a, b);
+    }
+
+    /// [`Self::try_join`] with `a`'s root `ra` known; returns `a`'s root after.
+    fn join_from(&mut self, ra: usize, a: usize, b: usize) -> usize {
+        let rb = self.find(b);
         if ra == rb || !self.close(a, b) {
-            return;
+            return ra;
         }
-        // The smaller index stays the root: the result does not depend on the join order.
+        // The smaller index stays the root.
         let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
         self.parent[hi] = lo as u32;
+        lo
     }
 
     /// True when some voxel of cell `a` and some voxel of cell `b` are neighbours.
@@ -291,7 +310,7 @@ impl Clusterer {
     }
 
     /// One cluster per union-find root, sized, then ordered by first voxel.
-    fn summarise(&mut self, voxels: &[Voxel], out: &mut Vec<Cluster>) {
+    fn summarise(&mut self, out: &mut Vec<Cluster>) {
         self.slot.clear();
         self.slot.resize(self.cells.len(), NONE);
         self.sums.clear();
@@ -318,7 +337,7 @@ impl Clusterer {
             let sum = &mut self.sums[s];
             for k in cell.start..cell.end {
                 let i = self.keyed.get(k as usize).1;
-                let v = &voxels[i as usize];
+                let v = &self.sorted[k as usize];
                 let w = v.count as f64;
                 for a in 0..3 {
                     sum.s[a] += v.p[a] as f64 * w;

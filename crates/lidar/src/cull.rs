@@ -8,6 +8,7 @@
 //! moves far returns by metres (2 degrees at 50 m: 1.7 m), which culled far buoys whole.
 
 use crate::config::LidarConfig;
+use crate::grid::Bounds;
 use crate::math::{LevelPoint, Transform};
 use robotx_msgs::LidarPoint;
 
@@ -69,7 +70,8 @@ impl CullParams {
 pub fn cull(scan: &[LidarPoint], p: &CullParams, level_from_sensor: &Transform, out: &mut Vec<LevelPoint>) -> usize {
     let before = out.len();
     out.resize(before + scan.len(), LevelPoint::default());
-    let n = cull_into(scan, p, level_from_sensor, &mut out[before..]);
+    let mut bounds = Bounds::EMPTY;
+    let n = cull_into(scan, p, level_from_sensor, &mut out[before..], &mut bounds);
     out.truncate(before + n);
     n
 }
@@ -77,8 +79,14 @@ pub fn cull(scan: &[LidarPoint], p: &CullParams, level_from_sensor: &Transform, 
 /// [`cull`] into the front of `out` (at least `scan.len()` long; the rest is scratch, so a
 /// caller keeps one buffer at full size and nothing is cleared per scan). Every point is
 /// written and the count advanced only for the kept ones: no branch on the data, which is
-/// water or not at random.
-pub fn cull_into(scan: &[LidarPoint], p: &CullParams, level_from_sensor: &Transform, out: &mut [LevelPoint]) -> usize {
+/// water or not at random. `bounds` grows to hold the kept points.
+pub fn cull_into(
+    scan: &[LidarPoint],
+    p: &CullParams,
+    level_from_sensor: &Transform,
+    out: &mut [LevelPoint],
+    bounds: &mut Bounds,
+) -> usize {
     let mut n = 0;
     for q in scan {
         let r2 = q.x * q.x + q.y * q.y + q.z * q.z;
@@ -92,6 +100,7 @@ pub fn cull_into(scan: &[LidarPoint], p: &CullParams, level_from_sensor: &Transf
         keep &= l[2] >= p.z_min - slack && l[2] <= p.z_max + slack && l[0].is_finite() && l[1].is_finite();
         let Some(slot) = out.get_mut(n) else { break };
         *slot = LevelPoint { p: l, intensity: q.intensity, time: q.time };
+        bounds.include(l, keep);
         n += usize::from(keep);
     }
     n

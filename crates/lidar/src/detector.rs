@@ -5,6 +5,7 @@
 use crate::cluster::{Cluster, ClusterParams, Clusterer};
 use crate::config::{ConfigError, LidarConfig};
 use crate::cull::{CullParams, cull_into};
+use crate::grid::Bounds;
 use crate::math::{LevelPoint, Transform};
 use crate::persist::{Observation, PersistParams, PersistentList};
 use crate::voxel::{Voxel, VoxelGrid};
@@ -86,9 +87,10 @@ impl Detector {
         if self.culled.len() < points.len() {
             self.culled.resize(points.len(), LevelPoint::default());
         }
-        let culled = cull_into(points, &self.cull, &level, &mut self.culled);
-        self.grid.downsample(&self.culled[..culled], &mut self.voxels);
-        self.clusterer.cluster(&self.voxels, &mut self.clusters);
+        let mut bounds = Bounds::EMPTY;
+        let culled = cull_into(points, &self.cull, &level, &mut self.culled, &mut bounds);
+        self.grid.downsample_within(&self.culled[..culled], &bounds, &mut self.voxels);
+        self.clusterer.cluster_within(&self.voxels, &bounds, &mut self.clusters);
         self.observations.clear();
         let mut outside = 0;
         for c in &self.clusters {

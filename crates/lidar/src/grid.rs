@@ -19,6 +19,40 @@ pub fn floor_i32(x: Real) -> i32 {
     t - i32::from((t as Real) > x)
 }
 
+/// An axis-aligned box that holds a set of points (empty: `lo > hi`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bounds {
+    /// Smallest coordinates, m.
+    pub lo: Point3,
+    /// Largest coordinates, m.
+    pub hi: Point3,
+}
+
+impl Bounds {
+    /// No points.
+    pub const EMPTY: Bounds = Bounds { lo: [Real::INFINITY; 3], hi: [Real::NEG_INFINITY; 3] };
+
+    /// The box of `points`.
+    pub fn of(points: impl Iterator<Item = Point3>) -> Self {
+        let mut b = Self::EMPTY;
+        for p in points {
+            b.include(p, true);
+        }
+        b
+    }
+
+    /// Grows the box to hold `p` when `keep` (a select, not a branch: a caller culling at
+    /// random keeps its loop branch-free). Comparisons, not f32::min/max, so they compile to
+    /// minss/maxss.
+    #[inline(always)]
+    pub fn include(&mut self, p: Point3, keep: bool) {
+        for a in 0..3 {
+            self.lo[a] = if keep && p[a] < self.lo[a] { p[a] } else { self.lo[a] };
+            self.hi[a] = if keep && p[a] > self.hi[a] { p[a] } else { self.hi[a] };
+        }
+    }
+}
+
 /// Packs a point's cell into a sortable key sized to a scan's extent.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct KeyPacker {
@@ -33,15 +67,13 @@ impl KeyPacker {
     /// `pad` spare cells on each side of each axis (so neighbour keys up to `pad` away can be
     /// formed by adding to a key, without a borrow into the next axis).
     pub fn fit(points: impl Iterator<Item = Point3>, inv: [Real; 3], pad: i32) -> Self {
+        Self::new(&Bounds::of(points), inv, pad)
+    }
+
+    /// [`Self::fit`] for points known to lie in `bounds`.
+    pub fn new(bounds: &Bounds, inv: [Real; 3], pad: i32) -> Self {
         // floor is monotone: the extreme cells are the cells of the extreme coordinates.
-        let mut lo = [Real::INFINITY; 3];
-        let mut hi = [Real::NEG_INFINITY; 3];
-        for p in points {
-            for a in 0..3 {
-                lo[a] = lo[a].min(p[a]);
-                hi[a] = hi[a].max(p[a]);
-            }
-        }
+        let (lo, hi) = (bounds.lo, bounds.hi);
         let mut origin = [0; 3];
         let mut bits = [1; 3];
         for a in 0..3 {
@@ -92,10 +124,19 @@ impl KeyPacker {
     }
 }
 
+/// `floor(x * inv)`, clamped to `+-AXIS_LIMIT`, in float and bit operations only, so a loop of
+/// them vectorises on any x86-64 (a saturating float-to-int conversion does not): adding
+/// `C = 1.5 * 2^23` rounds to an integer held in the low mantissa bits, whose bits are read
+/// off; one less where that rounded up. Exact for every `|x * inv| < 2^22`; NaN gives some
+/// cell, which the caller's clamp keeps in range.
 #[inline(always)]
 fn cell(x: Real, inv: Real) -> i32 {
     const LIMIT: Real = AXIS_LIMIT as Real;
-    floor_i32((x * inv).clamp(-LIMIT, LIMIT))
+    const C: Real = 12_582_912.0;
+    let a = (x * inv).clamp(-LIMIT, LIMIT);
+    let t = a + C;
+    let rounded = t.to_bits() as i32 - C.to_bits() as i32;
+    rounded - i32::from(t - C > a)
 }
 
 /// Keys of points, sorted, each with the index of its point; buffers reused (no allocation once
@@ -115,15 +156,19 @@ pub struct SortedKeys {
 
 impl SortedKeys {
     /// Replaces the contents with the sorted keys of `points` under `packer`.
-    pub fn sort(&mut self, packer: &KeyPacker, points: impl Iterator<Item = Point3>) {
-        self.packed.clear();
+    pub fn sort(&mut self, packer: &KeyPacker, points: impl ExactSizeIterator<Item = Point3>) {
         self.wide.clear();
         self.is_wide = packer.total_bits() > 32;
         if self.is_wide {
+            self.packed.clear();
             self.wide.extend(points.enumerate().map(|(i, p)| (packer.key(p), i as u32)));
             self.wide.sort_unstable();
         } else {
-            self.packed.extend(points.enumerate().map(|(i, p)| (packer.key(p) << 32) | i as u64));
+            // Every element is written below: resize without clearing (no memset per scan).
+            self.packed.resize(points.len(), 0);
+            for ((i, p), out) in points.enumerate().zip(self.packed.iter_mut()) {
+                *out = (packer.key(p) << 32) | i as u64;
+            }
             radix_sort(&mut self.packed, &mut self.tmp, packer.total_bits());
         }
     }
@@ -159,7 +204,6 @@ fn radix_sort(v: &mut Vec<u64>, tmp: &mut Vec<u64>, bits: u32) {
         v.sort_unstable();
         return;
     }
-    tmp.clear();
     tmp.resize(v.len(), 0);
     let mut count = [[0u32; BUCKETS]; PASSES];
     for &e in v.iter() {
@@ -196,7 +240,18 @@ mod tests {
     fn floor_agrees_with_the_library_floor() {
         for x in [-2.5f32, -2.0, -1.0e-7, -0.0, 0.0, 0.3, 1.0, 1.999, 12345.5, -12345.5] {
             assert_eq!(floor_i32(x), x.floor() as i32, "{x}");
+            assert_eq!(cell(x, 1.0), x.floor() as i32, "{x}");
+            assert_eq!(cell(x, 5.0), (x * 5.0).floor() as i32, "{x}");
         }
+        // Every float of a wide range, and the clamp.
+        for k in 0..400_000 {
+            let x = -4.0e5f32 + k as f32 * 2.000_37;
+            assert_eq!(cell(x, 3.0), (x * 3.0).floor().clamp(-1048576.0, 1048576.0) as i32, "{x}");
+            let y = k as f32 * 1.0e-3 - 200.0;
+            assert_eq!(cell(y, 5.0), (y * 5.0).floor() as i32, "{y}");
+        }
+        assert_eq!(cell(1e30, 1.0), 1 << 20);
+        assert_eq!(cell(-1e30, 1.0), -(1 << 20));
         assert_eq!(floor_i32(f32::NAN), 0);
     }
 

@@ -6,7 +6,7 @@
 //! buffers are kept from scan to scan, so after the first scans no memory is allocated, and the
 //! output order is deterministic (by x, then y, then z cell).
 
-use crate::grid::{KeyPacker, SortedKeys};
+use crate::grid::{Bounds, KeyPacker, SortedKeys};
 use crate::math::{LevelPoint, Point3, Real};
 
 /// One occupied voxel.
@@ -37,8 +37,13 @@ impl VoxelGrid {
 
     /// Replaces `out` with the centroids of the occupied voxels of `points`, ordered by key.
     pub fn downsample(&mut self, points: &[LevelPoint], out: &mut Vec<Voxel>) {
+        self.downsample_within(points, &Bounds::of(points.iter().map(|p| p.p)), out);
+    }
+
+    /// [`Self::downsample`] of points known to lie in `bounds` (the cull finds them as it goes).
+    pub fn downsample_within(&mut self, points: &[LevelPoint], bounds: &Bounds, out: &mut Vec<Voxel>) {
         out.clear();
-        let packer = KeyPacker::fit(points.iter().map(|p| p.p), [self.inv_edge; 3], 0);
+        let packer = KeyPacker::new(bounds, [self.inv_edge; 3], 0);
         self.keyed.sort(&packer, points.iter().map(|p| p.p));
         let mut i = 0;
         while i < self.keyed.len() {
