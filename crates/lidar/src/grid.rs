@@ -46,9 +46,9 @@ impl Bounds {
     /// minss/maxss.
     #[inline(always)]
     pub fn include(&mut self, p: Point3, keep: bool) {
-        for a in 0..3 {
-            self.lo[a] = if keep && p[a] < self.lo[a] { p[a] } else { self.lo[a] };
-            self.hi[a] = if keep && p[a] > self.hi[a] { p[a] } else { self.hi[a] };
+        for ((lo, hi), x) in self.lo.iter_mut().zip(self.hi.iter_mut()).zip(p) {
+            *lo = if keep && x < *lo { x } else { *lo };
+            *hi = if keep && x > *hi { x } else { *hi };
         }
     }
 }
