@@ -59,6 +59,10 @@ enum Command {
         /// Seconds between dumped frames.
         #[arg(long, default_value_t = 1.0, requires = "dump_frames")]
         dump_interval: f64,
+        /// Algorithm 1's parameters (TOML); default: data/lidar/algorithm1.toml with the
+        /// course's boundary.
+        #[arg(long)]
+        lidar_config: Option<PathBuf>,
     },
     /// Record every topic of a running stack to an MCAP file until Ctrl-C (or --duration).
     Record {
@@ -137,10 +141,11 @@ fn main() -> Result<()> {
             calib,
             dump_frames,
             dump_interval,
+            lidar_config,
         } => {
             let sensors = match no_sensors {
                 true => None,
-                false => Some(SensorOptions { config: sensors, calib, dump_frames, dump_interval }),
+                false => Some(SensorOptions { config: sensors, calib, dump_frames, dump_interval, lidar_config }),
             };
             let run = SimRun { course, random: random_course, duration, wind, seed, scorecard, record, sensors };
             sim(run)
@@ -175,6 +180,7 @@ struct SensorOptions {
     calib: Option<PathBuf>,
     dump_frames: Option<PathBuf>,
     dump_interval: f64,
+    lidar_config: Option<PathBuf>,
 }
 
 fn sim(run: SimRun) -> Result<()> {
@@ -200,6 +206,8 @@ fn sim(run: SimRun) -> Result<()> {
         seed,
     };
     let mut ls = robotx_bus::LockStep::new();
+    // Lidar feature lists seen, distinct feature ids, features in the last list.
+    let features: std::rc::Rc<std::cell::RefCell<(u64, std::collections::BTreeSet<u32>, usize)>> = Default::default();
     let handle = match &sensors {
         None => {
             let (node, handle) = SimNode::new(&course, env)?;
@@ -215,8 +223,26 @@ fn sim(run: SimRun) -> Result<()> {
                 Some(p) => Calibration::from_file(p)?,
                 None => Calibration::wamv()?,
             };
+            let lidar_on = config.enabled.lidar;
             let (node, handle) = SimNode::with_sensors(&course, env, config, &calib, seed)?;
             ls.add(node)?;
+            if lidar_on {
+                let mut lidar = match &o.lidar_config {
+                    Some(p) => robotx_lidar::LidarConfig::from_file(p)?,
+                    None => robotx_lidar::LidarConfig::default(),
+                };
+                if lidar.boundary_enu_m.is_empty() {
+                    lidar.boundary_enu_m = course.boundary_m.clone();
+                }
+                ls.add(robotx_lidar::LidarNode::new(lidar, course.origin)?)?;
+                let count = features.clone();
+                ls.tap::<robotx_msgs::topic::LidarFeatures>(move |_, m| {
+                    let mut c = count.borrow_mut();
+                    c.0 += 1;
+                    c.1.extend(m.features.iter().map(|f| f.id));
+                    c.2 = m.features.len();
+                })?;
+            }
             if let Some(dir) = &o.dump_frames {
                 dump_frames(&mut ls, dir, o.dump_interval)?;
             }
@@ -245,6 +271,10 @@ fn sim(run: SimRun) -> Result<()> {
         course.name,
         duration / wall.max(1e-9)
     );
+    let f = features.borrow();
+    if f.0 > 0 {
+        println!("lidar: {} feature lists, {} distinct features, {} in the last", f.0, f.1.len(), f.2);
+    }
     println!("{card}");
     if let Some(p) = scorecard {
         std::fs::write(p, card.to_json()?).with_context(|| format!("writing {}", p.display()))?;

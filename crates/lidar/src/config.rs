@@ -88,7 +88,9 @@ pub struct LidarConfig {
     /// Lifetime lost per scan in which a persistent cluster is not seen (1..10000; default 1).
     pub decay: u32,
     /// A persistent cluster unseen this long is dropped whatever its lifetime, s (0.05..600;
-    /// default 3).
+    /// default 10). A feature decays out within `k_max` scans; this is how long it is then
+    /// remembered (dormant) so that it comes back with its id: a buoy hidden behind another,
+    /// or out of the beams for a few seconds of roll, keeps one id.
     pub expiry_s: f64,
     /// Most persistent clusters (1..100000; default 1024); new ones beyond are ignored.
     pub max_persistent: u32,
@@ -117,7 +119,7 @@ impl Default for LidarConfig {
             k_min: 2,
             k_max: 20,
             decay: 1,
-            expiry_s: 3.0,
+            expiry_s: 10.0,
             max_persistent: 1024,
             boundary_enu_m: Vec::new(),
         }

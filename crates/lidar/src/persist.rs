@@ -5,9 +5,13 @@
 //! new centroid; otherwise the cluster joins the list with `K = 1`. A persistent cluster not
 //! seen in a scan loses `decay` from `K`, and is dropped at `K = 0` or when unseen for
 //! `expiry`. One with `K > K_min` is an active object, a feature, with the id it was given when
-//! it joined, and stays one until dropped (so a far buoy that falls between beams now and then
-//! keeps its id). Centroids are compared in the world frame, where a moored buoy stands still
-//! however the boat moves and turns.
+//! it joined, and stays one while `K > 0` (so a far buoy that falls between beams now and then
+//! stays a feature). A feature whose `K` decays to 0 goes dormant rather than away: it is no
+//! feature, but a cluster within epsilon of it before `expiry` takes it up again, and once past
+//! `K_min` it is the same feature with the same id (a buoy the rolling boat's beams sweep
+//! across every few seconds keeps one id). An entry never a feature is dropped at `K = 0`.
+//! Centroids are compared in the world frame, where a moored buoy stands still however the
+//! boat moves and turns.
 
 use robotx_msgs::Stamp;
 
@@ -39,8 +43,10 @@ pub struct Persistent {
     pub last: Observation,
     /// Lifetime `K`.
     pub lifetime: u32,
-    /// True once `K > K_min` (a feature).
+    /// A feature now: `K` passed `K_min` and has not decayed to 0 since.
     pub active: bool,
+    /// Was a feature at some time (a dormant entry, `K = 0`, is kept until expiry).
+    pub was_feature: bool,
     seen: bool,
 }
 
@@ -133,6 +139,7 @@ impl PersistentList {
                         last: *o,
                         lifetime: 1,
                         active: false,
+                        was_feature: false,
                         seen: true,
                     });
                     self.next_id = self.next_id.wrapping_add(1).max(1);
@@ -145,9 +152,10 @@ impl PersistentList {
             if !e.seen {
                 e.lifetime = e.lifetime.saturating_sub(decay);
             }
-            e.active |= e.lifetime > k_min;
+            e.active = (e.active || e.lifetime > k_min) && e.lifetime > 0;
+            e.was_feature |= e.active;
         }
-        self.entries.retain(|e| e.lifetime > 0 && now.secs_since(e.last.stamp) <= expiry);
+        self.entries.retain(|e| (e.lifetime > 0 || e.was_feature) && now.secs_since(e.last.stamp) <= expiry);
     }
 
     /// Every entry, features or not.
@@ -195,7 +203,7 @@ mod tests {
             l.update(&[obs(10.0, 5.0, t)], Stamp::from_secs_f64(t));
         }
         assert_eq!(l.entries()[0].lifetime, 5, "capped at K_max");
-        // Unseen: it decays one a scan, stays a feature with its id, then goes.
+        // Unseen: it decays one a scan, stays a feature with its id, then goes dormant.
         for k in 10..14 {
             let t = k as f64 * 0.1;
             l.update(&[], Stamp::from_secs_f64(t));
@@ -203,6 +211,19 @@ mod tests {
             assert_eq!(l.features().next().map(|e| e.id), Some(id));
         }
         l.update(&[], Stamp::from_secs_f64(1.4));
+        assert_eq!(l.features().count(), 0);
+        assert_eq!((l.entries().len(), l.entries()[0].lifetime), (1, 0), "dormant");
+        // Seen again before expiry: the same id, a feature again once past K_min.
+        for k in 0..3 {
+            let t = 2.0 + k as f64 * 0.1;
+            l.update(&[obs(10.2, 5.0, t)], Stamp::from_secs_f64(t));
+            assert_eq!(l.features().next().map(|e| e.id), if k == 2 { Some(id) } else { None });
+        }
+        assert_eq!(l.entries().len(), 1);
+        // Unseen past expiry: gone.
+        for k in 0..40 {
+            l.update(&[], Stamp::from_secs_f64(2.3 + k as f64 * 0.1));
+        }
         assert!(l.entries().is_empty());
     }
 

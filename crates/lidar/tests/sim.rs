@@ -211,6 +211,26 @@ fn fewer_than_one_false_feature_a_minute_on_a_cluttered_windy_course() {
         false_ids.len()
     );
     assert!(seen.hits.iter().all(|h| h.water_points > 0), "the water returned points in every scan");
+    // Ids hold: a buoy the beams lose now and then (far, hidden behind another, swept by the
+    // roll) comes back as the same feature. Each feature id goes to its nearest object.
+    let mut per: BTreeMap<u32, BTreeSet<u32>> = BTreeMap::new();
+    for (t, l) in &seen.features {
+        let objects = seen.objects_at(*t);
+        for f in l.features.iter() {
+            let p = [f.position.x, f.position.y];
+            let nearest = objects
+                .objects
+                .iter()
+                .min_by(|a, b| dist(p, [a.position.x, a.position.y]).total_cmp(&dist(p, [b.position.x, b.position.y])));
+            if let Some(o) = nearest.filter(|o| point_like(o.kind.as_str())) {
+                per.entry(o.id).or_default().insert(f.id);
+            }
+        }
+    }
+    let most = per.values().map(BTreeSet::len).max().unwrap_or(0);
+    let total: usize = per.values().map(BTreeSet::len).sum();
+    eprintln!("{} point-like objects were features, with {total} ids, at most {most} each", per.len());
+    assert!(total <= per.len() * 3 / 2 && most <= 4, "{total} ids for {} objects, at most {most} each", per.len());
 }
 
 #[test]
