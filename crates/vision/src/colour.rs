@@ -92,7 +92,12 @@ pub struct ColourVote {
 /// The class of one object pixel, or `None` (grey, or too dark for a hue).
 #[inline]
 fn class_of(rgb: [u8; 3], background_v: f32, p: &ColourParams) -> Option<usize> {
-    let hsv = rgb_to_hsv(rgb[0], rgb[1], rgb[2]);
+    class_of_hsv(rgb_to_hsv(rgb[0], rgb[1], rgb[2]), background_v, p)
+}
+
+/// [`class_of`] of a pixel already in HSV.
+#[inline]
+fn class_of_hsv(hsv: crate::hsv::Hsv, background_v: f32, p: &ColourParams) -> Option<usize> {
     let v = hsv.v as f32;
     if hsv.s >= p.min_saturation && v >= p.min_chromatic_value * background_v {
         let b = &p.hue_bounds;
@@ -130,10 +135,10 @@ fn median(hist: &[u32; 256], n: u32) -> u8 {
     255
 }
 
-/// The background's median RGB: a ring half the window wide on each side, a quarter as tall
-/// above and below.
-fn background(img: &RgbImage<'_>, window: &Window) -> Option<[u8; 3]> {
-    let ring = window.grown((window.width() / 2).max(3), (window.height() / 4).max(3), img.width, img.height);
+/// The background's median RGB over a ring `gx` px wide beside the window and `gy` px above
+/// and below it.
+fn background(img: &RgbImage<'_>, window: &Window, gx: u32, gy: u32) -> Option<[u8; 3]> {
+    let ring = window.grown(gx, gy, img.width, img.height);
     let mut hist = [[0u32; 256]; 3];
     let mut n = 0;
     for y in ring.y0..ring.y1 {
@@ -151,41 +156,85 @@ fn background(img: &RgbImage<'_>, window: &Window) -> Option<[u8; 3]> {
     (n > 0).then(|| [median(&hist[0], n), median(&hist[1], n), median(&hist[2], n)])
 }
 
-/// Where in `search` a `w` x `h` box holds most pixels unlike the background: the object,
-/// found within the navigation's error of where it should be. A summed-area table of the
-/// foreground mask scores every placement; ties go to the placement nearest the centre.
-pub fn locate(img: &RgbImage<'_>, search: &Window, w: u32, h: u32, p: &ColourParams) -> Option<Window> {
+/// Where in `search` a `w` x `h` box holds most pixels of one colour class: the object,
+/// found within the navigation's error of where it should be.
+///
+/// Every pixel of the search window gets its class (as [`classify`] votes, against the
+/// background of a ring around the search window); a summed-area table per class scores every
+/// placement by its largest class count, weighted by a Gaussian prior on the offset from the
+/// predicted place (`sigma` px), so a buoy beside the target, or a patch of glint, loses to the
+/// target where the target is plain to see.
+pub fn locate(img: &RgbImage<'_>, search: &Window, w: u32, h: u32, sigma: f64, p: &ColourParams) -> Option<Window> {
     if search.x1 > img.width || search.y1 > img.height || search.area() == 0 {
         return None;
     }
     let (w, h) = (w.clamp(1, search.width()), h.clamp(1, search.height()));
-    let bg = background(img, search)?;
+    // Around the search window, well away from the object: a thin ring serves.
+    let bg = background(img, search, 4, 4)?;
+    let bg_v = bg[0].max(bg[1]).max(bg[2]).max(8) as f32;
     let (sw, sh) = (search.width() as usize, search.height() as usize);
-    // sat[(y + 1) * (sw + 1) + (x + 1)] = foreground pixels in rows < y + 1, columns < x + 1.
-    let mut sat = vec![0u32; (sw + 1) * (sh + 1)];
+    let stride = sw + 1;
+    // Each pixel's class (NONE: background or no class), and which classes occur.
+    const NONE: u8 = u8::MAX;
+    let mut map = vec![NONE; sw * sh];
+    let mut present = [false; 7];
     for y in 0..sh {
-        let mut row = 0;
         for x in 0..sw {
             let q = img.px(search.x0 + x as u32, search.y0 + y as u32);
             let d: u32 = (0..3).map(|c| q[c].abs_diff(bg[c]) as u32).sum();
-            row += u32::from(d > p.background_distance);
-            sat[(y + 1) * (sw + 1) + x + 1] = sat[y * (sw + 1) + x + 1] + row;
-        }
-    }
-    let (w, h) = (w as usize, h as usize);
-    let centre = ((sw - w) as f64 / 2.0, (sh - h) as f64 / 2.0);
-    let mut best: Option<(u32, f64, usize, usize)> = None;
-    for y in 0..=sh - h {
-        for x in 0..=sw - w {
-            let at = |yy: usize, xx: usize| sat[yy * (sw + 1) + xx];
-            let n = at(y + h, x + w) + at(y, x) - at(y, x + w) - at(y + h, x);
-            let off = (x as f64 - centre.0).hypot(y as f64 - centre.1);
-            if best.is_none_or(|(bn, bo, _, _)| n > bn || (n == bn && off < bo)) {
-                best = Some((n, off, x, y));
+            if d > p.background_distance
+                && let Some(k) = class_of(q, bg_v, p)
+            {
+                map[y * sw + x] = k as u8;
+                present[k] = true;
             }
         }
     }
-    let (_, _, x, y) = best?;
+    // sat[(y + 1) * stride + x + 1]: pixels of one class in rows <= y, columns <= x; one table
+    // per class that occurs.
+    let mut sat: Vec<Vec<u32>> = Vec::new();
+    for k in (0..7u8).filter(|&k| present[k as usize]) {
+        let mut t = vec![0u32; stride * (sh + 1)];
+        for y in 0..sh {
+            let mut row = 0;
+            for x in 0..sw {
+                row += u32::from(map[y * sw + x] == k);
+                t[(y + 1) * stride + x + 1] = t[y * stride + x + 1] + row;
+            }
+        }
+        sat.push(t);
+    }
+    let (w, h) = (w as usize, h as usize);
+    let centre = ((sw - w) as f64 / 2.0, (sh - h) as f64 / 2.0);
+    let inv = 1.0 / (2.0 * sigma.max(0.5) * sigma.max(0.5));
+    // Centre-surround: a buoy is a compact blob, so its class is dense in the box and sparse
+    // beside it; a sheet of sky reflected on the water, or a band of glint, is as dense beside
+    // the box as in it and scores nothing. (Only beside: below a buoy lies its own reflection,
+    // above it the shore.)
+    let (gx, gy) = ((w / 2).max(2), 0);
+    let mut best: Option<(f64, usize, usize)> = None;
+    for y in 0..=sh - h {
+        for x in 0..=sw - w {
+            let (ox0, oy0, ox1, oy1) =
+                (x.saturating_sub(gx), y.saturating_sub(gy), (x + w + gx).min(sw), (y + h + gy).min(sh));
+            let ring_area = ((ox1 - ox0) * (oy1 - oy0) - w * h).max(1) as f64;
+            let mut n: f64 = 0.0;
+            for t in &sat {
+                let sum = |x0: usize, y0: usize, x1: usize, y1: usize| {
+                    t[y1 * stride + x1] + t[y0 * stride + x0] - t[y0 * stride + x1] - t[y1 * stride + x0]
+                };
+                let inner = sum(x, y, x + w, y + h) as f64;
+                let ring = sum(ox0, oy0, ox1, oy1) as f64 - inner;
+                n = n.max(inner - ring * (w * h) as f64 / ring_area);
+            }
+            let off2 = (x as f64 - centre.0).powi(2) + (y as f64 - centre.1).powi(2);
+            let score = n * (-off2 * inv).exp();
+            if best.is_none_or(|(b, _, _)| score > b) {
+                best = Some((score, x, y));
+            }
+        }
+    }
+    let (_, x, y) = best?;
     let (x0, y0) = (search.x0 + x as u32, search.y0 + y as u32);
     Some(Window { x0, y0, x1: x0 + w as u32, y1: y0 + h as u32 })
 }
@@ -197,7 +246,10 @@ pub fn classify(img: &RgbImage<'_>, window: &Window, p: &ColourParams) -> Colour
     if window.area() == 0 || window.x1 > img.width || window.y1 > img.height {
         return unknown;
     }
-    let Some(bg) = background(img, window) else { return unknown };
+    // Around the object's own window: a ring half its width beside it and a quarter of its
+    // height above and below, so its edges and reflection do not make the median.
+    let ring = ((window.width() / 2).max(3), (window.height() / 4).max(3));
+    let Some(bg) = background(img, window, ring.0, ring.1) else { return unknown };
     let bg_v = bg[0].max(bg[1]).max(bg[2]).max(8) as f32;
     let mut votes = [0u32; 7];
     let mut pixels = 0;
@@ -214,10 +266,11 @@ pub fn classify(img: &RgbImage<'_>, window: &Window, p: &ColourParams) -> Colour
             for c in 0..3 {
                 sum[c] += q[c] as u32;
             }
-            if let Some(k) = class_of(q, bg_v, p) {
+            let hsv = rgb_to_hsv(q[0], q[1], q[2]);
+            if let Some(k) = class_of_hsv(hsv, bg_v, p) {
                 votes[k] += 1;
                 if k < 5 {
-                    hue.add(rgb_to_hsv(q[0], q[1], q[2]).h, 1.0);
+                    hue.add(hsv.h, 1.0);
                 }
             }
         }
@@ -276,7 +329,7 @@ mod tests {
         let (data, _) = patch([20, 40, 200], [60, 90, 110]);
         let img = RgbImage { width: 40, height: 30, data: &data };
         let search = Window { x0: 4, y0: 3, x1: 36, y1: 27 };
-        let at = locate(&img, &search, 8, 10, &p).unwrap();
+        let at = locate(&img, &search, 8, 10, 8.0, &p).unwrap();
         assert_eq!(at, Window { x0: 16, y0: 10, x1: 24, y1: 20 });
         assert_eq!(classify(&img, &at.grown(1, 1, 40, 30), &p).colour, Colour::Blue);
         // Nothing but water: unknown.

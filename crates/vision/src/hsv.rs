@@ -17,26 +17,50 @@ pub struct Hsv {
     pub v: u8,
 }
 
-/// RGB to HSV (OpenCV's rounding: to the nearest, hue wrapped into 0..180).
+/// Fixed-point shift of OpenCV's 8-bit conversion.
+const SHIFT: u32 = 12;
+
+/// `(255 << SHIFT) / v`, rounded (OpenCV's `sdiv_table`).
+const SDIV: [i32; 256] = {
+    let mut t = [0i32; 256];
+    let mut i = 1;
+    while i < 256 {
+        t[i] = ((255 << SHIFT) as f64 / i as f64 + 0.5) as i32;
+        i += 1;
+    }
+    t
+};
+
+/// `(180 << SHIFT) / (6 d)`, rounded (OpenCV's `hdiv_table` for the 0..180 range).
+const HDIV: [i32; 256] = {
+    let mut t = [0i32; 256];
+    let mut i = 1;
+    while i < 256 {
+        t[i] = ((180 << SHIFT) as f64 / (6.0 * i as f64) + 0.5) as i32;
+        i += 1;
+    }
+    t
+};
+
+/// RGB to HSV exactly as OpenCV's 8-bit `cvtColor(RGB2HSV)`: integer arithmetic with its
+/// reciprocal tables, so our hues and OpenCV's agree to the unit on every pixel (and a frame
+/// converts without a division per pixel).
 #[inline]
 pub fn rgb_to_hsv(r: u8, g: u8, b: u8) -> Hsv {
     let (r, g, b) = (r as i32, g as i32, b as i32);
     let v = r.max(g).max(b);
-    let min = r.min(g).min(b);
-    let d = v - min;
-    if v == 0 || d == 0 {
-        return Hsv { h: 0, s: if v == 0 { 0 } else { (255 * d + v / 2) / v } as u8, v: v as u8 };
-    }
-    let s = (255 * d + v / 2) / v;
-    // Hue in sixths of the circle times d, then to half-degrees: h = 30 * (sector + frac).
-    let h6 = if v == r {
-        (g - b) as f32 / d as f32
+    let vmin = r.min(g).min(b);
+    let diff = v - vmin;
+    let round = 1 << (SHIFT - 1);
+    let s = (diff * SDIV[v as usize] + round) >> SHIFT;
+    let h = if v == r {
+        g - b
     } else if v == g {
-        2.0 + (b - r) as f32 / d as f32
+        b - r + 2 * diff
     } else {
-        4.0 + (r - g) as f32 / d as f32
+        r - g + 4 * diff
     };
-    let mut h = (30.0 * h6).round() as i32;
+    let mut h = (h * HDIV[diff as usize] + round) >> SHIFT;
     if h < 0 {
         h += 180;
     }
@@ -54,10 +78,17 @@ pub struct HueMean {
     w: f32,
 }
 
-/// `(cos, sin)` of each 8-bit hue's angle.
+/// `(cos, sin)` of each 8-bit hue's angle, worked out once (two table reads a pixel instead of
+/// two calls to the trigonometry).
 fn unit(h: u8) -> (f32, f32) {
-    let a = h as f32 * (std::f32::consts::TAU / 180.0);
-    (a.cos(), a.sin())
+    static TABLE: std::sync::OnceLock<[(f32, f32); 256]> = std::sync::OnceLock::new();
+    let t = TABLE.get_or_init(|| {
+        std::array::from_fn(|i| {
+            let a = i as f32 * (std::f32::consts::TAU / 180.0);
+            (a.cos(), a.sin())
+        })
+    });
+    t[h as usize]
 }
 
 impl HueMean {

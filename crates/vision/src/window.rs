@@ -69,24 +69,33 @@ pub struct Margin {
     pub px: f64,
     /// Position error, m: `f e / d` px at depth `d`.
     pub position_m: f64,
-    /// Heading error, rad: `f e` px.
+    /// Heading error, rad: `f e` px across.
     pub heading_rad: f64,
+    /// Tilt (pitch) error, rad: `f e` px up and down.
+    pub tilt_rad: f64,
 }
 
 impl Margin {
     /// No margin.
-    pub const NONE: Margin = Margin { px: 0.0, position_m: 0.0, heading_rad: 0.0 };
+    pub const NONE: Margin = Margin { px: 0.0, position_m: 0.0, heading_rad: 0.0, tilt_rad: 0.0 };
 
-    /// The margin at `depth` m for focal length `f` px.
-    pub fn at(&self, f: f64, depth: f64) -> f64 {
-        self.px + f * (self.position_m / depth.max(1.0) + self.heading_rad)
+    /// The margins across and up-down at `depth` m for focal length `f` px. A position error
+    /// moves the object across (sideways) and hardly up or down (a range error of `e` moves the
+    /// waterline by `f h e / d^2`, under a pixel past 10 m).
+    pub fn at(&self, f: f64, depth: f64) -> (f64, f64) {
+        let d = depth.max(1.0);
+        (
+            self.px + f * (self.position_m / d + self.heading_rad),
+            self.px + f * (self.position_m * 1.5 / (d * d) + self.tilt_rad),
+        )
     }
 }
 
 impl Default for Margin {
-    /// Two sigma of a V102 through the fix smoother (0.2 m, 0.3 deg), 2 px.
+    /// Two sigma of a V102 through the fix smoother (0.2 m, 0.3 deg), a quarter degree of tilt
+    /// (a level boat: waves need an attitude source), 2 px.
     fn default() -> Self {
-        Margin { px: 2.0, position_m: 0.4, heading_rad: 0.6f64.to_radians() }
+        Margin { px: 2.0, position_m: 0.4, heading_rad: 0.6f64.to_radians(), tilt_rad: 0.25f64.to_radians() }
     }
 }
 
@@ -102,10 +111,10 @@ pub fn feature_window(
     let [x, y] = object.centre;
     let (bottom, depth) = cam.project(world_from_optical, [x, y, 0.0])?;
     let (top, _) = cam.project(world_from_optical, [x, y, object.height_m.max(0.1)])?;
-    let margin_px = margin.at(c.fx, depth);
-    let half = 0.5 * c.fx * object.width_m.max(0.1) / depth + margin_px;
+    let (across, updown) = margin.at(c.fx, depth);
+    let half = 0.5 * c.fx * object.width_m.max(0.1) / depth + across;
     let u = 0.5 * (bottom[0] + top[0]);
-    let (v0, v1) = (top[1].min(bottom[1]) - margin_px, top[1].max(bottom[1]) + margin_px);
+    let (v0, v1) = (top[1].min(bottom[1]) - updown, top[1].max(bottom[1]) + updown);
     let clip = |a: f64, hi: u32| a.round().clamp(0.0, hi as f64) as u32;
     let w = Window {
         x0: clip(u - half, c.width),

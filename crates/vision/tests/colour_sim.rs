@@ -1,6 +1,8 @@
 //! Buoy colour on simulator-rendered frames: random courses, random poses 5-40 m from a buoy,
 //! random sun and the camera's noise and auto exposure; every buoy within 40 m in view and
-//! not hidden behind another is classified from the window the calibration projects it to.
+//! not hidden behind another is classified: in the window the calibration projects it to from
+//! the true pose, and as perception would, from a pose with the navigation's error, found by
+//! searching the window widened by two sigma of that error.
 
 use robotx_calib::Calibration;
 use robotx_msgs::{Colour, Stamp};
@@ -64,7 +66,7 @@ struct Tally {
 }
 
 #[test]
-fn buoy_colours_are_right_for_98_percent_of_buoys_within_40_m_where_the_calibration_puts_them() {
+fn buoy_colours_are_right_for_98_percent_of_buoys_within_40_m() {
     let catalogue = Catalogue::robotx().unwrap();
     let calib = Calibration::wamv().unwrap().camera("front").unwrap().clone();
     let cam = CameraModel::new(calib.clone());
@@ -72,7 +74,7 @@ fn buoy_colours_are_right_for_98_percent_of_buoys_within_40_m_where_the_calibrat
     let mut rng = Rng(17);
     let mut tally = Tally::default();
     let mut rgb = Vec::new();
-    let views = 60;
+    let views = 150;
     for view in 0..views {
         let course = Course::random(1000 + view);
         let mut world = SimWorld::robotx(&course, Environment::CALM).unwrap();
@@ -134,7 +136,7 @@ fn buoy_colours_are_right_for_98_percent_of_buoys_within_40_m_where_the_calibrat
             if !(3.0..=40.0).contains(&d) || !whole || hidden {
                 continue;
             }
-            // Where the calibration puts it (the true pose), with 2 px to spare.
+            // Where the calibration puts it (the true pose), with 2 px to spare: the classes.
             let Some(win) = feature_window(&cam, &t_true, &e, &Margin { px: 2.0, ..Margin::NONE }) else { continue };
             let vote = classify(&img, &win, &params);
             tally.buoys += 1;
@@ -146,13 +148,19 @@ fn buoy_colours_are_right_for_98_percent_of_buoys_within_40_m_where_the_calibrat
                 }
                 tally.wrong.push(format!("view {view}: {} {:?} at {d:.1} m: {vote:?}", o.kind, o.colour));
             }
-            // With the navigation's error (0.2 m, 0.3 deg), searched for within two sigma:
-            // measured, not yet held to the target (see crates/vision/README.md).
+            // As perception sees it: the window from the pose with the navigation's error
+            // (0.2 m, 0.3 deg), searched within two sigma for the box of the expected size.
             let search = feature_window(&cam, &t_nav, &e, &Margin::default());
             let expected = feature_window(&cam, &t_nav, &e, &Margin { px: 1.0, ..Margin::NONE });
             if let (Some(search), Some(expected)) = (search, expected) {
-                let found = locate(&img, &search, expected.width(), expected.height(), &params);
-                tally.nav_right += u32::from(found.is_some_and(|w| classify(&img, &w, &params).colour == o.colour));
+                let sigma = 0.5 * (search.width() - expected.width()).max(2) as f64;
+                let found = locate(&img, &search, expected.width(), expected.height(), sigma, &params);
+                let vote = found.map(|w| classify(&img, &w, &params));
+                if vote.is_some_and(|v| v.colour == o.colour) {
+                    tally.nav_right += 1;
+                } else {
+                    tally.wrong.push(format!("view {view} (nav): {} {:?} at {d:.1} m: {vote:?}", o.kind, o.colour));
+                }
             }
         }
     }
@@ -161,7 +169,9 @@ fn buoy_colours_are_right_for_98_percent_of_buoys_within_40_m_where_the_calibrat
     }
     let share = tally.right as f64 / tally.buoys.max(1) as f64;
     eprintln!("{} of {} buoys right ({:.1} %), {} unknown", tally.right, tally.buoys, 100.0 * share, tally.unknown);
-    eprintln!("with the navigation's error and a search: {} right", tally.nav_right);
-    assert!(tally.buoys >= 150, "only {} buoys seen", tally.buoys);
-    assert!(share >= 0.98, "{:.1} % right", 100.0 * share);
+    let nav = tally.nav_right as f64 / tally.buoys.max(1) as f64;
+    eprintln!("with the navigation's error and the search: {} right ({:.1} %)", tally.nav_right, 100.0 * nav);
+    assert!(tally.buoys >= 1000, "only {} buoys seen", tally.buoys);
+    assert!(share >= 0.98, "{:.1} % right where the calibration puts them", 100.0 * share);
+    assert!(nav >= 0.98, "{:.1} % right with the navigation's error", 100.0 * nav);
 }
