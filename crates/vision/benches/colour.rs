@@ -46,7 +46,7 @@ fn bench(c: &mut Criterion) {
     let t = cam.world_from_optical(&VehiclePose::default());
     let params = ColourParams::default();
     // The first gate's red marker (25, -7): 26 m off, 0.65 m wide, 1.18 m tall.
-    let buoy = ObjectExtent { centre: [25.0, -7.0], height_m: 1.18, width_m: 0.65 };
+    let buoy = ObjectExtent { centre: [25.0, -7.0], base_m: 0.0, height_m: 1.18, width_m: 0.65 };
     let (Some(search), Some(expected)) = (
         feature_window(&cam, &t, &buoy, &Margin::default()),
         feature_window(&cam, &t, &buoy, &Margin { px: 1.0, ..Margin::NONE }),

@@ -3,13 +3,16 @@
 //! Algorithm 2).
 //!
 //! [`camera`] is the calibrated camera and eq. 3; [`window`] the sub-window a feature should
-//! fill; [`hsv`] OpenCV's 8-bit HSV and circular hue statistics; [`colour`] the classes.
+//! fill; [`hsv`] OpenCV's 8-bit HSV and circular hue statistics; [`colour`] the classes;
+//! [`light`] the LED panel's colour per frame and Algorithm 2 over the frames.
 
 pub mod camera;
 pub mod colour;
 pub mod hsv;
+pub mod light;
 pub mod window;
 
 pub use camera::{CameraModel, VehiclePose};
 pub use colour::{ColourParams, ColourVote, RgbImage, classify, locate};
+pub use light::{LedThresholds, LightSequence, SequenceParams, SequenceReport, led_colour};
 pub use window::{Margin, ObjectExtent, Window, feature_window};

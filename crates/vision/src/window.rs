@@ -49,12 +49,14 @@ impl Window {
     }
 }
 
-/// What of a feature the window needs: world centroid (ENU m), height above the water of its
-/// top (m), and its width across the line of sight (m).
+/// What of a feature the window needs: world centroid (ENU m), the heights above the water of
+/// its bottom and top (m), and its width across the line of sight (m).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ObjectExtent {
     /// East, north of its centre, m.
     pub centre: [f64; 2],
+    /// Height of its bottom above the water, m (0 for a buoy; the LED panel's lower edge).
+    pub base_m: f64,
     /// Height of its top above the water, m.
     pub height_m: f64,
     /// Width, m.
@@ -109,8 +111,8 @@ pub fn feature_window(
 ) -> Option<Window> {
     let c = cam.calib();
     let [x, y] = object.centre;
-    let (bottom, depth) = cam.project(world_from_optical, [x, y, 0.0])?;
-    let (top, _) = cam.project(world_from_optical, [x, y, object.height_m.max(0.1)])?;
+    let (bottom, depth) = cam.project(world_from_optical, [x, y, object.base_m])?;
+    let (top, _) = cam.project(world_from_optical, [x, y, object.height_m.max(object.base_m + 0.05)])?;
     let (across, updown) = margin.at(c.fx, depth);
     let half = 0.5 * c.fx * object.width_m.max(0.1) / depth + across;
     let u = 0.5 * (bottom[0] + top[0]);
@@ -135,7 +137,7 @@ mod tests {
     fn a_nearer_object_has_a_larger_window_around_its_projection() {
         let cam = CameraModel::new(Calibration::wamv().unwrap().camera("front").unwrap().clone());
         let t = cam.world_from_optical(&VehiclePose::default());
-        let at = |d: f64| ObjectExtent { centre: [d, 0.0], height_m: 1.2, width_m: 0.6 };
+        let at = |d: f64| ObjectExtent { centre: [d, 0.0], base_m: 0.0, height_m: 1.2, width_m: 0.6 };
         let near = feature_window(&cam, &t, &at(10.0), &Margin::NONE).unwrap();
         let far = feature_window(&cam, &t, &at(40.0), &Margin::NONE).unwrap();
         assert!(near.area() > 10 * far.area(), "{near:?} {far:?}");

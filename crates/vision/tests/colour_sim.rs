@@ -113,7 +113,7 @@ fn buoy_colours_are_right_for_98_percent_of_buoys_within_40_m() {
         for (i, o) in world.objects().iter().enumerate() {
             let Some(kind) = catalogue.get(&o.kind) else { continue };
             let (top, width) = size_of(&kind.solids);
-            let e = ObjectExtent { centre: at(i), height_m: top, width_m: width };
+            let e = ObjectExtent { centre: at(i), base_m: 0.0, height_m: top, width_m: width };
             if let Some(w) = feature_window(&cam, &t_true, &e, &Margin::NONE) {
                 windows.push(((at(i)[0] - x).hypot(at(i)[1] - y), w));
             }
@@ -123,7 +123,7 @@ fn buoy_colours_are_right_for_98_percent_of_buoys_within_40_m() {
             let d = (at(i)[0] - x).hypot(at(i)[1] - y);
             let Some(kind) = catalogue.get(&o.kind) else { continue };
             let (top, width) = size_of(&kind.solids);
-            let e = ObjectExtent { centre: at(i), height_m: top, width_m: width };
+            let e = ObjectExtent { centre: at(i), base_m: 0.0, height_m: top, width_m: width };
             let Some(truth) = feature_window(&cam, &t_true, &e, &Margin::NONE) else { continue };
             let whole = truth.x0 > 0 && truth.y0 > 0 && truth.x1 < calib.width && truth.y1 < calib.height;
             let hidden = windows.iter().any(|(dd, w)| {
