@@ -44,6 +44,11 @@ impl VehiclePose {
         }
     }
 
+    /// From perception's navigation pose (level).
+    pub fn from_nav_pose(p: robotx_nav::NavPose) -> Self {
+        Self { stamp: p.stamp, x: p.x, y: p.y, yaw: p.yaw, velocity: p.velocity, yaw_rate: p.yaw_rate, ..Default::default() }
+    }
+
     /// The pose at `t`, extrapolated at constant velocity and yaw rate (roll, pitch held).
     pub fn at(&self, t: Stamp) -> Self {
         let dt = (t.0 - self.stamp.0) as f64 * 1e-9;

@@ -1,0 +1,176 @@
+//! The vehicle's pose for perception, from the navigation messages.
+//!
+//! Perception nodes need the pose at a sensor's time. It comes from `nav/state` when a valid one
+//! has arrived (a navigation filter's output); otherwise from `nav/fix` (made local with the
+//! course's ENU origin) and `nav/heading`, which is all the simulator and the raw drivers
+//! publish. A fix's position carries white noise (a V102: a third of a metre each fix) that
+//! would move every world-frame detection by that much from frame to frame, so fixes go
+//! through [`FixSmoother`]. Neither source carries roll or pitch: the pose is level.
+
+use robotx_msgs::{FixQuality, GeoOrigin, GpsFix, Heading, NavState, Stamp, wrap_pi};
+
+/// The vehicle's pose and motion at a time.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct NavPose {
+    /// The time this pose refers to.
+    pub stamp: Stamp,
+    /// East, m.
+    pub x: f64,
+    /// North, m.
+    pub y: f64,
+    /// ENU yaw, rad.
+    pub yaw: f64,
+    /// Velocity east, north, m/s.
+    pub velocity: [f64; 2],
+    /// Yaw rate, rad/s.
+    pub yaw_rate: f64,
+}
+
+impl NavPose {
+    /// The pose at `t`, extrapolated at constant velocity and yaw rate.
+    pub fn at(&self, t: Stamp) -> Self {
+        let dt = (t.0 - self.stamp.0) as f64 * 1e-9;
+        Self {
+            stamp: t,
+            x: self.x + self.velocity[0] * dt,
+            y: self.y + self.velocity[1] * dt,
+            yaw: wrap_pi(self.yaw + self.yaw_rate * dt),
+            ..*self
+        }
+    }
+}
+
+/// A constant-velocity smoother of GPS positions: predict with the fix's own velocity (over
+/// ground, accurate to centimetres a second), then move a fraction `alpha = 1 - exp(-dt / tau)`
+/// of the way to the new fix. White noise of `s` per fix is cut to about `s sqrt(alpha / 2)`
+/// while slow errors and real motion are followed within `tau`.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FixSmoother {
+    tau_s: f64,
+    state: Option<(Stamp, [f64; 2])>,
+}
+
+impl FixSmoother {
+    /// A smoother with time constant `tau_s` (> 0).
+    pub fn new(tau_s: f64) -> Self {
+        Self { tau_s, state: None }
+    }
+
+    /// Takes the fix at `stamp`, position `z` (ENU m), velocity `v` (m/s); returns the smoothed
+    /// position. A fix older than the last, or a gap over `5 tau`, restarts it at the fix.
+    pub fn update(&mut self, stamp: Stamp, z: [f64; 2], v: [f64; 2]) -> [f64; 2] {
+        let p = match self.state {
+            Some((t, p)) if stamp.0 == t.0 => p,
+            Some((t, p)) if stamp.0 > t.0 && stamp.secs_since(t) < 5.0 * self.tau_s => {
+                let dt = stamp.secs_since(t);
+                let alpha = 1.0 - (-dt / self.tau_s).exp();
+                let q = [p[0] + v[0] * dt, p[1] + v[1] * dt];
+                [q[0] + alpha * (z[0] - q[0]), q[1] + alpha * (z[1] - q[1])]
+            }
+            _ => z,
+        };
+        self.state = Some((stamp, p));
+        p
+    }
+}
+
+/// The newest navigation messages, and the pose they give.
+#[derive(Clone, Copy, Debug)]
+pub struct NavSource {
+    origin: GeoOrigin,
+    nav: Option<NavState>,
+    fix: Option<GpsFix>,
+    heading: Option<Heading>,
+    smoother: FixSmoother,
+}
+
+impl NavSource {
+    /// A source that makes fixes local with `origin`.
+    pub fn new(origin: GeoOrigin) -> Self {
+        Self { origin, nav: None, fix: None, heading: None, smoother: FixSmoother::new(2.0) }
+    }
+
+    /// Takes a `nav/state`.
+    pub fn on_state(&mut self, n: NavState) {
+        self.nav = Some(n);
+    }
+
+    /// Takes a `nav/fix`.
+    pub fn on_fix(&mut self, f: GpsFix) {
+        self.fix = Some(f);
+    }
+
+    /// Takes a `nav/heading`.
+    pub fn on_heading(&mut self, h: Heading) {
+        self.heading = Some(h);
+    }
+
+    /// The pose from the newest messages, if there is one: a valid `nav/state`, else the newest
+    /// fix (smoothed, with a fix) and heading (brought to the fix's time with its rate).
+    pub fn pose(&mut self) -> Option<NavPose> {
+        if let Some(nav) = self.nav.filter(|n| n.valid) {
+            return Some(NavPose {
+                stamp: nav.stamp,
+                x: nav.pose.x,
+                y: nav.pose.y,
+                yaw: nav.pose.yaw,
+                velocity: [nav.vx, nav.vy],
+                yaw_rate: nav.yaw_rate,
+            });
+        }
+        let (fix, heading) = (self.fix?, self.heading?);
+        if fix.quality == FixQuality::NoFix || !(fix.lat_deg.is_finite() && fix.lon_deg.is_finite()) {
+            return None;
+        }
+        let (x, y) = self.origin.to_enu(fix.lat_deg, fix.lon_deg);
+        let rate = if heading.rate_valid { heading.yaw_rate as f64 } else { 0.0 };
+        let yaw = heading.yaw + rate * fix.stamp.secs_since(heading.stamp);
+        let velocity = if fix.velocity_valid {
+            let (s, c) = (fix.cog_rad as f64).sin_cos();
+            [fix.sog_mps as f64 * c, fix.sog_mps as f64 * s]
+        } else {
+            [0.0, 0.0]
+        };
+        let [x, y] = self.smoother.update(fix.stamp, [x, y], velocity);
+        yaw.is_finite().then_some(NavPose { stamp: fix.stamp, x, y, yaw: wrap_pi(yaw), velocity, yaw_rate: rate })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_smoother_cuts_white_noise_and_follows_motion() {
+        // 2 m/s east, fixes at 20 Hz with +-0.35 m of alternating (worst-case white) error.
+        let mut s = FixSmoother::new(2.0);
+        let mut worst: f64 = 0.0;
+        for k in 0..400 {
+            let t = k as f64 * 0.05;
+            let e = if k % 2 == 0 { 0.35 } else { -0.35 };
+            let p = s.update(Stamp::from_secs_f64(t), [2.0 * t + e, e], [2.0, 0.0]);
+            if k > 200 {
+                worst = worst.max((p[0] - 2.0 * t).abs()).max(p[1].abs());
+            }
+        }
+        assert!(worst < 0.02, "{worst}");
+        // A fix after a long gap is taken as it is.
+        let p = s.update(Stamp::from_secs_f64(100.0), [5.0, 5.0], [0.0, 0.0]);
+        assert_eq!(p, [5.0, 5.0]);
+    }
+
+    #[test]
+    fn a_valid_state_wins_and_a_fix_without_heading_gives_nothing() {
+        let mut n = NavSource::new(GeoOrigin::default());
+        n.on_fix(GpsFix { quality: FixQuality::Gps, ..Default::default() });
+        assert!(n.pose().is_none(), "no heading yet");
+        n.on_heading(Heading { yaw: 1.0, ..Default::default() });
+        assert!((n.pose().unwrap().yaw - 1.0).abs() < 1e-6);
+        let mut s = NavState { valid: true, ..Default::default() };
+        s.pose.x = 7.0;
+        n.on_state(s);
+        assert_eq!(n.pose().unwrap().x, 7.0);
+        let extrapolated = NavPose { velocity: [1.0, 0.0], ..Default::default() }.at(Stamp::from_secs_f64(2.0));
+        assert!((extrapolated.x - 2.0).abs() < 1e-12);
+    }
+}
