@@ -46,7 +46,15 @@ impl VehiclePose {
 
     /// From perception's navigation pose (level).
     pub fn from_nav_pose(p: robotx_nav::NavPose) -> Self {
-        Self { stamp: p.stamp, x: p.x, y: p.y, yaw: p.yaw, velocity: p.velocity, yaw_rate: p.yaw_rate, ..Default::default() }
+        Self {
+            stamp: p.stamp,
+            x: p.x,
+            y: p.y,
+            yaw: p.yaw,
+            velocity: p.velocity,
+            yaw_rate: p.yaw_rate,
+            ..Default::default()
+        }
     }
 
     /// The pose at `t`, extrapolated at constant velocity and yaw rate (roll, pitch held).

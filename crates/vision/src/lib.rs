@@ -4,15 +4,18 @@
 //!
 //! [`camera`] is the calibrated camera and eq. 3; [`window`] the sub-window a feature should
 //! fill; [`hsv`] OpenCV's 8-bit HSV and circular hue statistics; [`colour`] the classes;
-//! [`light`] the LED panel's colour per frame and Algorithm 2 over the frames.
+//! [`light`] the LED panel's colour per frame and Algorithm 2 over the frames; [`node`] the
+//! bus nodes. Everything but `node` is pure computation that knows nothing of the bus.
 
 pub mod camera;
 pub mod colour;
 pub mod hsv;
 pub mod light;
+pub mod node;
 pub mod window;
 
 pub use camera::{CameraModel, VehiclePose};
 pub use colour::{ColourParams, ColourVote, RgbImage, classify, locate};
 pub use light::{LedThresholds, LightSequence, SequenceParams, SequenceReport, led_colour};
+pub use node::{ColourNode, LightNode, PanelGeometry};
 pub use window::{Margin, ObjectExtent, Window, feature_window};

@@ -1,0 +1,274 @@
+//! The bus nodes: [`ColourNode`] (`sensors/camera` and `perception/features` in,
+//! `perception/colours` out) and [`LightNode`] (`sensors/camera` in,
+//! `perception/light_sequence` out). Both take the pose from [`robotx_nav::NavSource`] at the
+//! frame's stamp.
+
+use crate::camera::{CameraModel, VehiclePose};
+use crate::colour::{ColourParams, RgbImage, classify, locate};
+use crate::light::{LedThresholds, LightSequence, SequenceParams, led_colour};
+use crate::window::{Margin, ObjectExtent, feature_window};
+use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, SliceInput, Trigger};
+use robotx_calib::CameraCalib;
+use robotx_msgs::{
+    CameraFrameMeta, Colour, ColourVote, ColourVotes, FeatureList, GeoOrigin, LightSequence as LightMsg, PixelFormat,
+    topic,
+};
+use robotx_nav::NavSource;
+
+#[derive(Clone, Copy)]
+struct NavPorts {
+    nav: Input<topic::NavState>,
+    fix: Input<topic::Fix>,
+    heading: Input<topic::Heading>,
+}
+
+impl NavPorts {
+    fn setup(s: &mut Setup<'_>) -> Result<Self, BusError> {
+        Ok(Self {
+            nav: s.subscribe::<topic::NavState>(Trigger::Poll)?,
+            fix: s.subscribe::<topic::Fix>(Trigger::Poll)?,
+            heading: s.subscribe::<topic::Heading>(Trigger::Poll)?,
+        })
+    }
+
+    fn read(&self, ctx: &mut Context<'_>, nav: &mut NavSource) {
+        if let Some(n) = ctx.latest(&self.nav) {
+            nav.on_state(n);
+        }
+        if let Some(f) = ctx.latest(&self.fix) {
+            nav.on_fix(f);
+        }
+        if let Some(h) = ctx.latest(&self.heading) {
+            nav.on_heading(h);
+        }
+    }
+}
+
+/// The camera pose for a frame at `meta`'s stamp, or `None` without navigation.
+fn frame_pose(nav: &mut NavSource, meta: &CameraFrameMeta) -> Option<VehiclePose> {
+    let p = nav.pose()?.at(meta.stamp);
+    Some(VehiclePose { x: p.x, y: p.y, yaw: p.yaw, ..Default::default() })
+}
+
+/// True when a frame is an RGB image of the calibrated size.
+fn usable(meta: &CameraFrameMeta, pixels: &[u8], calib: &CameraCalib) -> bool {
+    meta.format == PixelFormat::Rgb8
+        && meta.width == calib.width
+        && meta.height == calib.height
+        && pixels.len() >= 3 * meta.width as usize * meta.height as usize
+}
+
+#[derive(Clone, Copy)]
+struct ColourPorts {
+    frames: SliceInput<topic::CameraFrame>,
+    features: Input<topic::LidarFeatures>,
+    nav: NavPorts,
+    out: Output<topic::Colours>,
+}
+
+/// Buoy colour by back-projection: each lidar feature within range is looked for in each
+/// frame, and its colour voted on.
+pub struct ColourNode {
+    cam: CameraModel,
+    params: ColourParams,
+    margin: Margin,
+    max_range_m: f64,
+    nav: NavSource,
+    features: FeatureList,
+    ports: Option<ColourPorts>,
+    out: Box<ColourVotes>,
+    frames: u64,
+    skipped: u64,
+}
+
+impl ColourNode {
+    /// A node for the camera `calib`; `origin` makes `nav/fix` local.
+    pub fn new(calib: CameraCalib, origin: GeoOrigin) -> Self {
+        Self {
+            cam: CameraModel::new(calib),
+            params: ColourParams::default(),
+            margin: Margin::default(),
+            max_range_m: 40.0,
+            nav: NavSource::new(origin),
+            features: FeatureList::default(),
+            ports: None,
+            out: Box::default(),
+            frames: 0,
+            skipped: 0,
+        }
+    }
+
+    /// Frames voted on, and frames skipped (no pose, or not an RGB frame of the calibrated size).
+    pub fn counts(&self) -> (u64, u64) {
+        (self.frames, self.skipped)
+    }
+}
+
+impl Node for ColourNode {
+    fn name(&self) -> &str {
+        "vision_colour"
+    }
+
+    fn setup(&mut self, s: &mut Setup<'_>) -> Result<(), BusError> {
+        self.ports = Some(ColourPorts {
+            frames: s.subscribe_slice::<topic::CameraFrame>(Trigger::Wake)?,
+            features: s.subscribe::<topic::LidarFeatures>(Trigger::Poll)?,
+            nav: NavPorts::setup(s)?,
+            out: s.publish::<topic::Colours>()?,
+        });
+        Ok(())
+    }
+
+    fn tick(&mut self, ctx: &mut Context<'_>) -> Result<(), NodeError> {
+        let Some(ColourPorts { frames, features, nav, out }) = self.ports else {
+            return Err("vision colour node not set up".into());
+        };
+        nav.read(ctx, &mut self.nav);
+        if let Some(f) = ctx.latest(&features) {
+            self.features = f;
+        }
+        let mut publish = false;
+        let (cam, params, margin, max_range) = (&self.cam, &self.params, &self.margin, self.max_range_m);
+        let (nav_source, feats, votes, done, skipped) =
+            (&mut self.nav, &self.features, &mut self.out, &mut self.frames, &mut self.skipped);
+        ctx.read_slice(&frames, |meta, pixels| {
+            let Some(pose) = frame_pose(nav_source, meta).filter(|_| usable(meta, pixels, cam.calib())) else {
+                *skipped += 1;
+                return;
+            };
+            let img = RgbImage { width: meta.width, height: meta.height, data: pixels };
+            let t = cam.world_from_optical(&pose);
+            votes.stamp = meta.stamp;
+            votes.votes.clear();
+            for f in feats.features.iter() {
+                let c = [f.position.x, f.position.y];
+                if (c[0] - pose.x).hypot(c[1] - pose.y) > max_range {
+                    continue;
+                }
+                let width = f.extent[0].max(f.extent[1]).max(0.3) as f64;
+                let e = ObjectExtent { centre: c, base_m: 0.0, height_m: f.height.max(0.3) as f64, width_m: width };
+                let (Some(search), Some(expected)) = (
+                    feature_window(cam, &t, &e, margin),
+                    feature_window(cam, &t, &e, &Margin { px: 1.0, ..Margin::NONE }),
+                ) else {
+                    continue;
+                };
+                let sigma = 0.5 * (search.width() - expected.width()).max(2) as f64;
+                let Some(w) = locate(&img, &search, expected.width(), expected.height(), sigma, params) else {
+                    continue;
+                };
+                let vote = classify(&img, &w, params);
+                if vote.colour == Colour::Unknown {
+                    continue;
+                }
+                let v = ColourVote {
+                    feature_id: f.id,
+                    colour: vote.colour,
+                    confidence: vote.confidence,
+                    u: 0.5 * (w.x0 + w.x1) as f32,
+                    v: 0.5 * (w.y0 + w.y1) as f32,
+                };
+                if votes.votes.push(v).is_err() {
+                    break;
+                }
+            }
+            *done += 1;
+            publish = true;
+        });
+        if publish {
+            ctx.publish(&out, &self.out);
+        }
+        Ok(())
+    }
+}
+
+/// Where the light buoy's LED panels are, and how large.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PanelGeometry {
+    /// The light buoy's position, ENU m.
+    pub centre: [f64; 2],
+    /// Height of the panels' centre above the water, m.
+    pub z_m: f64,
+    /// A panel's width and height, m.
+    pub size_m: [f64; 2],
+}
+
+/// The light buoy's sequence: the panel's colour each frame, Algorithm 2 over the frames.
+pub struct LightNode {
+    cam: CameraModel,
+    panel: PanelGeometry,
+    nav: NavSource,
+    algo: LightSequence,
+    ports: Option<(SliceInput<topic::CameraFrame>, NavPorts, Output<topic::LightSequence>)>,
+}
+
+impl LightNode {
+    /// A node watching the panels `panel` with the camera `calib`.
+    pub fn new(calib: CameraCalib, origin: GeoOrigin, panel: PanelGeometry) -> Self {
+        Self {
+            cam: CameraModel::new(calib),
+            panel,
+            nav: NavSource::new(origin),
+            algo: LightSequence::new(SequenceParams::default(), LedThresholds::default()),
+            ports: None,
+        }
+    }
+
+    /// Algorithm 2's state.
+    pub fn sequence(&self) -> &LightSequence {
+        &self.algo
+    }
+}
+
+impl Node for LightNode {
+    fn name(&self) -> &str {
+        "vision_light"
+    }
+
+    fn setup(&mut self, s: &mut Setup<'_>) -> Result<(), BusError> {
+        self.ports = Some((
+            s.subscribe_slice::<topic::CameraFrame>(Trigger::Wake)?,
+            NavPorts::setup(s)?,
+            s.publish::<topic::LightSequence>()?,
+        ));
+        Ok(())
+    }
+
+    fn tick(&mut self, ctx: &mut Context<'_>) -> Result<(), NodeError> {
+        let Some((frames, nav, out)) = self.ports else { return Err("vision light node not set up".into()) };
+        nav.read(ctx, &mut self.nav);
+        let mut reports = Vec::new();
+        let (cam, panel, nav_source, algo) = (&self.cam, &self.panel, &mut self.nav, &mut self.algo);
+        ctx.read_slice(&frames, |meta, pixels| {
+            let Some(pose) = frame_pose(nav_source, meta).filter(|_| usable(meta, pixels, cam.calib())) else { return };
+            let t = cam.world_from_optical(&pose);
+            let [w, h] = panel.size_m;
+            let e = ObjectExtent {
+                centre: panel.centre,
+                base_m: panel.z_m - 0.5 * h,
+                height_m: panel.z_m + 0.5 * h,
+                width_m: 0.6,
+            };
+            let (Some(window), Some(face)) = (
+                feature_window(cam, &t, &e, &Margin::default()),
+                feature_window(cam, &t, &ObjectExtent { width_m: w, ..e }, &Margin::NONE),
+            ) else {
+                return;
+            };
+            let img = RgbImage { width: meta.width, height: meta.height, data: pixels };
+            let (colour, _) = led_colour(&img, &window, face.area() as f64, algo.thresholds());
+            if let Some(r) = algo.observe(meta.stamp, colour) {
+                reports.push(LightMsg {
+                    stamp: meta.stamp,
+                    colours: r.colours,
+                    complete: true,
+                    confidence: r.confidence,
+                });
+            }
+        });
+        for r in &reports {
+            ctx.publish(&out, r);
+        }
+        Ok(())
+    }
+}
