@@ -206,6 +206,8 @@ fn sim(run: SimRun) -> Result<()> {
         seed,
     };
     let mut ls = robotx_bus::LockStep::new();
+    // Colour votes, and the light sequence last reported.
+    let vision: std::rc::Rc<std::cell::RefCell<(u64, Option<robotx_msgs::LightSequence>)>> = Default::default();
     // Lidar feature lists seen, distinct feature ids, features in the last list.
     let features: std::rc::Rc<std::cell::RefCell<(u64, std::collections::BTreeSet<u32>, usize)>> = Default::default();
     let handle = match &sensors {
@@ -224,6 +226,7 @@ fn sim(run: SimRun) -> Result<()> {
                 None => Calibration::wamv()?,
             };
             let lidar_on = config.enabled.lidar;
+            let camera_on = config.enabled.camera;
             let (node, handle) = SimNode::with_sensors(&course, env, config, &calib, seed)?;
             ls.add(node)?;
             if lidar_on {
@@ -242,6 +245,26 @@ fn sim(run: SimRun) -> Result<()> {
                     c.1.extend(m.features.iter().map(|f| f.id));
                     c.2 = m.features.len();
                 })?;
+            }
+            if camera_on {
+                let camera = calib.camera("front")?.clone();
+                if lidar_on {
+                    ls.add(robotx_vision::ColourNode::new(camera.clone(), course.origin))?;
+                    let count = vision.clone();
+                    ls.tap::<robotx_msgs::topic::Colours>(move |_, m| count.borrow_mut().0 += m.votes.len() as u64)?;
+                }
+                let catalogue = Catalogue::robotx()?;
+                let light = &course.tasks.light_buoy;
+                if let Some(g) = catalogue.get(&light.buoy.kind).and_then(|k| k.light.as_ref()) {
+                    let panel = robotx_vision::PanelGeometry {
+                        centre: light.buoy.position_m,
+                        z_m: g.panel_z_m,
+                        size_m: g.panel_size_m,
+                    };
+                    ls.add(robotx_vision::LightNode::new(camera, course.origin, panel))?;
+                    let last = vision.clone();
+                    ls.tap::<robotx_msgs::topic::LightSequence>(move |_, m| last.borrow_mut().1 = Some(*m))?;
+                }
             }
             if let Some(dir) = &o.dump_frames {
                 dump_frames(&mut ls, dir, o.dump_interval)?;
@@ -274,6 +297,13 @@ fn sim(run: SimRun) -> Result<()> {
     let f = features.borrow();
     if f.0 > 0 {
         println!("lidar: {} feature lists, {} distinct features, {} in the last", f.0, f.1.len(), f.2);
+    }
+    let v = vision.borrow();
+    if v.0 > 0 {
+        println!("vision: {} colour votes", v.0);
+    }
+    if let Some(l) = v.1 {
+        println!("light sequence: {:?} (confidence {:.2})", l.colours, l.confidence);
     }
     println!("{card}");
     if let Some(p) = scorecard {

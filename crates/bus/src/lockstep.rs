@@ -35,7 +35,7 @@ struct FixedTopic<M> {
 }
 
 struct SliceTopicState<H, E> {
-    subs: Vec<Sub<(H, Vec<E>)>>,
+    subs: Vec<Sub<(H, Rc<Vec<E>>)>>,
     taps: Vec<SliceTap<H, E>>,
 }
 
@@ -137,7 +137,7 @@ impl World {
 
     pub(crate) fn slice_out<T: SliceTopic>(&mut self, _node: usize) -> Result<Box<dyn Any>, BusError> {
         let p: Box<dyn SliceOutPort<T::Meta, T::Elem>> =
-            Box::new(LsSliceOut { topic: self.slice::<T>()?, wakes: self.wakes.clone(), buf: Vec::new() });
+            Box::new(LsSliceOut { topic: self.slice::<T>()?, wakes: self.wakes.clone(), pool: Vec::new() });
         Ok(Box::new(p))
     }
 }
@@ -181,7 +181,7 @@ impl<M: Copy + 'static> OutPort<M> for LsOut<M> {
     }
 }
 
-type SliceQueue<H, E> = Rc<RefCell<VecDeque<(H, Vec<E>)>>>;
+type SliceQueue<H, E> = Rc<RefCell<VecDeque<(H, Rc<Vec<E>>)>>>;
 
 struct LsSliceIn<H, E> {
     queue: SliceQueue<H, E>,
@@ -193,7 +193,7 @@ impl<H: 'static, E: 'static> SliceInPort<H, E> for LsSliceIn<H, E> {
         let mut n = 0;
         loop {
             let Some((h, v)) = self.queue.borrow_mut().pop_front() else { break };
-            f(&h, &v);
+            f(&h, &v[..]);
             n += 1;
         }
         Ok(n)
@@ -203,24 +203,35 @@ impl<H: 'static, E: 'static> SliceInPort<H, E> for LsSliceIn<H, E> {
     }
 }
 
+/// A slice publisher: one buffer per sample shared by every subscriber (as iceoryx2's loans
+/// are), buffers recycled once every subscriber has let go, so a camera frame is filled once
+/// and never copied or allocated again after the first few.
 struct LsSliceOut<H, E> {
     topic: Rc<RefCell<SliceTopicState<H, E>>>,
     wakes: Rc<RefCell<Vec<usize>>>,
-    buf: Vec<E>,
+    pool: Vec<Rc<Vec<E>>>,
 }
 
 impl<H: Copy + 'static, E: bytemuck::Pod + 'static> SliceOutPort<H, E> for LsSliceOut<H, E> {
     fn send_with(&mut self, now: Stamp, h: &H, len: usize, fill: &mut dyn FnMut(&mut [E])) -> Result<(), BusError> {
-        self.buf.clear();
-        self.buf.resize(len, E::zeroed());
-        fill(&mut self.buf);
+        let free = self.pool.iter().position(|b| Rc::strong_count(b) == 1);
+        let mut buf = match free {
+            Some(i) => self.pool.swap_remove(i),
+            None => Rc::new(Vec::new()),
+        };
+        // Unshared by construction; were it not, make_mut would copy rather than alias.
+        let v = Rc::make_mut(&mut buf);
+        v.clear();
+        v.resize(len, E::zeroed());
+        fill(v);
         let mut t = self.topic.borrow_mut();
         for s in &t.subs {
-            push_bounded(s, (*h, self.buf.clone()), SLICE_BUFFER, now, &self.wakes);
+            push_bounded(s, (*h, buf.clone()), SLICE_BUFFER, now, &self.wakes);
         }
         for tap in &mut t.taps {
-            tap(now, h, &self.buf);
+            tap(now, h, &buf);
         }
+        self.pool.push(buf);
         Ok(())
     }
 }
