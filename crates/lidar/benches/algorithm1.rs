@@ -28,6 +28,23 @@ fn largest_rotation() -> Option<Vec<LidarPoint>> {
     frames.into_iter().max_by_key(Vec::len)
 }
 
+/// The peers' parameters: a range and intensity cull, no height gate, a 0.6 m tolerance both
+/// ways (where DBSCAN's is a 0.6 m sphere), no upper size limit.
+fn no_height_gate(range_min_m: f32, range_max_m: f32, intensity_min: f32) -> LidarConfig {
+    LidarConfig {
+        range_min_m,
+        range_max_m,
+        intensity_min,
+        z_min_m: -5.0,
+        z_max_m: 50.0,
+        tilt_margin_deg: 0.0,
+        cluster_tolerance_m: 0.6,
+        cluster_tolerance_z_m: 0.6,
+        max_cluster_size: 1_000_000,
+        ..Default::default()
+    }
+}
+
 fn bench(c: &mut Criterion) {
     let Some(points) = largest_rotation() else { return };
     let config = LidarConfig { intensity_min: 0.0, z_min_m: 0.3, max_cluster_size: 100_000, ..Default::default() };
@@ -45,18 +62,7 @@ fn bench(c: &mut Criterion) {
     // The same frame with the Open3D peer's parameters: range 1-60 m, intensity > 2, no height
     // gate (the road and all), voxel 0.2 m, tolerance 0.6 m (a cylinder 0.6 m wide and tall
     // where DBSCAN's is a 0.6 m sphere).
-    let peer = LidarConfig {
-        range_min_m: 1.0,
-        range_max_m: 60.0,
-        intensity_min: 2.0,
-        z_min_m: -5.0,
-        z_max_m: 50.0,
-        tilt_margin_deg: 0.0,
-        cluster_tolerance_m: 0.6,
-        cluster_tolerance_z_m: 0.6,
-        max_cluster_size: 1_000_000,
-        ..Default::default()
-    };
+    let peer = no_height_gate(1.0, 60.0, 2.0);
     let Ok(mut d) = Detector::new(peer) else { return };
     c.bench_function("detector_hdl32e_rotation_peer_parameters", |b| {
         b.iter(|| {
@@ -79,18 +85,7 @@ fn bench(c: &mut Criterion) {
     eprintln!("dense {} points: {:?}", dense.len(), d.process(Stamp((k + 1) * 100_000_000), &dense, &mount, &pose));
     // The worst case, as the peers' "raw" rows: nothing culled, every point voxelled and
     // clustered (the water plane becomes one cluster of ~40k voxels).
-    let raw = LidarConfig {
-        range_min_m: 0.0,
-        range_max_m: 300.0,
-        intensity_min: 0.0,
-        z_min_m: -5.0,
-        z_max_m: 50.0,
-        tilt_margin_deg: 0.0,
-        cluster_tolerance_m: 0.6,
-        cluster_tolerance_z_m: 0.6,
-        max_cluster_size: 1_000_000,
-        ..Default::default()
-    };
+    let raw = no_height_gate(0.0, 300.0, 0.0);
     let Ok(mut d) = Detector::new(raw) else { return };
     c.bench_function("detector_dense_hdl32e_72k_nothing_culled", |b| {
         b.iter(|| {

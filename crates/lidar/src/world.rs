@@ -7,7 +7,7 @@
 //! time, extrapolated from the navigation state with its velocity and yaw rate.
 
 use crate::math::Point3;
-use robotx_msgs::{NavState, Stamp, wrap_pi};
+use robotx_msgs::{NavState, Stamp};
 
 /// The vehicle's pose and motion at a time.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -33,15 +33,7 @@ pub struct VehiclePose {
 impl VehiclePose {
     /// From the fused navigation state (which carries no roll or pitch: level).
     pub fn from_nav(nav: &NavState) -> Self {
-        Self {
-            stamp: nav.stamp,
-            x: nav.pose.x,
-            y: nav.pose.y,
-            yaw: nav.pose.yaw,
-            velocity: [nav.vx, nav.vy],
-            yaw_rate: nav.yaw_rate,
-            ..Default::default()
-        }
+        Self::from_nav_pose(robotx_nav::NavPose::from_state(nav))
     }
 
     /// From perception's navigation pose (level).
@@ -59,14 +51,15 @@ impl VehiclePose {
 
     /// The pose at `t`, extrapolated at constant velocity and yaw rate (roll, pitch held).
     pub fn at(&self, t: Stamp) -> Self {
-        let dt = (t.0 - self.stamp.0) as f64 * 1e-9;
-        Self {
-            stamp: t,
-            x: self.x + self.velocity[0] * dt,
-            y: self.y + self.velocity[1] * dt,
-            yaw: wrap_pi(self.yaw + self.yaw_rate * dt),
-            ..*self
-        }
+        let nav = robotx_nav::NavPose {
+            stamp: self.stamp,
+            x: self.x,
+            y: self.y,
+            yaw: self.yaw,
+            velocity: self.velocity,
+            yaw_rate: self.yaw_rate,
+        };
+        Self { roll: self.roll, pitch: self.pitch, ..Self::from_nav_pose(nav.at(t)) }
     }
 
     /// Eq. 2 for a level-frame point: ENU (east, north), m.

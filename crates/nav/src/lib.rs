@@ -27,6 +27,18 @@ pub struct NavPose {
 }
 
 impl NavPose {
+    /// From a navigation filter's state (which carries no roll or pitch: level).
+    pub fn from_state(nav: &NavState) -> Self {
+        Self {
+            stamp: nav.stamp,
+            x: nav.pose.x,
+            y: nav.pose.y,
+            yaw: nav.pose.yaw,
+            velocity: [nav.vx, nav.vy],
+            yaw_rate: nav.yaw_rate,
+        }
+    }
+
     /// The pose at `t`, extrapolated at constant velocity and yaw rate.
     pub fn at(&self, t: Stamp) -> Self {
         let dt = (t.0 - self.stamp.0) as f64 * 1e-9;
@@ -109,14 +121,7 @@ impl NavSource {
     /// fix (smoothed, with a fix) and heading (brought to the fix's time with its rate).
     pub fn pose(&mut self) -> Option<NavPose> {
         if let Some(nav) = self.nav.filter(|n| n.valid) {
-            return Some(NavPose {
-                stamp: nav.stamp,
-                x: nav.pose.x,
-                y: nav.pose.y,
-                yaw: nav.pose.yaw,
-                velocity: [nav.vx, nav.vy],
-                yaw_rate: nav.yaw_rate,
-            });
+            return Some(NavPose::from_state(&nav));
         }
         let (fix, heading) = (self.fix?, self.heading?);
         if fix.quality == FixQuality::NoFix || !(fix.lat_deg.is_finite() && fix.lon_deg.is_finite()) {

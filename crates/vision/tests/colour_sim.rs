@@ -4,6 +4,9 @@
 //! the true pose, and as perception would, from a pose with the navigation's error, found by
 //! searching the window widened by two sigma of that error.
 
+mod common;
+
+use common::Rng;
 use robotx_calib::Calibration;
 use robotx_msgs::{Colour, Stamp};
 use robotx_sim::sensors::camera::{CameraParams, CameraSim};
@@ -13,25 +16,6 @@ use robotx_sim::{BoatPose, Catalogue, Class, Course, Environment, SimWorld, Soli
 use robotx_vision::{
     CameraModel, ColourParams, Margin, ObjectExtent, RgbImage, VehiclePose, Window, classify, feature_window, locate,
 };
-
-/// SplitMix64.
-struct Rng(u64);
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.uniform()
-    }
-    fn normal(&mut self) -> f64 {
-        let u = self.uniform().max(1e-300);
-        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * self.uniform()).cos()
-    }
-}
 
 /// Top above the water and width of a catalogue kind's solids, m.
 fn size_of(solids: &[Solid]) -> (f64, f64) {

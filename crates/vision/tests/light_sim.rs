@@ -4,6 +4,9 @@
 //! navigation's error on the window, one frame in ten dropped, from a random moment of the
 //! cycle. Algorithm 2 must report the right sequence.
 
+mod common;
+
+use common::Rng;
 use robotx_calib::Calibration;
 use robotx_msgs::Stamp;
 use robotx_sim::course::LightTiming;
@@ -15,25 +18,6 @@ use robotx_vision::{
     CameraModel, LedThresholds, LightSequence, Margin, ObjectExtent, RgbImage, SequenceParams, VehiclePose,
     feature_window, led_colour,
 };
-
-/// SplitMix64.
-struct Rng(u64);
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.uniform()
-    }
-    fn normal(&mut self) -> f64 {
-        let u = self.uniform().max(1e-300);
-        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * self.uniform()).cos()
-    }
-}
 
 #[test]
 fn light_sequences_are_read_right_in_98_percent_of_200_random_runs() {
