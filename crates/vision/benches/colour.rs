@@ -12,7 +12,7 @@ use robotx_sim::sensors::scene::{Scene, SceneBuilder};
 use robotx_sim::{Catalogue, Course, Environment, SimWorld};
 use robotx_vision::hsv::{Hsv, rgb_to_hsv};
 use robotx_vision::{
-    CameraModel, ColourParams, Margin, ObjectExtent, RgbImage, VehiclePose, classify, feature_window, locate,
+    CameraModel, ColourParams, Locator, Margin, ObjectExtent, RgbImage, VehiclePose, classify, feature_window, locate,
 };
 use std::hint::black_box;
 
@@ -57,9 +57,11 @@ fn bench(c: &mut Criterion) {
     if let Some(w) = locate(&img, &search, expected.width(), expected.height(), sigma, &params) {
         eprintln!("search {search:?}, found {w:?}: {:?}", classify(&img, &w, &params));
     }
+    // As the node runs it: the locator's buffers kept from call to call.
+    let mut locator = Locator::default();
     c.bench_function("colour_of_one_feature_26m", |b| {
         b.iter(|| {
-            let w = locate(black_box(&img), &search, expected.width(), expected.height(), sigma, &params);
+            let w = locator.locate(black_box(&img), &search, expected.width(), expected.height(), sigma, &params);
             w.map(|w| classify(&img, &w, &params))
         })
     });

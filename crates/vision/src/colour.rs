@@ -165,6 +165,43 @@ fn background(img: &RgbImage<'_>, window: &Window, gx: u32, gy: u32) -> Option<[
 /// predicted place (`sigma` px), so a buoy beside the target, or a patch of glint, loses to the
 /// target where the target is plain to see.
 pub fn locate(img: &RgbImage<'_>, search: &Window, w: u32, h: u32, sigma: f64, p: &ColourParams) -> Option<Window> {
+    Locator::default().locate(img, search, w, h, sigma, p)
+}
+
+/// [`locate`] with its buffers kept from call to call (a node calls it for every feature of
+/// every frame).
+#[derive(Debug, Default)]
+pub struct Locator {
+    map: Vec<u8>,
+    sat: Vec<Vec<u32>>,
+}
+
+impl Locator {
+    /// See [`locate`].
+    pub fn locate(
+        &mut self,
+        img: &RgbImage<'_>,
+        search: &Window,
+        w: u32,
+        h: u32,
+        sigma: f64,
+        p: &ColourParams,
+    ) -> Option<Window> {
+        locate_with(&mut self.map, &mut self.sat, img, search, w, h, sigma, p)
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn locate_with(
+    map: &mut Vec<u8>,
+    sats: &mut Vec<Vec<u32>>,
+    img: &RgbImage<'_>,
+    search: &Window,
+    w: u32,
+    h: u32,
+    sigma: f64,
+    p: &ColourParams,
+) -> Option<Window> {
     if search.x1 > img.width || search.y1 > img.height || search.area() == 0 {
         return None;
     }
@@ -176,7 +213,8 @@ pub fn locate(img: &RgbImage<'_>, search: &Window, w: u32, h: u32, sigma: f64, p
     let stride = sw + 1;
     // Each pixel's class (NONE: background or no class), and which classes occur.
     const NONE: u8 = u8::MAX;
-    let mut map = vec![NONE; sw * sh];
+    map.clear();
+    map.resize(sw * sh, NONE);
     let mut present = [false; 7];
     for y in 0..sh {
         for x in 0..sw {
@@ -192,9 +230,15 @@ pub fn locate(img: &RgbImage<'_>, search: &Window, w: u32, h: u32, sigma: f64, p
     }
     // sat[(y + 1) * stride + x + 1]: pixels of one class in rows <= y, columns <= x; one table
     // per class that occurs.
-    let mut sat: Vec<Vec<u32>> = Vec::new();
+    let mut used = 0;
     for k in (0..7u8).filter(|&k| present[k as usize]) {
-        let mut t = vec![0u32; stride * (sh + 1)];
+        if sats.len() == used {
+            sats.push(Vec::new());
+        }
+        let t = &mut sats[used];
+        used += 1;
+        t.clear();
+        t.resize(stride * (sh + 1), 0);
         for y in 0..sh {
             let mut row = 0;
             for x in 0..sw {
@@ -202,8 +246,8 @@ pub fn locate(img: &RgbImage<'_>, search: &Window, w: u32, h: u32, sigma: f64, p
                 t[(y + 1) * stride + x + 1] = t[y * stride + x + 1] + row;
             }
         }
-        sat.push(t);
     }
+    let sat = &sats[..used];
     let (w, h) = (w as usize, h as usize);
     let centre = ((sw - w) as f64 / 2.0, (sh - h) as f64 / 2.0);
     let inv = 1.0 / (2.0 * sigma.max(0.5) * sigma.max(0.5));
@@ -219,7 +263,7 @@ pub fn locate(img: &RgbImage<'_>, search: &Window, w: u32, h: u32, sigma: f64, p
                 (x.saturating_sub(gx), y.saturating_sub(gy), (x + w + gx).min(sw), (y + h + gy).min(sh));
             let ring_area = ((ox1 - ox0) * (oy1 - oy0) - w * h).max(1) as f64;
             let mut n: f64 = 0.0;
-            for t in &sat {
+            for t in sat {
                 let sum = |x0: usize, y0: usize, x1: usize, y1: usize| {
                     t[y1 * stride + x1] + t[y0 * stride + x0] - t[y0 * stride + x1] - t[y1 * stride + x0]
                 };

@@ -15,7 +15,7 @@ pub mod node;
 pub mod window;
 
 pub use camera::{CameraModel, VehiclePose};
-pub use colour::{ColourParams, ColourVote, RgbImage, classify, locate};
+pub use colour::{ColourParams, ColourVote, Locator, RgbImage, classify, locate};
 pub use light::{LedThresholds, LightSequence, SequenceParams, SequenceReport, led_colour};
 pub use node::{ColourNode, LightNode, PanelGeometry};
 pub use window::{Margin, ObjectExtent, Window, feature_window};

@@ -4,7 +4,7 @@
 //! frame's stamp.
 
 use crate::camera::{CameraModel, VehiclePose};
-use crate::colour::{ColourParams, RgbImage, classify, locate};
+use crate::colour::{ColourParams, Locator, RgbImage, classify};
 use crate::light::{LedThresholds, LightSequence, SequenceParams, led_colour};
 use crate::window::{Margin, ObjectExtent, feature_window};
 use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, SliceInput, Trigger};
@@ -75,6 +75,7 @@ pub struct ColourNode {
     max_range_m: f64,
     nav: NavSource,
     features: FeatureList,
+    locator: Locator,
     ports: Option<ColourPorts>,
     out: Box<ColourVotes>,
     frames: u64,
@@ -91,6 +92,7 @@ impl ColourNode {
             max_range_m: 40.0,
             nav: NavSource::new(origin),
             features: FeatureList::default(),
+            locator: Locator::default(),
             ports: None,
             out: Box::default(),
             frames: 0,
@@ -129,8 +131,8 @@ impl Node for ColourNode {
         }
         let mut publish = false;
         let (cam, params, margin, max_range) = (&self.cam, &self.params, &self.margin, self.max_range_m);
-        let (nav_source, feats, votes, done, skipped) =
-            (&mut self.nav, &self.features, &mut self.out, &mut self.frames, &mut self.skipped);
+        let (nav_source, feats, votes, done, skipped, locator) =
+            (&mut self.nav, &self.features, &mut self.out, &mut self.frames, &mut self.skipped, &mut self.locator);
         ctx.read_slice(&frames, |meta, pixels| {
             let Some(pose) = frame_pose(nav_source, meta).filter(|_| usable(meta, pixels, cam.calib())) else {
                 *skipped += 1;
@@ -154,7 +156,7 @@ impl Node for ColourNode {
                     continue;
                 };
                 let sigma = 0.5 * (search.width() - expected.width()).max(2) as f64;
-                let Some(w) = locate(&img, &search, expected.width(), expected.height(), sigma, params) else {
+                let Some(w) = locator.locate(&img, &search, expected.width(), expected.height(), sigma, params) else {
                     continue;
                 };
                 let vote = classify(&img, &w, params);
