@@ -48,3 +48,11 @@ if os.path.exists(ours):
     b = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)
     diff = np.abs(a.astype(int) - b.astype(int))
     print(f"our HSV vs OpenCV's: {int((diff.max(axis=2) > 0).sum())} of {a.shape[0] * a.shape[1]} pixels differ, max {int(diff.max())}")
+
+grey_path = os.path.join(tmp, "robotx_vision_bench_dock.grey")
+if os.path.exists(grey_path):
+    grey = np.fromfile(grey_path, dtype=np.uint8).reshape(720, 1280)
+    mser = cv2.MSER_create(5, 30, 200000, 0.25)
+    regions, _ = mser.detectRegions(grey)
+    t = timeit(lambda: mser.detectRegions(grey), 20)
+    print(f"MSER (delta 5, area 30..200000, variation 0.25), both polarities, the dock from 20 m: {len(regions)} regions in {t:.1f} ms")

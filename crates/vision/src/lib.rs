@@ -11,6 +11,7 @@ pub mod camera;
 pub mod colour;
 pub mod hsv;
 pub mod light;
+pub mod mser;
 pub mod node;
 pub mod window;
 
