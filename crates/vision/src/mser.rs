@@ -54,6 +54,8 @@ pub struct Mser {
     order: Vec<u32>,
     parent: Vec<u32>,
     zpar: Vec<u32>,
+    rank: Vec<u8>,
+    repr: Vec<u32>,
     area: Vec<u32>,
     bbox: Vec<[u16; 4]>,
     var: Vec<f32>,
@@ -94,36 +96,45 @@ impl Mser {
             count[l] += 1;
         }
         // Union-find, brightest first: a pixel's parent is the pixel whose component it joined.
+        // The union-find forest (`zpar`, by rank) is apart from the tree (`parent`): `repr`
+        // maps a set's root to the pixel that stands for the component now.
         self.parent.clear();
         self.parent.resize(n, NONE);
         self.zpar.clear();
         self.zpar.resize(n, NONE);
+        self.rank.clear();
+        self.rank.resize(n, 0);
+        self.repr.clear();
+        self.repr.resize(n, NONE);
         for k in (0..n).rev() {
             let p = self.order[k] as usize;
             self.parent[p] = p as u32;
             self.zpar[p] = p as u32;
+            self.repr[p] = p as u32;
+            let mut zp = p;
             let (x, y) = (p % width, p / width);
-            let join = |q: usize, zpar: &mut [u32], parent: &mut [u32]| {
-                if zpar[q] == NONE {
-                    return;
+            let neighbours = [
+                (x > 0).then(|| p - 1),
+                (x + 1 < width).then(|| p + 1),
+                (y > 0).then(|| p - width),
+                (y + 1 < height).then(|| p + width),
+            ];
+            for q in neighbours.into_iter().flatten() {
+                if self.zpar[q] == NONE {
+                    continue;
                 }
-                let r = find(zpar, q);
-                if r != p {
-                    parent[r] = p as u32;
-                    zpar[r] = p as u32;
+                let zq = find(&mut self.zpar, q);
+                if zq == zp {
+                    continue;
                 }
-            };
-            if x > 0 {
-                join(p - 1, &mut self.zpar, &mut self.parent);
-            }
-            if x + 1 < width {
-                join(p + 1, &mut self.zpar, &mut self.parent);
-            }
-            if y > 0 {
-                join(p - width, &mut self.zpar, &mut self.parent);
-            }
-            if y + 1 < height {
-                join(p + width, &mut self.zpar, &mut self.parent);
+                self.parent[self.repr[zq] as usize] = p as u32;
+                let (hi, lo) = if self.rank[zp] < self.rank[zq] { (zq, zp) } else { (zp, zq) };
+                self.zpar[lo] = hi as u32;
+                if self.rank[hi] == self.rank[lo] {
+                    self.rank[hi] += 1;
+                }
+                self.repr[hi] = p as u32;
+                zp = hi;
             }
         }
         // Canonical: every pixel points at its component's representative, and a
@@ -164,7 +175,10 @@ impl Mser {
         self.child_min.resize(n, f32::INFINITY);
         let delta = prm.delta as i32;
         for p in 0..n {
-            if !canonical(p, &self.parent) {
+            // Regions under the smallest area are never reported, and a textured frame is
+            // mostly such nodes, each with a long walk: their variation stays infinite (they do
+            // not suppress a parent).
+            if !canonical(p, &self.parent) || self.area[p] < prm.min_area {
                 continue;
             }
             let lp = level(p) as i32;
