@@ -187,100 +187,87 @@ impl Locator {
         sigma: f64,
         p: &ColourParams,
     ) -> Option<Window> {
-        locate_with(&mut self.map, &mut self.sat, img, search, w, h, sigma, p)
-    }
-}
-
-#[allow(clippy::too_many_arguments)]
-fn locate_with(
-    map: &mut Vec<u8>,
-    sats: &mut Vec<Vec<u32>>,
-    img: &RgbImage<'_>,
-    search: &Window,
-    w: u32,
-    h: u32,
-    sigma: f64,
-    p: &ColourParams,
-) -> Option<Window> {
-    if search.x1 > img.width || search.y1 > img.height || search.area() == 0 {
-        return None;
-    }
-    let (w, h) = (w.clamp(1, search.width()), h.clamp(1, search.height()));
-    // Around the search window, well away from the object: a thin ring serves.
-    let bg = background(img, search, 4, 4)?;
-    let bg_v = bg[0].max(bg[1]).max(bg[2]).max(8) as f32;
-    let (sw, sh) = (search.width() as usize, search.height() as usize);
-    let stride = sw + 1;
-    // Each pixel's class (NONE: background or no class), and which classes occur.
-    const NONE: u8 = u8::MAX;
-    map.clear();
-    map.resize(sw * sh, NONE);
-    let mut present = [false; 7];
-    for y in 0..sh {
-        for x in 0..sw {
-            let q = img.px(search.x0 + x as u32, search.y0 + y as u32);
-            let d: u32 = (0..3).map(|c| q[c].abs_diff(bg[c]) as u32).sum();
-            if d > p.background_distance
-                && let Some(k) = class_of(q, bg_v, p)
-            {
-                map[y * sw + x] = k as u8;
-                present[k] = true;
-            }
+        let (map, sats) = (&mut self.map, &mut self.sat);
+        if search.x1 > img.width || search.y1 > img.height || search.area() == 0 {
+            return None;
         }
-    }
-    // sat[(y + 1) * stride + x + 1]: pixels of one class in rows <= y, columns <= x; one table
-    // per class that occurs.
-    let mut used = 0;
-    for k in (0..7u8).filter(|&k| present[k as usize]) {
-        if sats.len() == used {
-            sats.push(Vec::new());
-        }
-        let t = &mut sats[used];
-        used += 1;
-        t.clear();
-        t.resize(stride * (sh + 1), 0);
+        let (w, h) = (w.clamp(1, search.width()), h.clamp(1, search.height()));
+        // Around the search window, well away from the object: a thin ring serves.
+        let bg = background(img, search, 4, 4)?;
+        let bg_v = bg[0].max(bg[1]).max(bg[2]).max(8) as f32;
+        let (sw, sh) = (search.width() as usize, search.height() as usize);
+        let stride = sw + 1;
+        // Each pixel's class (NONE: background or no class), and which classes occur.
+        const NONE: u8 = u8::MAX;
+        map.clear();
+        map.resize(sw * sh, NONE);
+        let mut present = [false; 7];
         for y in 0..sh {
-            let mut row = 0;
             for x in 0..sw {
-                row += u32::from(map[y * sw + x] == k);
-                t[(y + 1) * stride + x + 1] = t[y * stride + x + 1] + row;
+                let q = img.px(search.x0 + x as u32, search.y0 + y as u32);
+                let d: u32 = (0..3).map(|c| q[c].abs_diff(bg[c]) as u32).sum();
+                if d > p.background_distance
+                    && let Some(k) = class_of(q, bg_v, p)
+                {
+                    map[y * sw + x] = k as u8;
+                    present[k] = true;
+                }
             }
         }
-    }
-    let sat = &sats[..used];
-    let (w, h) = (w as usize, h as usize);
-    let centre = ((sw - w) as f64 / 2.0, (sh - h) as f64 / 2.0);
-    let inv = 1.0 / (2.0 * sigma.max(0.5) * sigma.max(0.5));
-    // Centre-surround: a buoy is a compact blob, so its class is dense in the box and sparse
-    // beside it; a sheet of sky reflected on the water, or a band of glint, is as dense beside
-    // the box as in it and scores nothing. (Only beside: below a buoy lies its own reflection,
-    // above it the shore.)
-    let (gx, gy) = ((w / 2).max(2), 0);
-    let mut best: Option<(f64, usize, usize)> = None;
-    for y in 0..=sh - h {
-        for x in 0..=sw - w {
-            let (ox0, oy0, ox1, oy1) =
-                (x.saturating_sub(gx), y.saturating_sub(gy), (x + w + gx).min(sw), (y + h + gy).min(sh));
-            let ring_area = ((ox1 - ox0) * (oy1 - oy0) - w * h).max(1) as f64;
-            let mut n: f64 = 0.0;
-            for t in sat {
-                let sum = |x0: usize, y0: usize, x1: usize, y1: usize| {
-                    t[y1 * stride + x1] + t[y0 * stride + x0] - t[y0 * stride + x1] - t[y1 * stride + x0]
-                };
-                let inner = sum(x, y, x + w, y + h) as f64;
-                let ring = sum(ox0, oy0, ox1, oy1) as f64 - inner;
-                n = n.max(inner - ring * (w * h) as f64 / ring_area);
+        // sat[(y + 1) * stride + x + 1]: pixels of one class in rows <= y, columns <= x; one table
+        // per class that occurs.
+        let mut used = 0;
+        for k in (0..7u8).filter(|&k| present[k as usize]) {
+            if sats.len() == used {
+                sats.push(Vec::new());
             }
-            let off2 = (x as f64 - centre.0).powi(2) + (y as f64 - centre.1).powi(2);
-            let score = n * (-off2 * inv).exp();
-            if best.is_none_or(|(b, _, _)| score > b) {
-                best = Some((score, x, y));
+            let t = &mut sats[used];
+            used += 1;
+            t.clear();
+            t.resize(stride * (sh + 1), 0);
+            for y in 0..sh {
+                let mut row = 0;
+                for x in 0..sw {
+                    row += u32::from(map[y * sw + x] == k);
+                    t[(y + 1) * stride + x + 1] = t[y * stride + x + 1] + row;
+                }
             }
         }
+        let sat = &sats[..used];
+        let (w, h) = (w as usize, h as usize);
+        let centre = ((sw - w) as f64 / 2.0, (sh - h) as f64 / 2.0);
+        let inv = 1.0 / (2.0 * sigma.max(0.5) * sigma.max(0.5));
+        // Centre-surround: a buoy is a compact blob, so its class is dense in the box and sparse
+        // beside it; a sheet of sky reflected on the water, or a band of glint, is as dense beside
+        // the box as in it and scores nothing. (Only beside: below a buoy lies its own reflection,
+        // above it the shore.)
+        let (gx, gy) = ((w / 2).max(2), 0);
+        let mut best: Option<(f64, usize, usize)> = None;
+        for y in 0..=sh - h {
+            for x in 0..=sw - w {
+                let (ox0, oy0, ox1, oy1) =
+                    (x.saturating_sub(gx), y.saturating_sub(gy), (x + w + gx).min(sw), (y + h + gy).min(sh));
+                let ring_area = ((ox1 - ox0) * (oy1 - oy0) - w * h).max(1) as f64;
+                let mut n: f64 = 0.0;
+                for t in sat {
+                    let sum = |x0: usize, y0: usize, x1: usize, y1: usize| {
+                        t[y1 * stride + x1] + t[y0 * stride + x0] - t[y0 * stride + x1] - t[y1 * stride + x0]
+                    };
+                    let inner = sum(x, y, x + w, y + h) as f64;
+                    let ring = sum(ox0, oy0, ox1, oy1) as f64 - inner;
+                    n = n.max(inner - ring * (w * h) as f64 / ring_area);
+                }
+                let off2 = (x as f64 - centre.0).powi(2) + (y as f64 - centre.1).powi(2);
+                let score = n * (-off2 * inv).exp();
+                if best.is_none_or(|(b, _, _)| score > b) {
+                    best = Some((score, x, y));
+                }
+            }
+        }
+        let (_, x, y) = best?;
+        let (x0, y0) = (search.x0 + x as u32, search.y0 + y as u32);
+        Some(Window { x0, y0, x1: x0 + w as u32, y1: y0 + h as u32 })
     }
-    let (_, x, y) = best?;
-    let (x0, y0) = (search.x0 + x as u32, search.y0 + y as u32);
-    Some(Window { x0, y0, x1: x0 + w as u32, y1: y0 + h as u32 })
 }
 
 /// Classifies the object in `window` of `img`.
