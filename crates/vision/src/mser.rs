@@ -48,14 +48,21 @@ pub struct Region {
 
 const NONE: u32 = u32::MAX;
 
+/// A pixel's union-find entry: its set's parent, and at a root the set's rank and the pixel
+/// standing for the component.
+#[derive(Clone, Copy, Debug, Default)]
+struct Uf {
+    zpar: u32,
+    repr: u32,
+    rank: u32,
+}
+
 /// The component tree's buffers, kept from frame to frame.
 #[derive(Debug, Default)]
 pub struct Mser {
     order: Vec<u32>,
     parent: Vec<u32>,
-    zpar: Vec<u32>,
-    rank: Vec<u8>,
-    repr: Vec<u32>,
+    uf: Vec<Uf>,
     area: Vec<u32>,
     bbox: Vec<[u16; 4]>,
     var: Vec<f32>,
@@ -96,21 +103,17 @@ impl Mser {
             count[l] += 1;
         }
         // Union-find, brightest first: a pixel's parent is the pixel whose component it joined.
-        // The union-find forest (`zpar`, by rank) is apart from the tree (`parent`): `repr`
-        // maps a set's root to the pixel that stands for the component now.
+        // The union-find forest (by rank) is apart from the tree (`parent`); a set's root
+        // knows the pixel that stands for the component now. Root, rank and that pixel sit
+        // together, one cache line for the lookups that dominate.
         self.parent.clear();
         self.parent.resize(n, NONE);
-        self.zpar.clear();
-        self.zpar.resize(n, NONE);
-        self.rank.clear();
-        self.rank.resize(n, 0);
-        self.repr.clear();
-        self.repr.resize(n, NONE);
+        self.uf.clear();
+        self.uf.resize(n, Uf { zpar: NONE, repr: NONE, rank: 0 });
         for k in (0..n).rev() {
             let p = self.order[k] as usize;
             self.parent[p] = p as u32;
-            self.zpar[p] = p as u32;
-            self.repr[p] = p as u32;
+            self.uf[p] = Uf { zpar: p as u32, repr: p as u32, rank: 0 };
             let mut zp = p;
             let (x, y) = (p % width, p / width);
             let neighbours = [
@@ -120,20 +123,20 @@ impl Mser {
                 (y + 1 < height).then(|| p + width),
             ];
             for q in neighbours.into_iter().flatten() {
-                if self.zpar[q] == NONE {
+                if self.uf[q].zpar == NONE {
                     continue;
                 }
-                let zq = find(&mut self.zpar, q);
+                let zq = find(&mut self.uf, q);
                 if zq == zp {
                     continue;
                 }
-                self.parent[self.repr[zq] as usize] = p as u32;
-                let (hi, lo) = if self.rank[zp] < self.rank[zq] { (zq, zp) } else { (zp, zq) };
-                self.zpar[lo] = hi as u32;
-                if self.rank[hi] == self.rank[lo] {
-                    self.rank[hi] += 1;
+                self.parent[self.uf[zq].repr as usize] = p as u32;
+                let (hi, lo) = if self.uf[zp].rank < self.uf[zq].rank { (zq, zp) } else { (zp, zq) };
+                self.uf[lo].zpar = hi as u32;
+                if self.uf[hi].rank == self.uf[lo].rank {
+                    self.uf[hi].rank += 1;
                 }
-                self.repr[hi] = p as u32;
+                self.uf[hi].repr = p as u32;
                 zp = hi;
             }
         }
@@ -223,16 +226,16 @@ impl Mser {
     }
 }
 
-/// The root of `q` in the union-find forest `zpar`, compressing the path.
-fn find(zpar: &mut [u32], q: usize) -> usize {
+/// The root of `q` in the union-find forest, compressing the path.
+fn find(uf: &mut [Uf], q: usize) -> usize {
     let mut r = q;
-    while zpar[r] as usize != r {
-        r = zpar[r] as usize;
+    while uf[r].zpar as usize != r {
+        r = uf[r].zpar as usize;
     }
     let mut c = q;
-    while zpar[c] as usize != r {
-        let next = zpar[c] as usize;
-        zpar[c] = r as u32;
+    while uf[c].zpar as usize != r {
+        let next = uf[c].zpar as usize;
+        uf[c].zpar = r as u32;
         c = next;
     }
     r
