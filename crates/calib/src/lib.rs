@@ -7,10 +7,12 @@
 
 pub mod camera;
 pub mod mount;
+pub mod pose;
 pub mod rotation;
 
 pub use camera::CameraCalib;
 pub use mount::MountCalib;
+pub use pose::Pose3;
 pub use rotation::{Iso3, Rot3};
 
 use serde::Deserialize;

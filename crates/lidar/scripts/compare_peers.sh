@@ -7,7 +7,7 @@ cd "$(dirname "$0")/../../.."
 PY="${PEERS_PY:-../peers-venv/bin/python}"
 PEERS=../shared/peers
 echo "== robotx-lidar (cargo bench -p robotx-lidar --bench algorithm1)"
-cargo bench -p robotx-lidar --bench algorithm1 2>&1 | grep -E "^[a-z_0-9]+|time:|points|rotation:|parameters:|culled:" | grep -v Benchmarking
+cargo bench -p robotx-lidar --bench algorithm1 2>&1 | grep -E "^[a-z_0-9]+|time:|points:" | grep -v Benchmarking
 echo "== Open3D: decode_velodyne_pcap.py hdl32_example.pcap --model hdl32 --bench"
 "$PY" "$PEERS/decode_velodyne_pcap.py" ../shared/data/lidar/hdl32_example.pcap --model hdl32 --bench
 echo "== Open3D / SciPy: bench_lidar.py"

@@ -2,40 +2,16 @@
 //! the lidar node turns scans into features; the simulator's ground truth (which objects each
 //! scan hit, where every object is) says what should have become a feature.
 
-use robotx_bus::{BusError, Context, LockStep, Node, NodeError, Output, Setup};
+use robotx_bus::LockStep;
 use robotx_calib::Calibration;
 use robotx_lidar::{LidarConfig, LidarNode};
-use robotx_msgs::{FeatureList, LidarHits, NavState, Stamp, ThrustCommand, ThrustSource, TruthObjects, topic};
+use robotx_msgs::{FeatureList, LidarHits, NavState, Stamp, TruthObjects, topic};
 use robotx_sim::sensors::config::SensorConfig;
-use robotx_sim::{Catalogue, Course, Environment, SimNode, WAMV_BEAM_M, Wind};
+use robotx_sim::{Catalogue, Course, Environment, Helmsman, SimNode, WAMV_BEAM_M, Wind};
 use std::cell::RefCell;
 use std::collections::{BTreeMap, BTreeSet};
 use std::rc::Rc;
 use std::time::Duration;
-
-/// Differential thrust as a function of time.
-struct Helmsman {
-    out: Option<Output<topic::Thrust>>,
-    pattern: fn(f64) -> (f32, f32),
-}
-
-impl Node for Helmsman {
-    fn name(&self) -> &str {
-        "helmsman"
-    }
-    fn setup(&mut self, s: &mut Setup<'_>) -> Result<(), BusError> {
-        self.out = Some(s.publish::<topic::Thrust>()?);
-        s.period(Duration::from_millis(100));
-        Ok(())
-    }
-    fn tick(&mut self, ctx: &mut Context<'_>) -> Result<(), NodeError> {
-        let Some(out) = self.out else { return Err("not set up".into()) };
-        let (left, right) = (self.pattern)(ctx.now().secs_f64());
-        let cmd = ThrustCommand { stamp: ctx.now(), left, right, source: ThrustSource::Auto };
-        ctx.publish(&out, &cmd);
-        Ok(())
-    }
-}
 
 /// Forward with a slow turn to port.
 fn gentle_curve(_: f64) -> (f32, f32) {
@@ -68,7 +44,7 @@ fn run(course: &Course, env: Environment, seconds: f64, pattern: fn(f64) -> (f32
     let lidar = LidarNode::new(config, course.origin).unwrap();
     let mut ls = LockStep::new();
     ls.add(sim).unwrap();
-    ls.add(Helmsman { out: None, pattern }).unwrap();
+    ls.add(Helmsman::new(move |t| Some(pattern(t)))).unwrap();
     ls.add(lidar).unwrap();
     let seen: Rc<RefCell<Seen>> = Rc::default();
     let s = seen.clone();

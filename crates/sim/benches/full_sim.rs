@@ -4,38 +4,14 @@
 //! Target: at least 10x on 2 cores (the camera renders on two threads).
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use robotx_bus::{BusError, Context, LockStep, Node, NodeError, Output, Setup};
+use robotx_bus::LockStep;
 use robotx_calib::Calibration;
-use robotx_msgs::{ThrustCommand, ThrustSource, topic};
+use robotx_msgs::topic;
 use robotx_sim::sensors::config::SensorConfig;
-use robotx_sim::{Course, Environment, SimNode, Wind};
+use robotx_sim::{Course, Environment, Helmsman, SimNode, Wind};
 use std::cell::Cell;
 use std::rc::Rc;
 use std::time::Duration;
-
-/// A slow weave at 10 Hz, so the scene changes under the sensors.
-struct Weave {
-    out: Option<Output<topic::Thrust>>,
-}
-
-impl Node for Weave {
-    fn name(&self) -> &str {
-        "weave"
-    }
-    fn setup(&mut self, s: &mut Setup<'_>) -> Result<(), BusError> {
-        self.out = Some(s.publish::<topic::Thrust>()?);
-        s.period(Duration::from_millis(100));
-        Ok(())
-    }
-    fn tick(&mut self, ctx: &mut Context<'_>) -> Result<(), NodeError> {
-        let out = self.out.ok_or("not set up")?;
-        let t = ctx.now().secs_f64();
-        let turn = if ((t / 8.0) as u64).is_multiple_of(2) { 0.35 } else { -0.35 };
-        let cmd = ThrustCommand { stamp: ctx.now(), left: 0.8 + turn, right: 0.8 - turn, source: ThrustSource::Auto };
-        ctx.publish(&out, &cmd);
-        Ok(())
-    }
-}
 
 fn full_sim(c: &mut Criterion) {
     let course = Course::robotx2014().expect("embedded course");
@@ -48,7 +24,12 @@ fn full_sim(c: &mut Criterion) {
     let config = SensorConfig::robotx().expect("sensor config");
     let (sim, _) = SimNode::with_sensors(&course, env, config, &calib, 1).expect("simulator");
     let mut ls = LockStep::new();
-    ls.add(Weave { out: None }).expect("weave");
+    // A slow weave, so the scene changes under the sensors.
+    ls.add(Helmsman::new(|t| {
+        let turn = if ((t / 8.0) as u64).is_multiple_of(2) { 0.35 } else { -0.35 };
+        Some((0.8 + turn, 0.8 - turn))
+    }))
+    .expect("weave");
     ls.add(sim).expect("sim");
     let counts = Rc::new([Cell::new(0u64), Cell::new(0), Cell::new(0), Cell::new(0)]);
     let k = counts.clone();

@@ -1,37 +1,13 @@
 //! The simulator on the bus under LockStep: thrust in from another node, ground truth out, the
 //! judge fed, deterministic.
 
+use robotx_bus::LockStep;
 use robotx_bus::log::{Log, Recorder, RecorderOptions, record_lockstep};
-use robotx_bus::{BusError, Context, LockStep, Node, NodeError, Output, Setup};
-use robotx_msgs::{Stamp, TaskId, ThrustCommand, ThrustSource, topic};
-use robotx_sim::{Course, Environment, SimNode};
+use robotx_msgs::{Stamp, TaskId, topic};
+use robotx_sim::{Course, Environment, Helmsman, SimNode};
 use std::cell::RefCell;
 use std::rc::Rc;
 use std::time::Duration;
-
-/// Full ahead at 10 Hz until `stop_at`, then silence (the thrusters' timeout must stop the boat).
-struct Driver {
-    stop_at: Stamp,
-    out: Option<Output<topic::Thrust>>,
-}
-
-impl Node for Driver {
-    fn name(&self) -> &str {
-        "driver"
-    }
-    fn setup(&mut self, s: &mut Setup<'_>) -> Result<(), BusError> {
-        self.out = Some(s.publish::<topic::Thrust>()?);
-        s.period(Duration::from_millis(100));
-        Ok(())
-    }
-    fn tick(&mut self, ctx: &mut Context<'_>) -> Result<(), NodeError> {
-        let out = self.out.ok_or("not set up")?;
-        if ctx.now() < self.stop_at {
-            ctx.publish(&out, &ThrustCommand { stamp: ctx.now(), left: 1.0, right: 1.0, source: ThrustSource::Auto });
-        }
-        Ok(())
-    }
-}
 
 fn run(
     seconds: u64,
@@ -41,7 +17,7 @@ fn run(
     let course = Course::robotx2014().unwrap();
     let (sim, handle) = SimNode::new(&course, Environment::CALM).unwrap();
     let mut ls = LockStep::new();
-    ls.add(Driver { stop_at: Stamp::from_secs_f64(stop_at), out: None }).unwrap();
+    ls.add(Helmsman::new(move |t| (t < stop_at).then_some((1.0, 1.0)))).unwrap();
     ls.add(sim).unwrap();
     let track: Rc<RefCell<Vec<(Stamp, f64, f64)>>> = Rc::default();
     let t2 = track.clone();

@@ -5,31 +5,10 @@
 //! distortion `D` and the intrinsics `K` of `data/calib` (the file the simulator renders with,
 //! so both sides agree by construction).
 
-use robotx_calib::{CameraCalib, Iso3, Rot3};
+use robotx_calib::{CameraCalib, Iso3};
 
 /// The vehicle's pose: position (ENU m, `z` up from the waterline) and attitude (rad).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct VehiclePose {
-    /// East, m.
-    pub x: f64,
-    /// North, m.
-    pub y: f64,
-    /// Up, m.
-    pub z: f64,
-    /// Roll, rad.
-    pub roll: f64,
-    /// Pitch, rad (positive: nose down).
-    pub pitch: f64,
-    /// ENU yaw, rad.
-    pub yaw: f64,
-}
-
-impl VehiclePose {
-    /// The body frame in the world.
-    pub fn world_from_body(&self) -> Iso3 {
-        Iso3 { rotation: Rot3::from_rpy(self.roll, self.pitch, self.yaw), translation: [self.x, self.y, self.z] }
-    }
-}
+pub type VehiclePose = robotx_calib::Pose3;
 
 /// A calibrated camera.
 #[derive(Clone, Debug, PartialEq)]

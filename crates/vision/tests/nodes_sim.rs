@@ -2,40 +2,17 @@
 //! the lidar's features and the GPS compass's fixes and headings in, colour votes and the light
 //! sequence out, checked against the simulator's truth.
 
-use robotx_bus::{BusError, Context, LockStep, Node, NodeError, Output, Setup};
+use robotx_bus::LockStep;
 use robotx_calib::Calibration;
 use robotx_lidar::{LidarConfig, LidarNode};
-use robotx_msgs::{Colour, ColourVotes, LightSequence, ThrustCommand, ThrustSource, TruthObjects, topic};
+use robotx_msgs::{Colour, ColourVotes, LightSequence, TruthObjects, topic};
 use robotx_sim::course::Pose;
 use robotx_sim::sensors::config::SensorConfig;
-use robotx_sim::{Catalogue, Course, Environment, SimNode};
+use robotx_sim::{Catalogue, Course, Environment, Helmsman, SimNode};
 use robotx_vision::{ColourNode, LightNode, PanelGeometry};
 use std::cell::RefCell;
 use std::rc::Rc;
 use std::time::Duration;
-
-/// Constant thrust.
-struct Helmsman {
-    out: Option<Output<topic::Thrust>>,
-    thrust: (f32, f32),
-}
-
-impl Node for Helmsman {
-    fn name(&self) -> &str {
-        "helmsman"
-    }
-    fn setup(&mut self, s: &mut Setup<'_>) -> Result<(), BusError> {
-        self.out = Some(s.publish::<topic::Thrust>()?);
-        s.period(Duration::from_millis(100));
-        Ok(())
-    }
-    fn tick(&mut self, ctx: &mut Context<'_>) -> Result<(), NodeError> {
-        let Some(out) = self.out else { return Err("not set up".into()) };
-        let (left, right) = self.thrust;
-        ctx.publish(&out, &ThrustCommand { stamp: ctx.now(), left, right, source: ThrustSource::Auto });
-        Ok(())
-    }
-}
 
 #[derive(Default)]
 struct Seen {
@@ -60,7 +37,7 @@ fn run(course: &Course, seconds: f64, thrust: (f32, f32)) -> Seen {
     };
     let mut ls = LockStep::new();
     ls.add(sim).unwrap();
-    ls.add(Helmsman { out: None, thrust }).unwrap();
+    ls.add(Helmsman::constant(thrust.0, thrust.1)).unwrap();
     let lidar = LidarConfig { boundary_enu_m: course.boundary_m.clone(), ..Default::default() };
     ls.add(LidarNode::new(lidar, course.origin).unwrap()).unwrap();
     ls.add(ColourNode::new(camera.clone(), course.origin)).unwrap();

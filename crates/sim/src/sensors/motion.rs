@@ -7,32 +7,10 @@
 //! roll and pitch), phases seeded: `roll(t) = sum_i a_i sin(2 pi t / T_i + phi_i)`.
 
 use crate::sensors::noise::FastRng;
-use robotx_calib::{Iso3, Rot3};
 use serde::Deserialize;
 
-/// The body's pose in 3D: ENU position (z of the waterline origin) and attitude, m and rad.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct BodyPose3 {
-    /// East, m.
-    pub x: f64,
-    /// North, m.
-    pub y: f64,
-    /// Heave: up from the mean water level, m.
-    pub z: f64,
-    /// Roll, rad.
-    pub roll: f64,
-    /// Pitch, rad (positive: bow down).
-    pub pitch: f64,
-    /// Yaw, ENU, rad.
-    pub yaw: f64,
-}
-
-impl BodyPose3 {
-    /// The body frame in the world frame.
-    pub fn world_from_body(&self) -> Iso3 {
-        Iso3 { rotation: Rot3::from_rpy(self.roll, self.pitch, self.yaw), translation: [self.x, self.y, self.z] }
-    }
-}
+/// The body's pose in 3D: ENU position (z the heave of the waterline origin) and attitude.
+pub type BodyPose3 = robotx_calib::Pose3;
 
 /// The body's pose and rates at one instant: enough to move it through a sensor's sweep.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
