@@ -208,6 +208,8 @@ fn sim(run: SimRun) -> Result<()> {
     let mut ls = robotx_bus::LockStep::new();
     // Colour votes, and the light sequence last reported.
     let vision: std::rc::Rc<std::cell::RefCell<(u64, Option<robotx_msgs::LightSequence>)>> = Default::default();
+    // Placard messages, and the frames each symbol (circle, triangle, cross) was read in.
+    let placards: std::rc::Rc<std::cell::RefCell<(u64, [u64; 3])>> = Default::default();
     // Lidar feature lists seen, distinct feature ids, features in the last list.
     let features: std::rc::Rc<std::cell::RefCell<(u64, std::collections::BTreeSet<u32>, usize)>> = Default::default();
     let handle = match &sensors {
@@ -253,6 +255,16 @@ fn sim(run: SimRun) -> Result<()> {
                     let count = vision.clone();
                     ls.tap::<robotx_msgs::topic::Colours>(move |_, m| count.borrow_mut().0 += m.votes.len() as u64)?;
                 }
+                ls.add(robotx_vision::PlacardNode::new(camera.clone(), robotx_vision::PlacardParams::default(), 2.0))?;
+                let reads = placards.clone();
+                ls.tap::<robotx_msgs::topic::Placards>(move |_, m| {
+                    let mut r = reads.borrow_mut();
+                    r.0 += 1;
+                    use robotx_msgs::Shape;
+                    for (k, shape) in [Shape::Circle, Shape::Triangle, Shape::Cross].into_iter().enumerate() {
+                        r.1[k] += m.detections.iter().any(|d| d.shape == shape) as u64;
+                    }
+                })?;
                 let catalogue = Catalogue::robotx()?;
                 let light = &course.tasks.light_buoy;
                 if let Some(g) = catalogue.get(&light.buoy.kind).and_then(|k| k.light.as_ref()) {
@@ -301,6 +313,10 @@ fn sim(run: SimRun) -> Result<()> {
     let v = vision.borrow();
     if v.0 > 0 {
         println!("vision: {} colour votes", v.0);
+    }
+    let p = placards.borrow();
+    if p.0 > 0 {
+        println!("placards: in {} frames, circle read in {}, triangle in {}, cross in {}", p.0, p.1[0], p.1[1], p.1[2]);
     }
     if let Some(l) = v.1 {
         println!("light sequence: {:?} (confidence {:.2})", l.colours, l.confidence);

@@ -1,6 +1,8 @@
-//! MSER on a full 1280x720 frame: the dock and its placards from 20 m (the placard detector's
-//! candidates), bright and dark regions, beside OpenCV's MSER on the same grey frame
-//! (scripts/opencv_peer.py reads it). Not run in CI: `cargo bench -p robotx-vision --bench mser`.
+//! MSER and placard detection on a full 1280x720 frame: the dock and its placards from 20 m.
+//! MSER, bright and dark regions of the full grey frame, beside OpenCV's MSER on the same frame
+//! (scripts/opencv_peer.py reads it); the placard detector from the RGB frame (grey, half
+//! resolution, dark MSER, checks and decoding). Not run in CI:
+//! `cargo bench -p robotx-vision --bench mser`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use robotx_calib::Calibration;
@@ -10,10 +12,12 @@ use robotx_sim::sensors::motion::{BodyPose3, BodyState};
 use robotx_sim::sensors::scene::{Scene, SceneBuilder};
 use robotx_sim::{BoatPose, Catalogue, Course, Environment, SimWorld};
 use robotx_vision::mser::{Mser, MserParams};
+use robotx_vision::{PlacardDetector, RgbImage};
 use std::hint::black_box;
 
-/// The dock from 20 m, grey (BT.601 luma, as OpenCV's RGB2GRAY), written raw for the peer.
-fn grey_frame() -> Option<(Vec<u8>, usize, usize)> {
+/// The dock from 20 m, RGB and grey (BT.601 luma, as OpenCV's RGB2GRAY); the grey is written
+/// raw for the peer.
+fn frames() -> Option<(Vec<u8>, Vec<u8>, usize, usize)> {
     let course = Course::robotx2014().ok()?;
     let catalogue = Catalogue::robotx().ok()?;
     let calib = Calibration::wamv().ok()?.camera("front").ok()?.clone();
@@ -33,11 +37,11 @@ fn grey_frame() -> Option<(Vec<u8>, usize, usize)> {
         .map(|p| ((p[0] as u32 * 4899 + p[1] as u32 * 9617 + p[2] as u32 * 1868 + 8192) >> 14) as u8)
         .collect();
     let _ = std::fs::write(std::env::temp_dir().join("robotx_vision_bench_dock.grey"), &grey);
-    Some((grey, calib.width as usize, calib.height as usize))
+    Some((rgb, grey, calib.width as usize, calib.height as usize))
 }
 
 fn bench(c: &mut Criterion) {
-    let Some((grey, w, h)) = grey_frame() else { return };
+    let Some((rgb, grey, w, h)) = frames() else { return };
     let mut m = Mser::default();
     let p = MserParams::default();
     let (mut bright, mut dark) = (Vec::new(), Vec::new());
@@ -49,6 +53,17 @@ fn bench(c: &mut Criterion) {
             m.detect(black_box(&grey), w, h, false, &p, &mut bright);
             m.detect(black_box(&grey), w, h, true, &p, &mut dark);
             (bright.len(), dark.len())
+        })
+    });
+    let mut det = PlacardDetector::default();
+    let img = RgbImage { width: w as u32, height: h as u32, data: &rgb };
+    let mut found = Vec::new();
+    det.detect(&img, &mut found);
+    eprintln!("placards: {:?}", found.iter().map(|p| p.shape).collect::<Vec<_>>());
+    c.bench_function("placards_1280x720_dock", |b| {
+        b.iter(|| {
+            det.detect(black_box(&img), &mut found);
+            found.len()
         })
     });
 }

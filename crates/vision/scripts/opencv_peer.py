@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """OpenCV beside robotx-vision on the same frame (crates/vision/README.md).
 
-Run `cargo bench -p robotx-vision --bench colour` first: it renders the frame, writes it to
+Run `cargo bench -p robotx-vision --bench colour --bench mser` first: it renders the frame, writes it to
 $TMPDIR/robotx_vision_bench_frame.png and our HSV of it to robotx_vision_bench_frame.hsv.
 This times OpenCV (PyPI opencv-python-headless) on it: cvtColor RGB->HSV of the whole frame,
 and of the first gate's red buoy's search window (66 x 51 px at x 831, y 161) with an inRange
@@ -56,3 +56,8 @@ if os.path.exists(grey_path):
     regions, _ = mser.detectRegions(grey)
     t = timeit(lambda: mser.detectRegions(grey), 20)
     print(f"MSER (delta 5, area 30..200000, variation 0.25), both polarities, the dock from 20 m: {len(regions)} regions in {t:.1f} ms")
+    half = cv2.resize(grey, (640, 360), interpolation=cv2.INTER_AREA)
+    mser_half = cv2.MSER_create(8, 24, 20000, 0.3)
+    regions, _ = mser_half.detectRegions(half)
+    t = timeit(lambda: mser_half.detectRegions(half), 50)
+    print(f"MSER as the placard detector runs it (half resolution 640x360, delta 8, area 24..20000, variation 0.3), both polarities: {len(regions)} regions in {t:.1f} ms")

@@ -1,17 +1,19 @@
 //! The bus nodes: [`ColourNode`] (`sensors/camera` and `perception/features` in,
-//! `perception/colours` out) and [`LightNode`] (`sensors/camera` in,
-//! `perception/light_sequence` out). Both take the pose from [`robotx_nav::NavSource`] at the
-//! frame's stamp.
+//! `perception/colours` out), [`LightNode`] (`sensors/camera` in,
+//! `perception/light_sequence` out) and [`PlacardNode`] (`sensors/camera` in,
+//! `perception/placards` out). The first two take the pose from [`robotx_nav::NavSource`] at
+//! the frame's stamp; placards need none (their bearings are in the body frame).
 
 use crate::camera::{CameraModel, VehiclePose};
 use crate::colour::{ColourParams, Locator, RgbImage, classify};
 use crate::light::{LedThresholds, LightSequence, SequenceParams, led_colour};
+use crate::placard::{Placard, PlacardDetector, PlacardParams};
 use crate::window::{Margin, ObjectExtent, feature_window};
 use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, SliceInput, Trigger};
 use robotx_calib::CameraCalib;
 use robotx_msgs::{
     CameraFrameMeta, Colour, ColourVote, ColourVotes, FeatureList, GeoOrigin, LightSequence as LightMsg, PixelFormat,
-    topic,
+    PlacardDetection, PlacardDetections, topic,
 };
 use robotx_nav::NavSource;
 
@@ -273,4 +275,104 @@ impl Node for LightNode {
         }
         Ok(())
     }
+}
+
+/// The dock's placards: decoded symbols on `perception/placards`, an empty list when it
+/// abstains, each with its body-frame bearing for the mission to pick the bay by. It looks at
+/// frames at most `rate_hz` a second (the paper's ran at 2); a message for each frame looked at.
+pub struct PlacardNode {
+    cam: CameraModel,
+    detector: PlacardDetector,
+    period_ns: i64,
+    next_ns: i64,
+    found: Vec<Placard>,
+    ports: Option<(SliceInput<topic::CameraFrame>, Output<topic::Placards>)>,
+    out: Box<PlacardDetections>,
+    frames: u64,
+    skipped: u64,
+}
+
+impl PlacardNode {
+    /// A node for the camera `calib`, looking at up to `rate_hz` frames a second (at least
+    /// 0.1; `f64::INFINITY`: every frame).
+    pub fn new(calib: CameraCalib, params: PlacardParams, rate_hz: f64) -> Self {
+        let period_s = 1.0 / rate_hz.max(0.1);
+        Self {
+            cam: CameraModel::new(calib),
+            detector: PlacardDetector::new(params),
+            // Less a microsecond, so frames stamped at exactly the period are all taken.
+            period_ns: ((period_s * 1e9) as i64).saturating_sub(1_000).max(0),
+            next_ns: i64::MIN,
+            found: Vec::new(),
+            ports: None,
+            out: Box::default(),
+            frames: 0,
+            skipped: 0,
+        }
+    }
+
+    /// Frames looked at, and frames skipped (not an RGB frame of the calibrated size; frames
+    /// between two looks are not counted).
+    pub fn counts(&self) -> (u64, u64) {
+        (self.frames, self.skipped)
+    }
+}
+
+impl Node for PlacardNode {
+    fn name(&self) -> &str {
+        "vision_placards"
+    }
+
+    fn setup(&mut self, s: &mut Setup<'_>) -> Result<(), BusError> {
+        self.ports = Some((s.subscribe_slice::<topic::CameraFrame>(Trigger::Wake)?, s.publish::<topic::Placards>()?));
+        Ok(())
+    }
+
+    fn tick(&mut self, ctx: &mut Context<'_>) -> Result<(), NodeError> {
+        let Some((frames, out)) = self.ports else { return Err("vision placard node not set up".into()) };
+        let mut publish = false;
+        let (cam, detector, found) = (&self.cam, &mut self.detector, &mut self.found);
+        let (done, skipped, msg) = (&mut self.frames, &mut self.skipped, &mut self.out);
+        let (period, next) = (self.period_ns, &mut self.next_ns);
+        ctx.read_slice(&frames, |meta, pixels| {
+            if meta.stamp.nanos() < *next {
+                return;
+            }
+            *next = meta.stamp.nanos().saturating_add(period);
+            if !usable(meta, pixels, cam.calib()) {
+                *skipped += 1;
+                return;
+            }
+            detector.detect(&RgbImage { width: meta.width, height: meta.height, data: pixels }, found);
+            msg.stamp = meta.stamp;
+            msg.frame_seq = meta.seq;
+            msg.detections.clear();
+            for p in found.iter() {
+                let [x0, y0, x1, y1] = p.bbox;
+                let d = PlacardDetection {
+                    shape: p.shape,
+                    confidence: p.confidence,
+                    bbox: [x0, y0, x1 - x0 + 1, y1 - y0 + 1],
+                    bearing: bearing_of(cam, p.centre),
+                };
+                if msg.detections.push(d).is_err() {
+                    break;
+                }
+            }
+            *done += 1;
+            publish = true;
+        });
+        if publish {
+            ctx.publish(&out, &self.out);
+        }
+        Ok(())
+    }
+}
+
+/// Body-frame bearing (from +x, counter-clockwise) of pixel `centre`.
+fn bearing_of(cam: &CameraModel, centre: [f32; 2]) -> f32 {
+    let iso = cam.calib().body_from_optical();
+    let ray = iso.apply(cam.calib().ray_optical(centre[0] as f64, centre[1] as f64));
+    let o = iso.apply([0.0; 3]);
+    (ray[1] - o[1]).atan2(ray[0] - o[0]) as f32
 }

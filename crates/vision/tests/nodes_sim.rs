@@ -1,15 +1,15 @@
 //! The vision nodes in the simulator, under LockStep with the lidar node: the camera's frames,
 //! the lidar's features and the GPS compass's fixes and headings in, colour votes and the light
-//! sequence out, checked against the simulator's truth.
+//! sequence out, checked against the simulator's truth; and the placard node before the dock.
 
 use robotx_bus::LockStep;
 use robotx_calib::Calibration;
 use robotx_lidar::{LidarConfig, LidarNode};
-use robotx_msgs::{Colour, ColourVotes, LightSequence, TruthObjects, topic};
+use robotx_msgs::{Colour, ColourVotes, LightSequence, PlacardDetections, Shape, TruthObjects, topic};
 use robotx_sim::course::Pose;
 use robotx_sim::sensors::config::SensorConfig;
 use robotx_sim::{Catalogue, Course, Environment, Helmsman, SimNode};
-use robotx_vision::{ColourNode, LightNode, PanelGeometry};
+use robotx_vision::{ColourNode, LightNode, PanelGeometry, PlacardNode, PlacardParams};
 use std::cell::RefCell;
 use std::rc::Rc;
 use std::time::Duration;
@@ -19,6 +19,8 @@ struct Seen {
     votes: Vec<ColourVotes>,
     features: Vec<robotx_msgs::FeatureList>,
     light: Vec<LightSequence>,
+    placards: Vec<PlacardDetections>,
+    frames: u32,
     objects: Option<TruthObjects>,
 }
 
@@ -41,7 +43,8 @@ fn run(course: &Course, seconds: f64, thrust: (f32, f32)) -> Seen {
     let lidar = LidarConfig { boundary_enu_m: course.boundary_m.clone(), ..Default::default() };
     ls.add(LidarNode::new(lidar, course.origin).unwrap()).unwrap();
     ls.add(ColourNode::new(camera.clone(), course.origin)).unwrap();
-    ls.add(LightNode::new(camera, course.origin, panel)).unwrap();
+    ls.add(LightNode::new(camera.clone(), course.origin, panel)).unwrap();
+    ls.add(PlacardNode::new(camera, PlacardParams::default(), 5.0)).unwrap();
     let seen: Rc<RefCell<Seen>> = Rc::default();
     let s = seen.clone();
     ls.tap::<topic::Colours>(move |_, m| s.borrow_mut().votes.push(*m)).unwrap();
@@ -49,6 +52,10 @@ fn run(course: &Course, seconds: f64, thrust: (f32, f32)) -> Seen {
     ls.tap::<topic::LidarFeatures>(move |_, m| s.borrow_mut().features.push(*m)).unwrap();
     let s = seen.clone();
     ls.tap::<topic::LightSequence>(move |_, m| s.borrow_mut().light.push(*m)).unwrap();
+    let s = seen.clone();
+    ls.tap::<topic::Placards>(move |_, m| s.borrow_mut().placards.push(*m)).unwrap();
+    let s = seen.clone();
+    ls.tap_slice::<topic::CameraFrame>(move |_, _, _| s.borrow_mut().frames += 1).unwrap();
     let s = seen.clone();
     ls.tap::<topic::TruthObjects>(move |_, m| s.borrow_mut().objects = Some(*m)).unwrap();
     ls.run_for(Duration::from_secs_f64(seconds));
@@ -110,4 +117,51 @@ fn the_light_node_reports_the_sequence_shown() {
     assert!(first.complete);
     assert_eq!(first.colours[..], course.tasks.light_buoy.sequence[..]);
     assert!(seen.light.iter().all(|l| l.colours[..] == course.tasks.light_buoy.sequence[..]));
+}
+
+#[test]
+fn the_placard_node_reads_each_bays_symbol_at_its_bearing() {
+    // 22 m out from the placards, a little off the dock's axis, still.
+    let mut course = Course::robotx2014().unwrap();
+    let dock = course.tasks.docking.dock.position_m;
+    let (x, y, yaw) = (dock[0] - 16.0, dock[1] + 3.0, -0.1f64);
+    course.start = Pose { x_m: x, y_m: y, yaw_rad: yaw };
+    let seen = run(&course, 3.0, (0.0, 0.0));
+    // Five frames a second of the camera's ten get a message, detections or not.
+    assert!(seen.frames >= 25, "{} frames", seen.frames);
+    assert_eq!(seen.placards.len() as u32, seen.frames.div_ceil(2), "{} frames", seen.frames);
+    let stamps: Vec<i64> = seen.placards.iter().map(|m| m.stamp.nanos()).collect();
+    assert!(stamps.windows(2).all(|w| (w[1] - w[0] - 200_000_000).abs() < 1_000_000), "{stamps:?}");
+    // Each bay's placard (dock frame x 6 m, y -6, 0, 6; the dock is not turned) from the
+    // camera, 0.75 m ahead of the hull centre.
+    let catalogue = Catalogue::robotx().unwrap();
+    let bays = &catalogue.get("dock").and_then(|k| k.dock.clone()).unwrap().bays;
+    let cam = (x + 0.75 * yaw.cos(), y + 0.75 * yaw.sin());
+    let truth: Vec<(Shape, f64)> = course
+        .tasks
+        .docking
+        .placards
+        .iter()
+        .map(|p| {
+            let at = bays[p.bay].placard_at_m;
+            (p.symbol, (dock[1] + at[1] - cam.1).atan2(dock[0] + at[0] - cam.0) - yaw)
+        })
+        .collect();
+    let mut read = [0u32; 3];
+    for m in &seen.placards {
+        for d in m.detections.iter() {
+            // The nearest bay by bearing must show that symbol, within half a degree.
+            let (k, (shape, b)) = truth
+                .iter()
+                .enumerate()
+                .min_by(|a, b| (a.1.1 - d.bearing as f64).abs().total_cmp(&(b.1.1 - d.bearing as f64).abs()))
+                .unwrap();
+            assert_eq!(d.shape, *shape, "{d:?} vs {truth:?}");
+            assert!((b - d.bearing as f64).abs() < 0.5f64.to_radians(), "{d:?} vs {truth:?}");
+            read[k] += 1;
+        }
+    }
+    let looked = seen.placards.len() as f64;
+    eprintln!("{looked} frames looked at: each bay read in {read:?} of them");
+    assert!(read.iter().all(|&n| n as f64 >= 0.9 * looked), "{read:?} of {looked}");
 }

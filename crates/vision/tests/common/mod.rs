@@ -19,6 +19,7 @@ impl Rng {
     }
 
     /// Standard normal (Box-Muller).
+    #[allow(dead_code)] // not every test that shares this module draws normals
     pub fn normal(&mut self) -> f64 {
         let u = self.uniform().max(1e-300);
         (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * self.uniform()).cos()
