@@ -50,6 +50,8 @@ pub struct Region {
 }
 
 const NONE: u32 = u32::MAX;
+/// Set on a pixel the flood has reached.
+const VISITED: u16 = 0x100;
 
 /// One (component, level) of the tree.
 #[derive(Clone, Copy, Debug)]
@@ -85,10 +87,9 @@ impl Comp {
 /// The flood fill's buffers, kept from frame to frame.
 #[derive(Debug, Default)]
 pub struct Mser {
-    /// Levels with a one-pixel border, which is marked visited so no neighbour test needs a
-    /// bounds check.
-    lv: Vec<u8>,
-    visited: Vec<u8>,
+    /// Levels with a one-pixel border, and a pixel's [`VISITED`] bit: one load per neighbour,
+    /// and the border, marked visited, needs no bounds test.
+    lv: Vec<u16>,
     /// Boundary pixels, `(index << 3) | next edge`, in one segment per level.
     heap: Vec<u32>,
     nodes: Vec<Node>,
@@ -117,18 +118,17 @@ impl Mser {
         let stride = width + 2;
         // Pad, and count the pixels at each level (the stacks' segments).
         self.lv.clear();
-        self.lv.resize(stride * (height + 2), 0);
-        self.visited.clear();
-        self.visited.resize(stride * (height + 2), 1);
+        self.lv.resize(stride * (height + 2), VISITED);
         let mut count = [0u32; 256];
         let flip = if dark { 0 } else { 255 };
         for (y, row) in img[..n].chunks_exact(width).enumerate() {
             let o = (y + 1) * stride + 1;
             for (d, &v) in self.lv[o..o + width].iter_mut().zip(row) {
-                *d = v ^ flip;
-                count[*d as usize] += 1;
+                *d = (v ^ flip) as u16;
             }
-            self.visited[o..o + width].fill(0);
+        }
+        for &v in &img[..n] {
+            count[(v ^ flip) as usize] += 1;
         }
         let mut top = [0u32; 256];
         let mut acc = 0;
@@ -154,13 +154,13 @@ impl Mser {
             let y = ((i as u64 * inv) >> 40) as usize;
             ((i - y * stride - 1) as u16, (y - 1) as u16)
         };
-        let Self { lv, visited, heap, nodes, comps, .. } = self;
+        let Self { lv, heap, nodes, comps, .. } = self;
         nodes.clear();
         comps.clear();
         comps.push(Comp::SENTINEL);
         let mut src = stride + 1;
-        visited[src] = 1;
-        let mut level = lv[src];
+        lv[src] |= VISITED;
+        let mut level = lv[src] as u8;
         let mut edge = 0usize;
         let new_comp = |nodes: &mut Vec<Node>, level: u8, seed: usize| {
             nodes.push(Node { level, area: 0, bbox: [0; 4], parent: NONE, seed: seed as u32 });
@@ -172,17 +172,19 @@ impl Mser {
                 seed: seed as u32,
             }
         };
-        comps.push(new_comp(nodes, level, src));
+        // The component being grown is kept here, out of the stack: it changes every pixel.
+        let mut cur = new_comp(nodes, level, src);
         loop {
             // Explore the current pixel's remaining edges; descend into a lower neighbour.
             while edge < 4 {
                 let nb = (src as isize + offsets[edge]) as usize;
                 edge += 1;
-                if visited[nb] != 0 {
+                let s = lv[nb];
+                if s & VISITED != 0 {
                     continue;
                 }
-                visited[nb] = 1;
-                let l = lv[nb];
+                lv[nb] = s | VISITED;
+                let l = s as u8;
                 if l < level {
                     let t = &mut top[level as usize];
                     heap[*t as usize] = ((src as u32) << 3) | edge as u32;
@@ -191,7 +193,8 @@ impl Mser {
                     src = nb;
                     edge = 0;
                     level = l;
-                    comps.push(new_comp(nodes, level, src));
+                    comps.push(cur);
+                    cur = new_comp(nodes, level, src);
                 } else {
                     let t = &mut top[l as usize];
                     heap[*t as usize] = (nb as u32) << 3;
@@ -199,12 +202,10 @@ impl Mser {
                     mask[l as usize >> 6] |= 1 << (l & 63);
                 }
             }
-            // Every edge done: the pixel joins the top component.
+            // Every edge done: the pixel joins the current component.
             let (x, y) = xy(src);
-            if let Some(c) = comps.last_mut() {
-                c.area += 1;
-                c.bbox = [c.bbox[0].min(x), c.bbox[1].min(y), c.bbox[2].max(x), c.bbox[3].max(y)];
-            }
+            cur.area += 1;
+            cur.bbox = [cur.bbox[0].min(x), cur.bbox[1].min(y), cur.bbox[2].max(x), cur.bbox[3].max(y)];
             // The lowest boundary pixel is next.
             let Some(w) = mask.iter().position(|&m| m != 0) else { break };
             let l = (w * 64 + mask[w].trailing_zeros() as usize) as u8;
@@ -218,17 +219,19 @@ impl Mser {
             edge = (e & 7) as usize;
             if l != level {
                 level = l;
-                raise(nodes, comps, level);
+                raise(nodes, comps, &mut cur, level);
             }
         }
         // The root: the whole image.
-        while comps.len() > 1 {
-            if let Some(c) = comps.pop() {
-                finish(nodes, &c);
-                if let Some(under) = comps.last_mut().filter(|u| u.node != NONE) {
-                    nodes[c.node as usize].parent = under.node;
-                    under.absorb(&c);
+        loop {
+            finish(nodes, &cur);
+            match comps.pop() {
+                Some(mut under) if under.node != NONE => {
+                    nodes[cur.node as usize].parent = under.node;
+                    under.absorb(&cur);
+                    cur = under;
                 }
+                _ => break,
             }
         }
     }
@@ -295,27 +298,29 @@ fn finish(nodes: &mut [Node], c: &Comp) {
     nd.bbox = c.bbox;
 }
 
-/// The boundary's lowest level rose to `level`: the top component is raised to it (a new node
-/// over its old one) or, where the component under it is already that low, merged into that.
+/// The boundary's lowest level rose to `level`: the current component is raised to it (a new
+/// node over its old one) or, where the component under it on the stack is already that low,
+/// merged into that one, which becomes current.
 #[inline(never)]
-fn raise(nodes: &mut Vec<Node>, comps: &mut Vec<Comp>, level: u8) {
+fn raise(nodes: &mut Vec<Node>, comps: &mut Vec<Comp>, cur: &mut Comp, level: u8) {
     let l = level as u16;
-    while let Some(mut c) = comps.pop() {
-        finish(nodes, &c);
+    loop {
+        finish(nodes, cur);
+        // The sentinel's level, 256, is above every level.
         let under_level = comps.last().map_or(256, |u| u.level);
         if l < under_level {
-            nodes.push(Node { level, area: 0, bbox: [0; 4], parent: NONE, seed: c.seed });
+            nodes.push(Node { level, area: 0, bbox: [0; 4], parent: NONE, seed: cur.seed });
             let id = (nodes.len() - 1) as u32;
-            nodes[c.node as usize].parent = id;
-            c.node = id;
-            c.level = l;
-            comps.push(c);
+            nodes[cur.node as usize].parent = id;
+            cur.node = id;
+            cur.level = l;
             return;
         }
-        let Some(under) = comps.last_mut() else { return };
-        nodes[c.node as usize].parent = under.node;
-        under.absorb(&c);
-        if l == under.level {
+        let Some(mut under) = comps.pop() else { return };
+        nodes[cur.node as usize].parent = under.node;
+        under.absorb(cur);
+        *cur = under;
+        if l == cur.level {
             return;
         }
     }

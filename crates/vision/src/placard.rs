@@ -660,6 +660,28 @@ mod tests {
     }
 
     #[test]
+    fn short_tiny_or_blank_frames_give_nothing_and_do_not_panic() {
+        let mut det = PlacardDetector::default();
+        let mut out = vec![];
+        let (rgb, w, h) = frame(1, (160.0, 120.0), 9.0, 1.0, [110, 40, 210, 200]);
+        // Truncated, as a frame cut short in transport.
+        det.detect(&RgbImage { width: w, height: h, data: &rgb[..rgb.len() / 2] }, &mut out);
+        assert!(out.is_empty());
+        for (w, h) in [(0, 0), (1, 1), (3, 100), (5, 5)] {
+            det.detect(&RgbImage { width: w, height: h, data: &vec![7; 3 * (w * h) as usize] }, &mut out);
+            assert!(out.is_empty());
+        }
+        // A symbol against the frame's edge, and a black frame with a white dot.
+        let (rgb, w, h) = frame(0, (4.0, 4.0), 9.0, 1.0, [0, 0, 60, 60]);
+        det.detect(&RgbImage { width: w, height: h, data: &rgb }, &mut out);
+        assert!(out.is_empty(), "{out:?}");
+        let mut dark = vec![0u8; 3 * 320 * 240];
+        dark[3 * (120 * 320 + 160)..3 * (120 * 320 + 161)].fill(255);
+        det.detect(&RgbImage { width: 320, height: 240, data: &dark }, &mut out);
+        assert!(out.is_empty());
+    }
+
+    #[test]
     fn the_templates_measures_are_the_formulas() {
         // Whitened templates: k = A / sqrt(det C) with C = I is the area in whitened units.
         let cell = 2.0 * EXTENT / 400.0;
