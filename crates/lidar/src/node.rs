@@ -10,16 +10,14 @@
 use crate::config::{ConfigError, LidarConfig};
 use crate::detector::{Detector, ScanStats};
 use crate::world::VehiclePose;
-use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, SliceInput, Trigger};
+use robotx_bus::{BusError, Context, Node, NodeError, Output, Setup, SliceInput, Trigger};
 use robotx_msgs::{FeatureList, GeoOrigin, topic};
-use robotx_nav::NavSource;
+use robotx_nav::{NavPorts, NavSource};
 
 #[derive(Clone, Copy)]
 struct Ports {
     scan: SliceInput<topic::LidarScan>,
-    nav: Input<topic::NavState>,
-    fix: Input<topic::Fix>,
-    heading: Input<topic::Heading>,
+    nav: NavPorts,
     out: Output<topic::LidarFeatures>,
 }
 
@@ -72,9 +70,7 @@ impl Node for LidarNode {
     fn setup(&mut self, s: &mut Setup<'_>) -> Result<(), BusError> {
         self.ports = Some(Ports {
             scan: s.subscribe_slice::<topic::LidarScan>(Trigger::Wake)?,
-            nav: s.subscribe::<topic::NavState>(Trigger::Poll)?,
-            fix: s.subscribe::<topic::Fix>(Trigger::Poll)?,
-            heading: s.subscribe::<topic::Heading>(Trigger::Poll)?,
+            nav: NavPorts::setup(s)?,
             out: s.publish::<topic::LidarFeatures>()?,
         });
         Ok(())
@@ -82,15 +78,7 @@ impl Node for LidarNode {
 
     fn tick(&mut self, ctx: &mut Context<'_>) -> Result<(), NodeError> {
         let Some(p) = self.ports else { return Err("lidar node not set up".into()) };
-        if let Some(n) = ctx.latest(&p.nav) {
-            self.nav.on_state(n);
-        }
-        if let Some(f) = ctx.latest(&p.fix) {
-            self.nav.on_fix(f);
-        }
-        if let Some(h) = ctx.latest(&p.heading) {
-            self.nav.on_heading(h);
-        }
+        p.nav.read(ctx, &mut self.nav);
         let pose = self.nav.pose().map(VehiclePose::from_nav_pose);
         let mut newest = None;
         let (detector, last, scans, skipped) = (&mut self.detector, &mut self.last, &mut self.scans, &mut self.skipped);

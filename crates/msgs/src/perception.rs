@@ -236,7 +236,7 @@ pub struct Bearing {
     pub azimuth_body: f64,
     /// Elevation below the horizontal, rad (positive = the pinger is below the array).
     pub elevation: f64,
-    /// Estimated 1-sigma azimuth error, rad.
+    /// Estimated 1-sigma error of `azimuth` (the beam's and the heading's), rad.
     pub sigma: f32,
     /// Quality 0..1 (peak-to-sidelobe of the beam pattern and SNR).
     pub quality: f32,

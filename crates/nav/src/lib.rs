@@ -7,7 +7,8 @@
 //! would move every world-frame detection by that much from frame to frame, so fixes go
 //! through [`FixSmoother`]. Neither source carries roll or pitch: the pose is level.
 
-use robotx_msgs::{FixQuality, GeoOrigin, GpsFix, Heading, NavState, Stamp, wrap_pi};
+use robotx_bus::{BusError, Context, Input, Setup, Trigger};
+use robotx_msgs::{FixQuality, GeoOrigin, GpsFix, Heading, NavState, Stamp, topic, wrap_pi};
 
 /// The vehicle's pose and motion at a time.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -177,5 +178,38 @@ mod tests {
         assert_eq!(n.pose().unwrap().x, 7.0);
         let extrapolated = NavPose { velocity: [1.0, 0.0], ..Default::default() }.at(Stamp::from_secs_f64(2.0));
         assert!((extrapolated.x - 2.0).abs() < 1e-12);
+    }
+}
+
+/// A node's subscriptions to the navigation topics (`nav/state`, `nav/fix`, `nav/heading`),
+/// polled: the node reads the newest of each into its [`NavSource`] before it uses the pose.
+#[derive(Clone, Copy, Debug)]
+pub struct NavPorts {
+    state: Input<topic::NavState>,
+    fix: Input<topic::Fix>,
+    heading: Input<topic::Heading>,
+}
+
+impl NavPorts {
+    /// Subscribes to the three topics.
+    pub fn setup(s: &mut Setup<'_>) -> Result<Self, BusError> {
+        Ok(Self {
+            state: s.subscribe::<topic::NavState>(Trigger::Poll)?,
+            fix: s.subscribe::<topic::Fix>(Trigger::Poll)?,
+            heading: s.subscribe::<topic::Heading>(Trigger::Poll)?,
+        })
+    }
+
+    /// The newest of each into `nav`.
+    pub fn read(&self, ctx: &mut Context<'_>, nav: &mut NavSource) {
+        if let Some(n) = ctx.latest(&self.state) {
+            nav.on_state(n);
+        }
+        if let Some(f) = ctx.latest(&self.fix) {
+            nav.on_fix(f);
+        }
+        if let Some(h) = ctx.latest(&self.heading) {
+            nav.on_heading(h);
+        }
     }
 }

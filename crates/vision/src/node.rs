@@ -15,36 +15,7 @@ use robotx_msgs::{
     CameraFrameMeta, Colour, ColourVote, ColourVotes, FeatureList, GeoOrigin, LightSequence as LightMsg, PixelFormat,
     PlacardDetection, PlacardDetections, topic,
 };
-use robotx_nav::NavSource;
-
-#[derive(Clone, Copy)]
-struct NavPorts {
-    nav: Input<topic::NavState>,
-    fix: Input<topic::Fix>,
-    heading: Input<topic::Heading>,
-}
-
-impl NavPorts {
-    fn setup(s: &mut Setup<'_>) -> Result<Self, BusError> {
-        Ok(Self {
-            nav: s.subscribe::<topic::NavState>(Trigger::Poll)?,
-            fix: s.subscribe::<topic::Fix>(Trigger::Poll)?,
-            heading: s.subscribe::<topic::Heading>(Trigger::Poll)?,
-        })
-    }
-
-    fn read(&self, ctx: &mut Context<'_>, nav: &mut NavSource) {
-        if let Some(n) = ctx.latest(&self.nav) {
-            nav.on_state(n);
-        }
-        if let Some(f) = ctx.latest(&self.fix) {
-            nav.on_fix(f);
-        }
-        if let Some(h) = ctx.latest(&self.heading) {
-            nav.on_heading(h);
-        }
-    }
-}
+use robotx_nav::{NavPorts, NavSource};
 
 /// The camera pose for a frame at `meta`'s stamp, or `None` without navigation.
 fn frame_pose(nav: &mut NavSource, meta: &CameraFrameMeta) -> Option<VehiclePose> {

@@ -1,0 +1,150 @@
+//! The acoustic nodes: [`BearingNode`] (`sensors/hydrophones` and the navigation in,
+//! `acoustic/bearing` out, one message per ping).
+
+use crate::beam::Beamformer;
+use crate::detect::{DetectorParams, Ping, PingDetector};
+use robotx_bus::{BusError, Context, Node, NodeError, Output, Setup, SliceInput, Trigger};
+use robotx_calib::HydrophoneArrayCalib;
+use robotx_msgs::{Bearing, GeoOrigin, Pose2, Stamp, topic, wrap_pi};
+use robotx_nav::{NavPorts, NavSource};
+
+/// What the bearing node needs besides the array.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BearingParams {
+    /// Ping detection.
+    pub detector: DetectorParams,
+    /// Speed of sound, m/s (sea water about 1534, fresh about 1482; the task's water).
+    pub sound_speed_m_s: f64,
+    /// The heading's 1-sigma error, rad: an ENU bearing's sigma is the beam's and this, in
+    /// quadrature.
+    pub heading_sigma_rad: f64,
+}
+
+impl Default for BearingParams {
+    /// Sea water, and a V102-class GPS compass (0.3 deg).
+    fn default() -> Self {
+        Self { detector: DetectorParams::default(), sound_speed_m_s: 1534.0, heading_sigma_rad: 0.3f64.to_radians() }
+    }
+}
+
+/// Pings to bearings: the matched filter and CFAR on the stream, delay-and-sum on each ping,
+/// the heading at the ping's time to make the bearing ENU.
+pub struct BearingNode {
+    params: BearingParams,
+    beam: Beamformer,
+    channels: usize,
+    detector: Option<PingDetector>,
+    nav: NavSource,
+    pings: Vec<Ping>,
+    ports: Option<(SliceInput<topic::Hydrophones>, NavPorts, Output<topic::Bearing>)>,
+    counts: BearingCounts,
+}
+
+/// What the bearing node has done, for its log and the tests.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct BearingCounts {
+    /// Blocks processed.
+    pub blocks: u64,
+    /// Blocks dropped: the wrong channel count, a bad sample rate or scale.
+    pub bad_blocks: u64,
+    /// Pings detected.
+    pub pings: u64,
+    /// Bearings published.
+    pub bearings: u64,
+    /// Pings without a bearing: no pose at the ping's time, or no direction.
+    pub unplaced: u64,
+}
+
+impl BearingNode {
+    /// A node for the array `array`; `origin` makes `nav/fix` local.
+    pub fn new(array: &HydrophoneArrayCalib, params: BearingParams, origin: GeoOrigin) -> Result<Self, String> {
+        let beam = Beamformer::new(&array.elements_m, params.sound_speed_m_s)?;
+        Ok(Self {
+            params,
+            beam,
+            channels: array.elements_m.len(),
+            detector: None,
+            nav: NavSource::new(origin),
+            pings: Vec::new(),
+            ports: None,
+            counts: BearingCounts::default(),
+        })
+    }
+
+    /// What it has done so far.
+    pub fn counts(&self) -> BearingCounts {
+        self.counts
+    }
+}
+
+impl Node for BearingNode {
+    fn name(&self) -> &str {
+        "acoustic_bearing"
+    }
+
+    fn setup(&mut self, s: &mut Setup<'_>) -> Result<(), BusError> {
+        self.ports = Some((
+            s.subscribe_slice::<topic::Hydrophones>(Trigger::Wake)?,
+            NavPorts::setup(s)?,
+            s.publish::<topic::Bearing>()?,
+        ));
+        Ok(())
+    }
+
+    fn tick(&mut self, ctx: &mut Context<'_>) -> Result<(), NodeError> {
+        let Some((blocks, nav, out)) = self.ports else { return Err("acoustic bearing node not set up".into()) };
+        nav.read(ctx, &mut self.nav);
+        let (params, channels, detector, pings, counts) =
+            (&self.params, self.channels, &mut self.detector, &mut self.pings, &mut self.counts);
+        ctx.read_slice(&blocks, |meta, samples| {
+            let fs = meta.sample_rate_hz;
+            let n = meta.samples_per_channel as usize * meta.channels as usize;
+            // The detector is made for the stream's rate, and made again if it changes.
+            if meta.channels as usize != channels || samples.len() < n || n == 0 {
+                counts.bad_blocks += 1;
+                return;
+            }
+            if detector.as_ref().map(|d| d.sample_rate_hz()) != Some(fs) {
+                match PingDetector::new(params.detector.clone(), fs, channels) {
+                    Ok(d) => *detector = Some(d),
+                    Err(e) => {
+                        tracing::warn!(error = %e, "hydrophone block dropped");
+                        counts.bad_blocks += 1;
+                        return;
+                    }
+                }
+            }
+            let Some(det) = detector.as_mut() else { return };
+            let scale = meta.full_scale_pa as f64 / 32767.0;
+            match det.process(&samples[..n], scale, meta.stamp.secs_f64(), meta.gap_samples, pings) {
+                Ok(()) => counts.blocks += 1,
+                Err(e) => {
+                    tracing::warn!(error = %e, "hydrophone block dropped");
+                    counts.bad_blocks += 1;
+                }
+            }
+        });
+        for ping in self.pings.drain(..) {
+            self.counts.pings += 1;
+            let stamp = Stamp::from_secs_f64(ping.time_s);
+            let (Some(pose), Some(d)) = (self.nav.pose().map(|p| p.at(stamp)), self.beam.direction(&ping)) else {
+                self.counts.unplaced += 1;
+                continue;
+            };
+            let msg = Bearing {
+                stamp,
+                azimuth: wrap_pi(pose.yaw + d.azimuth),
+                azimuth_body: d.azimuth,
+                elevation: d.elevation,
+                sigma: d.sigma.hypot(self.params.heading_sigma_rad) as f32,
+                quality: d.quality as f32,
+                snr_db: ping.snr_db as f32,
+                frequency_hz: ping.frequency_hz as f32,
+                vehicle: Pose2 { x: pose.x, y: pose.y, yaw: pose.yaw },
+            };
+            ctx.publish(&out, &msg);
+            self.counts.bearings += 1;
+        }
+        Ok(())
+    }
+}
