@@ -1,0 +1,126 @@
+//! A small seeded generator: xoshiro256++ (Blackman and Vigna, 2019) seeded through SplitMix64.
+//!
+//! The filter must give the same particles for the same seed and bearings on every machine, with
+//! no wall clock and no `rand` dependency. SplitMix64 spreads a 64-bit seed over the 256-bit
+//! state (`z = x + 0x9e3779b97f4a7c15`, then two xor-shift-multiply rounds); xoshiro256++ then
+//! gives `rotl(s0 + s3, 23) + s0` per step. Uniforms take the top 53 bits: `u = (x >> 11) 2^-53`
+//! in `[0, 1)`.
+
+use std::f64::consts::TAU;
+
+/// One SplitMix64 step: advances `state` and returns the next output.
+pub fn splitmix64(state: &mut u64) -> u64 {
+    *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// xoshiro256++ with helpers for the distributions the filter draws from.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Rng {
+    s: [u64; 4],
+}
+
+impl Rng {
+    /// A generator whose state is four SplitMix64 outputs from `seed` (never all zero).
+    pub fn new(seed: u64) -> Self {
+        let mut sm = seed;
+        Self { s: [splitmix64(&mut sm), splitmix64(&mut sm), splitmix64(&mut sm), splitmix64(&mut sm)] }
+    }
+
+    /// The next 64 random bits.
+    #[inline]
+    pub fn next_u64(&mut self) -> u64 {
+        let s = &mut self.s;
+        let out = s[0].wrapping_add(s[3]).rotate_left(23).wrapping_add(s[0]);
+        let t = s[1] << 17;
+        s[2] ^= s[0];
+        s[3] ^= s[1];
+        s[1] ^= s[2];
+        s[0] ^= s[3];
+        s[2] ^= t;
+        s[3] = s[3].rotate_left(45);
+        out
+    }
+
+    /// Uniform in `[0, 1)`.
+    #[inline]
+    pub fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+
+    /// Uniform in `[lo, hi)`.
+    #[inline]
+    pub fn uniform_in(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.uniform()
+    }
+
+    /// Standard normal by Box-Muller, `sqrt(-2 ln u1) cos(2 pi u2)` with `u1` in `(0, 1]`.
+    pub fn normal(&mut self) -> f64 {
+        let u1 = 1.0 - self.uniform();
+        let u2 = self.uniform();
+        (-2.0 * u1.ln()).sqrt() * (TAU * u2).cos()
+    }
+
+    /// Zero mean, unit variance, bounded: the sum of four 16-bit uniforms (Irwin-Hall, n = 4)
+    /// from one 64-bit draw, `(sum - 2) sqrt 3`, support `+-2 sqrt 3`. Close enough to a normal
+    /// for roughening, and a few times cheaper than Box-Muller.
+    #[inline]
+    pub fn roughening(&mut self) -> f64 {
+        let x = self.next_u64();
+        let sum = (x & 0xffff) + ((x >> 16) & 0xffff) + ((x >> 32) & 0xffff) + (x >> 48);
+        // Each 16-bit part, plus one half, over 2^16 is uniform on (0, 1).
+        let s = (sum as f64 + 2.0) * (1.0 / 65536.0);
+        (s - 2.0) * 3f64.sqrt()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn splitmix64_matches_the_reference_sequence() {
+        // The first outputs of the reference C implementation from state 0.
+        let mut s = 0u64;
+        assert_eq!(splitmix64(&mut s), 0xe220_a839_7b1d_cdaf);
+        assert_eq!(splitmix64(&mut s), 0x6e78_9e6a_a1b9_65f4);
+    }
+
+    #[test]
+    fn same_seed_same_stream_other_seed_other_stream() {
+        let (mut a, mut b, mut c) = (Rng::new(7), Rng::new(7), Rng::new(8));
+        let xa: Vec<u64> = (0..8).map(|_| a.next_u64()).collect();
+        let xb: Vec<u64> = (0..8).map(|_| b.next_u64()).collect();
+        let xc: Vec<u64> = (0..8).map(|_| c.next_u64()).collect();
+        assert_eq!(xa, xb);
+        assert_ne!(xa, xc);
+    }
+
+    fn moments(mut f: impl FnMut() -> f64, n: usize) -> (f64, f64, f64, f64) {
+        let (mut s, mut s2, mut lo, mut hi) = (0.0, 0.0, f64::INFINITY, f64::NEG_INFINITY);
+        for _ in 0..n {
+            let x = f();
+            s += x;
+            s2 += x * x;
+            lo = lo.min(x);
+            hi = hi.max(x);
+        }
+        let m = s / n as f64;
+        (m, s2 / n as f64 - m * m, lo, hi)
+    }
+
+    #[test]
+    fn distributions_have_their_moments() {
+        let mut r = Rng::new(1);
+        let (m, v, lo, hi) = moments(|| r.uniform(), 200_000);
+        assert!((m - 0.5).abs() < 0.005 && (v - 1.0 / 12.0).abs() < 0.002 && lo >= 0.0 && hi < 1.0);
+        let (m, v, _, _) = moments(|| r.normal(), 200_000);
+        assert!(m.abs() < 0.01 && (v - 1.0).abs() < 0.02, "normal {m} {v}");
+        let (m, v, lo, hi) = moments(|| r.roughening(), 200_000);
+        assert!(m.abs() < 0.01 && (v - 1.0).abs() < 0.02, "roughening {m} {v}");
+        assert!(lo > -2.0 * 3f64.sqrt() && hi < 2.0 * 3f64.sqrt());
+    }
+}
