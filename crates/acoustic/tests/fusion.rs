@@ -306,7 +306,7 @@ fn gauss_newton_agrees_with_the_filter_on_the_circle() {
     gaps.sort_by(f64::total_cmp);
     let (median, p95, worst) = (gaps[50], gaps[95], gaps[99]);
     println!("PF vs GN on the circle, 10 bearings: median {median:.2} m, 95th {p95:.2} m, worst {worst:.2} m");
-    // The largest gaps are pingers near the boundary, which the filter knows and GN does not.
+    // A few metres at worst: the filter has the boundary prior, GN does not.
     assert!(median < 0.5 && p95 < 2.0 && worst < 5.0, "median {median:.2}, 95th {p95:.2}, worst {worst:.2}");
 }
 

@@ -398,7 +398,8 @@ impl ParticleFilter {
         for k in 0..self.parents.len() {
             let p = self.parents[k] as usize;
             let (px, py) = (self.x[p], self.y[p]);
-            let (jx, jy) = (px + m * self.rng.roughening(), py + m * self.rng.roughening());
+            let (rx, ry) = self.rng.roughening_pair();
+            let (jx, jy) = (px + m * rx, py + m * ry);
             let inside = self.boundary.contains(jx, jy);
             self.next_x[k] = if inside { jx } else { px };
             self.next_y[k] = if inside { jy } else { py };

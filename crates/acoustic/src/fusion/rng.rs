@@ -64,16 +64,17 @@ impl Rng {
         (-2.0 * u1.ln()).sqrt() * (TAU * u2).cos()
     }
 
-    /// Zero mean, unit variance, bounded: the sum of four 16-bit uniforms (Irwin-Hall, n = 4)
-    /// from one 64-bit draw, `(sum - 2) sqrt 3`, support `+-2 sqrt 3`. Close enough to a normal
-    /// for roughening, and a few times cheaper than Box-Muller.
+    /// Two independent draws of zero mean and unit variance, bounded, from one 64-bit draw:
+    /// each the sum of four 8-bit uniforms (Irwin-Hall, n = 4), `(sum - 2) sqrt 3`, support
+    /// `+-2 sqrt 3`. Close enough to a normal for roughening, and a few times cheaper than
+    /// Box-Muller.
     #[inline]
-    pub fn roughening(&mut self) -> f64 {
+    pub fn roughening_pair(&mut self) -> (f64, f64) {
         let x = self.next_u64();
-        let sum = (x & 0xffff) + ((x >> 16) & 0xffff) + ((x >> 32) & 0xffff) + (x >> 48);
-        // Each 16-bit part, plus one half, over 2^16 is uniform on (0, 1).
-        let s = (sum as f64 + 2.0) * (1.0 / 65536.0);
-        (s - 2.0) * 3f64.sqrt()
+        let four = |v: u64| (v & 0xff) + ((v >> 8) & 0xff) + ((v >> 16) & 0xff) + ((v >> 24) & 0xff);
+        // Each 8-bit part, plus one half, over 2^8 is uniform on (0, 1).
+        let scale = |sum: u64| ((sum as f64 + 2.0) * (1.0 / 256.0) - 2.0) * 3f64.sqrt();
+        (scale(four(x)), scale(four(x >> 32)))
     }
 }
 
@@ -119,8 +120,23 @@ mod tests {
         assert!((m - 0.5).abs() < 0.005 && (v - 1.0 / 12.0).abs() < 0.002 && lo >= 0.0 && hi < 1.0);
         let (m, v, _, _) = moments(|| r.normal(), 200_000);
         assert!(m.abs() < 0.01 && (v - 1.0).abs() < 0.02, "normal {m} {v}");
-        let (m, v, lo, hi) = moments(|| r.roughening(), 200_000);
+        let mut pairs = Vec::with_capacity(100_000);
+        let mut i = 0;
+        let (m, v, lo, hi) = moments(
+            || {
+                if i % 2 == 0 {
+                    pairs.push(r.roughening_pair());
+                }
+                i += 1;
+                let p = pairs[pairs.len() - 1];
+                if i % 2 == 1 { p.0 } else { p.1 }
+            },
+            200_000,
+        );
         assert!(m.abs() < 0.01 && (v - 1.0).abs() < 0.02, "roughening {m} {v}");
         assert!(lo > -2.0 * 3f64.sqrt() && hi < 2.0 * 3f64.sqrt());
+        // The two halves are uncorrelated.
+        let c: f64 = pairs.iter().map(|p| p.0 * p.1).sum::<f64>() / pairs.len() as f64;
+        assert!(c.abs() < 0.02, "correlation {c}");
     }
 }
