@@ -208,6 +208,8 @@ fn sim(run: SimRun) -> Result<()> {
     let mut ls = robotx_bus::LockStep::new();
     // Colour votes, and the light sequence last reported.
     let vision: std::rc::Rc<std::cell::RefCell<(u64, Option<robotx_msgs::LightSequence>)>> = Default::default();
+    // Bearings heard, and the last pinger estimate.
+    let acoustic: std::rc::Rc<std::cell::RefCell<(u64, Option<robotx_msgs::PingerEstimate>)>> = Default::default();
     // Placard messages, and the frames each symbol (circle, triangle, cross) was read in.
     let placards: std::rc::Rc<std::cell::RefCell<(u64, [u64; 3])>> = Default::default();
     // Lidar feature lists seen, distinct feature ids, features in the last list.
@@ -229,6 +231,7 @@ fn sim(run: SimRun) -> Result<()> {
             };
             let lidar_on = config.enabled.lidar;
             let camera_on = config.enabled.camera;
+            let hydrophones_on = config.enabled.hydrophones;
             let (node, handle) = SimNode::with_sensors(&course, env, config, &calib, seed)?;
             ls.add(node)?;
             if lidar_on {
@@ -278,6 +281,21 @@ fn sim(run: SimRun) -> Result<()> {
                     ls.tap::<robotx_msgs::topic::LightSequence>(move |_, m| last.borrow_mut().1 = Some(*m))?;
                 }
             }
+            if hydrophones_on {
+                let array = calib.hydrophone_array("t_array")?;
+                // The task announces the pinger's frequency, as RobotX's did; without it the
+                // detector searches 25-40 kHz (ten times the cost).
+                let mut params = robotx_acoustic::BearingParams::default();
+                params.detector.frequency_hz = Some(course.tasks.acoustic.pinger.frequency_hz as f64);
+                let bearing =
+                    robotx_acoustic::BearingNode::new(array, params, course.origin).map_err(anyhow::Error::msg)?;
+                ls.add(bearing)?;
+                ls.add(robotx_acoustic::PingerNode::new(Default::default(), &course.boundary_m, 0.1)?)?;
+                let seen = acoustic.clone();
+                ls.tap::<robotx_msgs::topic::Bearing>(move |_, _| seen.borrow_mut().0 += 1)?;
+                let seen = acoustic.clone();
+                ls.tap::<robotx_msgs::topic::Pinger>(move |_, m| seen.borrow_mut().1 = Some(*m))?;
+            }
             if let Some(dir) = &o.dump_frames {
                 dump_frames(&mut ls, dir, o.dump_interval)?;
             }
@@ -317,6 +335,21 @@ fn sim(run: SimRun) -> Result<()> {
     let p = placards.borrow();
     if p.0 > 0 {
         println!("placards: in {} frames, circle read in {}, triangle in {}, cross in {}", p.0, p.1[0], p.1[1], p.1[2]);
+    }
+    let a = acoustic.borrow();
+    if a.0 > 0 {
+        match a.1 {
+            Some(p) => println!(
+                "acoustics: {} bearings; pinger at ({:.1}, {:.1}) m from {} of them, 95 % ellipse semi-major {:.1} m{}",
+                a.0,
+                p.position.x,
+                p.position.y,
+                p.bearings,
+                robotx_acoustic::fusion::ellipse::semi_major_95(p.covariance),
+                if p.converged { ", converged" } else { "" }
+            ),
+            None => println!("acoustics: {} bearings, none fused", a.0),
+        }
     }
     if let Some(l) = v.1 {
         println!("light sequence: {:?} (confidence {:.2})", l.colours, l.confidence);

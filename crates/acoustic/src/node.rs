@@ -1,11 +1,13 @@
 //! The acoustic nodes: [`BearingNode`] (`sensors/hydrophones` and the navigation in,
-//! `acoustic/bearing` out, one message per ping).
+//! `acoustic/bearing` out, one message per ping) and [`PingerNode`] (`acoustic/bearing` in,
+//! `acoustic/pinger` out after each bearing fused).
 
 use crate::beam::Beamformer;
 use crate::detect::{DetectorParams, Ping, PingDetector};
-use robotx_bus::{BusError, Context, Node, NodeError, Output, Setup, SliceInput, Trigger};
+use crate::fusion::{BearingObs, FusionError, FusionParams, ParticleFilter, gauss_newton};
+use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, SliceInput, Trigger};
 use robotx_calib::HydrophoneArrayCalib;
-use robotx_msgs::{Bearing, GeoOrigin, Pose2, Stamp, topic, wrap_pi};
+use robotx_msgs::{Bearing, GeoOrigin, PingerEstimate, Point2, Pose2, Stamp, topic, wrap_pi};
 use robotx_nav::{NavPorts, NavSource};
 
 /// What the bearing node needs besides the array.
@@ -145,6 +147,99 @@ impl Node for BearingNode {
             ctx.publish(&out, &msg);
             self.counts.bearings += 1;
         }
+        Ok(())
+    }
+}
+
+/// The pinger's position from the bearings: the particle filter, with the Gauss-Newton fix
+/// over the same bearings as the cross-check. Bearings under `min_quality` (a mirror the ping
+/// could not resolve, too little SNR) are counted and left out.
+pub struct PingerNode {
+    filter: ParticleFilter,
+    min_quality: f32,
+    obs: Vec<BearingObs>,
+    ports: Option<(Input<topic::Bearing>, Output<topic::Pinger>)>,
+    counts: PingerCounts,
+}
+
+/// What the pinger node has done.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PingerCounts {
+    /// Bearings fused.
+    pub fused: u64,
+    /// Bearings left out for their quality.
+    pub low_quality: u64,
+    /// Bearings the filter refused (not finite, the first missing the boundary).
+    pub refused: u64,
+}
+
+impl PingerNode {
+    /// A node fusing with `params` inside the task's `boundary` (ENU m); bearings of quality
+    /// under `min_quality` are left out.
+    pub fn new(params: FusionParams, boundary: &[[f64; 2]], min_quality: f32) -> Result<Self, FusionError> {
+        Ok(Self {
+            filter: ParticleFilter::new(params, boundary)?,
+            min_quality,
+            obs: Vec::new(),
+            ports: None,
+            counts: PingerCounts::default(),
+        })
+    }
+
+    /// What it has done so far.
+    pub fn counts(&self) -> PingerCounts {
+        self.counts
+    }
+}
+
+impl Node for PingerNode {
+    fn name(&self) -> &str {
+        "acoustic_pinger"
+    }
+
+    fn setup(&mut self, s: &mut Setup<'_>) -> Result<(), BusError> {
+        self.ports = Some((s.subscribe::<topic::Bearing>(Trigger::Wake)?, s.publish::<topic::Pinger>()?));
+        Ok(())
+    }
+
+    fn tick(&mut self, ctx: &mut Context<'_>) -> Result<(), NodeError> {
+        let Some((bearings, out)) = self.ports else { return Err("acoustic pinger node not set up".into()) };
+        let mut batch = Vec::new();
+        ctx.read(&bearings, |b| batch.push(*b));
+        let mut last = None;
+        for b in batch {
+            if b.quality < self.min_quality || !b.quality.is_finite() {
+                self.counts.low_quality += 1;
+                continue;
+            }
+            let obs = BearingObs { observer: [b.vehicle.x, b.vehicle.y], azimuth: b.azimuth, sigma: b.sigma as f64 };
+            match self.filter.update(&obs) {
+                Ok(_) => {
+                    self.counts.fused += 1;
+                    self.obs.push(obs);
+                    last = Some(b.stamp);
+                }
+                Err(e) => {
+                    tracing::debug!(error = %e, "bearing not fused");
+                    self.counts.refused += 1;
+                }
+            }
+        }
+        let (Some(stamp), Some(est)) = (last, self.filter.estimate()) else { return Ok(()) };
+        let sigma_floor = self.filter.params().sigma_floor_rad;
+        let cross = gauss_newton(&self.obs, sigma_floor).map_or(est.position, |g| g.position);
+        ctx.publish(
+            &out,
+            &PingerEstimate {
+                stamp,
+                position: Point2 { x: est.position[0], y: est.position[1] },
+                covariance: est.covariance,
+                n_eff: est.n_eff as f32,
+                bearings: est.bearings,
+                converged: est.converged,
+                cross_check: Point2 { x: cross[0], y: cross[1] },
+            },
+        );
         Ok(())
     }
 }

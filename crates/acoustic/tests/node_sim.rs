@@ -1,10 +1,11 @@
-//! The bearing node in the simulator, under LockStep: the hydrophone blocks and the GPS
-//! compass in, one bearing per ping out, checked against the course's pinger.
+//! The acoustic nodes in the simulator, under LockStep: the hydrophone blocks and the GPS
+//! compass in, one bearing per ping out, and the pinger's position from them, checked against
+//! the course's pinger.
 
-use robotx_acoustic::{BearingNode, BearingParams};
+use robotx_acoustic::{BearingNode, BearingParams, FusionParams, PingerNode};
 use robotx_bus::LockStep;
 use robotx_calib::Calibration;
-use robotx_msgs::{Bearing, topic, wrap_pi};
+use robotx_msgs::{Bearing, PingerEstimate, topic, wrap_pi};
 use robotx_sim::course::Pose;
 use robotx_sim::sensors::config::SensorConfig;
 use robotx_sim::{Course, Environment, Helmsman, SimNode};
@@ -12,7 +13,7 @@ use std::cell::RefCell;
 use std::rc::Rc;
 use std::time::Duration;
 
-fn run(course: &Course, seconds: f64, thrust: (f32, f32)) -> Vec<Bearing> {
+fn run(course: &Course, seconds: f64, thrust: (f32, f32)) -> (Vec<Bearing>, Vec<PingerEstimate>) {
     let calib = Calibration::wamv().unwrap();
     let mut sensors = SensorConfig::robotx().unwrap();
     sensors.enabled.camera = false;
@@ -24,9 +25,12 @@ fn run(course: &Course, seconds: f64, thrust: (f32, f32)) -> Vec<Bearing> {
     let array = calib.hydrophone_array("t_array").unwrap();
     let node = BearingNode::new(array, BearingParams::default(), course.origin).unwrap();
     ls.add(node).unwrap();
-    let seen: Rc<RefCell<Vec<Bearing>>> = Rc::default();
+    ls.add(PingerNode::new(FusionParams::default(), &course.boundary_m, 0.1).unwrap()).unwrap();
+    let seen: Rc<RefCell<(Vec<Bearing>, Vec<PingerEstimate>)>> = Rc::default();
     let s = seen.clone();
-    ls.tap::<topic::Bearing>(move |_, m| s.borrow_mut().push(*m)).unwrap();
+    ls.tap::<topic::Bearing>(move |_, m| s.borrow_mut().0.push(*m)).unwrap();
+    let s = seen.clone();
+    ls.tap::<topic::Pinger>(move |_, m| s.borrow_mut().1.push(*m)).unwrap();
     ls.run_for(Duration::from_secs_f64(seconds));
     drop(ls);
     Rc::try_unwrap(seen).ok().unwrap().into_inner()
@@ -39,7 +43,7 @@ fn each_ping_gives_a_bearing_to_the_pinger() {
     let p = course.tasks.acoustic.pinger.position_m;
     let (x, y) = (p[0] - 30.0, p[1] - 10.0);
     course.start = Pose { x_m: x, y_m: y, yaw_rad: 0.8 };
-    let bearings = run(&course, 9.0, (0.0, 0.0));
+    let (bearings, _) = run(&course, 9.0, (0.0, 0.0));
     // A ping every 2 s.
     assert!(bearings.len() >= 4, "{} bearings in 9 s", bearings.len());
     for b in &bearings {
@@ -49,4 +53,32 @@ fn each_ping_gives_a_bearing_to_the_pinger() {
         assert!((b.frequency_hz - course.tasks.acoustic.pinger.frequency_hz as f32).abs() < 60.0, "{b:?}");
         assert!(b.quality > 0.5, "{b:?}");
     }
+}
+
+#[test]
+fn a_pass_by_the_pinger_locates_it() {
+    // 45 m west and 25 m south of the pinger, heading east at a slow cruise for a minute.
+    let mut course = Course::robotx2014().unwrap();
+    let p = course.tasks.acoustic.pinger.position_m;
+    course.start = Pose { x_m: p[0] - 45.0, y_m: p[1] - 25.0, yaw_rad: 0.0 };
+    let (bearings, estimates) = run(&course, 60.0, (0.35, 0.35));
+    let last = estimates.last().expect("an estimate");
+    let travelled = (bearings.last().unwrap().vehicle.x - bearings[0].vehicle.x)
+        .hypot(bearings.last().unwrap().vehicle.y - bearings[0].vehicle.y);
+    let err = (last.position.x - p[0]).hypot(last.position.y - p[1]);
+    let gn = (last.cross_check.x - p[0]).hypot(last.cross_check.y - p[1]);
+    eprintln!(
+        "{} bearings over {travelled:.0} m, {} estimates; the last {err:.2} m off (Gauss-Newton {gn:.2} m), converged {}, cov {:?}",
+        bearings.len(),
+        estimates.len(),
+        last.converged,
+        last.covariance
+    );
+    assert!(bearings.len() >= 25, "{}", bearings.len());
+    assert!(travelled > 20.0, "the boat must move: {travelled} m");
+    assert!(err < 2.0, "{err} m off");
+    assert!(gn < 3.0, "cross-check {gn} m off");
+    assert!(last.converged && last.bearings as usize <= bearings.len());
+    // The first estimates, after one bearing, are not converged.
+    assert!(!estimates[0].converged);
 }
