@@ -159,11 +159,23 @@ impl Beamformer {
         }
         // Then elevation. With the elements in one plane the two are apart (elevation only
         // scales the wavenumber), and letting a weakly observed elevation float would only add
-        // noise to the azimuth; out of the plane they are refined in turn, twice.
+        // noise to the azimuth; out of the plane they are refined in turn.
         let mut el = golden(|e| self.power(z, k, az, e), 0.0, self.max_elevation, 16);
         if !self.planar {
-            az = parabolic_peak(|a| self.power(z, k, a, el), az, 0.25 * step);
-            el = golden(|e| self.power(z, k, az, e), 0.0, self.max_elevation, 16);
+            // Out of the plane the two are coupled (a line measures `cos el sin az`): the
+            // azimuth maximises the power with the elevation at its best for it (the profile).
+            let best_el = |a: f64| golden(|e| self.power(z, k, a, e), 0.0, self.max_elevation, 24);
+            // The horizontal scan's azimuth can be more than a step off: re-centre until it
+            // settles.
+            for _ in 0..4 {
+                let next = parabolic_peak(|a| self.power(z, k, a, best_el(a)), az, step);
+                let moved = (next - az).abs();
+                az = next;
+                if moved < 0.5 * step {
+                    break;
+                }
+            }
+            el = best_el(az);
         }
         let peak = self.power(z, k, az, el);
         let second = refined.get(1).map_or(0.0, |&(a2, _)| self.power(z, k, a2, el));
@@ -224,4 +236,71 @@ fn parabolic_peak(f: impl Fn(f64) -> f64, mut x: f64, mut h: f64) -> f64 {
         h /= 8.0;
     }
     x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A noiseless snapshot of a plane wave from `(az, el)` at `f` on `elements`.
+    fn ping(elements: &[[f64; 3]], f: f64, az: f64, el: f64, snr_db: f64) -> Ping {
+        let k = TAU * f / 1500.0;
+        let u = [el.cos() * az.cos(), el.cos() * az.sin(), -el.sin()];
+        let mut snapshot = [C64::default(); MAX_CHANNELS];
+        for (z, e) in snapshot.iter_mut().zip(elements) {
+            *z = C64::cis(k * (e[0] * u[0] + e[1] * u[1] + e[2] * u[2]) + 0.7).scale(100.0);
+        }
+        Ping {
+            time_s: 0.0,
+            frequency_hz: f,
+            snr_db,
+            sample_snr_db: snr_db - 27.0,
+            snapshot,
+            channels: elements.len(),
+            noise_power: 1e4 / 10f64.powf(snr_db / 10.0),
+            samples: 1000,
+        }
+    }
+
+    #[test]
+    fn a_clean_snapshot_gives_its_direction_from_every_side() {
+        let d = 0.019;
+        let t = [[0.0, d, -0.6], [0.0, 0.0, -0.6], [0.0, -d, -0.6], [d, 0.0, -0.6]];
+        let b = Beamformer::new(&t, 1500.0).unwrap();
+        for i in 0..72 {
+            let az = -PI + (i as f64 + 0.3) * TAU / 72.0;
+            let got = b.direction(&ping(&t, 30e3, az, 0.0, 30.0)).unwrap();
+            assert!(((got.azimuth - az + PI).rem_euclid(TAU) - PI).abs() < 1e-4, "{az}: {got:?}");
+            assert!(got.quality > 0.9, "{az}: {got:?}");
+        }
+    }
+
+    #[test]
+    fn a_vertical_arm_measures_elevation_and_a_line_alone_is_flagged() {
+        // The paper's T: the line across, the fourth element below the middle one.
+        let d = 0.019;
+        let paper = [[0.0, d, 0.0], [0.0, 0.0, 0.0], [0.0, -d, 0.0], [0.0, 0.0, -d]];
+        let b = Beamformer::new(&paper, 1500.0).unwrap();
+        for (az, el) in [(0.4, 0.2), (1.2, 0.5), (2.0, 0.05)] {
+            let got = b.direction(&ping(&paper, 30e3, az, el, 30.0)).unwrap();
+            assert!((got.elevation - el).abs() < 1e-3, "{az} {el}: {got:?}");
+        }
+        // Its horizontal line cannot tell front from back: every bearing off the line's axis
+        // is flagged, whichever of the two it picks.
+        let line = b.subset(&[0, 1, 2]).unwrap();
+        for az in [0.3f64, 1.0, 2.5, -2.0] {
+            let got = line.direction(&ping(&paper[..3], 30e3, az, 0.0, 30.0)).unwrap();
+            let mirror = (PI - az + PI).rem_euclid(TAU) - PI;
+            let near = |a: f64| ((got.azimuth - a + PI).rem_euclid(TAU) - PI).abs() < 1e-3;
+            assert!(near(az) || near(mirror), "{az}: {got:?}");
+            assert!(got.quality < 0.05, "{az}: {got:?}");
+        }
+    }
+
+    #[test]
+    fn bad_arrays_are_refused() {
+        assert!(Beamformer::new(&[[0.0; 3]], 1500.0).is_err());
+        assert!(Beamformer::new(&[[0.0; 3], [f64::NAN, 0.0, 0.0]], 1500.0).is_err());
+        assert!(Beamformer::new(&[[0.0; 3], [0.01, 0.0, 0.0]], 340.0).is_err());
+    }
 }
