@@ -63,6 +63,10 @@ enum Command {
         /// course's boundary.
         #[arg(long)]
         lidar_config: Option<PathBuf>,
+        /// The acoustic nodes' parameters (TOML); default: data/acoustic/acoustic.toml with the
+        /// course's announced pinger frequency.
+        #[arg(long)]
+        acoustic_config: Option<PathBuf>,
     },
     /// Record every topic of a running stack to an MCAP file until Ctrl-C (or --duration).
     Record {
@@ -142,10 +146,18 @@ fn main() -> Result<()> {
             dump_frames,
             dump_interval,
             lidar_config,
+            acoustic_config,
         } => {
             let sensors = match no_sensors {
                 true => None,
-                false => Some(SensorOptions { config: sensors, calib, dump_frames, dump_interval, lidar_config }),
+                false => Some(SensorOptions {
+                    config: sensors,
+                    calib,
+                    dump_frames,
+                    dump_interval,
+                    lidar_config,
+                    acoustic_config,
+                }),
             };
             let run = SimRun { course, random: random_course, duration, wind, seed, scorecard, record, sensors };
             sim(run)
@@ -181,6 +193,7 @@ struct SensorOptions {
     dump_frames: Option<PathBuf>,
     dump_interval: f64,
     lidar_config: Option<PathBuf>,
+    acoustic_config: Option<PathBuf>,
 }
 
 fn sim(run: SimRun) -> Result<()> {
@@ -283,14 +296,19 @@ fn sim(run: SimRun) -> Result<()> {
             }
             if hydrophones_on {
                 let array = calib.hydrophone_array("t_array")?;
-                // The task announces the pinger's frequency, as RobotX's did; without it the
-                // detector searches 25-40 kHz (ten times the cost).
-                let mut params = robotx_acoustic::BearingParams::default();
-                params.detector.frequency_hz = Some(course.tasks.acoustic.pinger.frequency_hz as f64);
-                let bearing =
-                    robotx_acoustic::BearingNode::new(array, params, course.origin).map_err(anyhow::Error::msg)?;
+                let mut cfg = match &o.acoustic_config {
+                    Some(p) => robotx_acoustic::AcousticConfig::from_file(p)?,
+                    None => robotx_acoustic::AcousticConfig::default(),
+                };
+                // The task announces the pinger's frequency, as RobotX's did, unless the file
+                // names one; without any the detector searches 25-40 kHz (ten times the cost).
+                if cfg.bearing.detector.frequency_hz.is_none() && o.acoustic_config.is_none() {
+                    cfg.bearing.detector.frequency_hz = Some(course.tasks.acoustic.pinger.frequency_hz as f64);
+                }
+                let bearing = robotx_acoustic::BearingNode::new(array, cfg.bearing.clone(), course.origin)
+                    .map_err(anyhow::Error::msg)?;
                 ls.add(bearing)?;
-                ls.add(robotx_acoustic::PingerNode::new(Default::default(), &course.boundary_m, 0.1)?)?;
+                ls.add(robotx_acoustic::PingerNode::new(cfg.fusion, &course.boundary_m, cfg.min_quality)?)?;
                 let seen = acoustic.clone();
                 ls.tap::<robotx_msgs::topic::Bearing>(move |_, _| seen.borrow_mut().0 += 1)?;
                 let seen = acoustic.clone();

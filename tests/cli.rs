@@ -142,3 +142,29 @@ fn sim_refuses_a_malformed_course_naming_the_line_and_field() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("line ") && err.contains("colour"), "{err}");
 }
+
+#[test]
+fn sim_refuses_a_bad_acoustic_config_and_reports_bearings_with_a_good_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("acoustic.toml");
+    let good = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/data/acoustic/acoustic.toml")).unwrap();
+    std::fs::write(&bad, good.replacen("sound_speed_m_s = 1534.0", "sound_speed_m_s = 343.0", 1)).unwrap();
+    let out = robotx().args(["sim", "--duration", "1", "--acoustic-config"]).arg(&bad).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("sound_speed_m_s"), "{err}");
+    // The file as shipped, the band searched: robotx2014's 37 kHz pinger is heard.
+    let out = robotx()
+        .args(["sim", "--duration", "7", "--acoustic-config"])
+        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/data/acoustic/acoustic.toml"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    // A ping every 2 s.
+    let bearings: u32 = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("acoustics: ")?.split_whitespace().next()?.parse().ok())
+        .unwrap_or(0);
+    assert!(bearings >= 3, "{stdout}");
+}
