@@ -1,33 +1,10 @@
 //! After construction, fusing bearings allocates nothing: counted by a global allocator.
 
 use robotx_acoustic::fusion::{BearingObs, FusionParams, Likelihood, ParticleFilter};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-struct Counting;
-
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn alloc_zeroed(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc_zeroed(l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.realloc(p, l, n) }
-    }
-}
+use robotx_bus::testing::CountingAlloc;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAlloc = CountingAlloc::new();
 
 #[test]
 fn no_allocation_per_bearing_after_construction() {
@@ -46,7 +23,7 @@ fn no_allocation_per_bearing_after_construction() {
         let Ok(mut f) = ParticleFilter::new(FusionParams { likelihood, ..FusionParams::default() }, &boundary) else {
             panic!("filter")
         };
-        let before = ALLOCS.load(Ordering::Relaxed);
+        let before = GLOBAL.allocations();
         for o in &obs {
             let _ = f.update(o);
         }
@@ -56,7 +33,7 @@ fn no_allocation_per_bearing_after_construction() {
             let _ = f.update(o);
         }
         let e = f.estimate();
-        let after = ALLOCS.load(Ordering::Relaxed);
+        let after = GLOBAL.allocations();
         assert!(f.resamples() > 0);
         let Some(e) = e else { panic!("no estimate") };
         assert!((e.position[0] - pinger[0]).hypot(e.position[1] - pinger[1]) < 2.0, "{likelihood:?}: {e:?}");

@@ -1,5 +1,6 @@
-//! Topics for the bus's own tests and benchmarks (`test/*`), and the peer process they talk to
-//! (`robotx-bus-peer`). They are not part of the stack's topic list and are never recorded.
+//! Test helpers: topics for the bus's own tests and benchmarks (`test/*`) and the peer process they talk to
+//! (`robotx-bus-peer`), never recorded; core pinning for benchmarks; the counting allocator of
+//! the no-allocation tests.
 
 use iceoryx2::prelude::ZeroCopySend;
 use robotx_msgs::{SliceTopic, Topic};
@@ -89,5 +90,55 @@ pub fn pin_to_one_core() {
         let mut set: libc::cpu_set_t = core::mem::zeroed();
         libc::CPU_SET(0, &mut set);
         libc::sched_setaffinity(0, core::mem::size_of::<libc::cpu_set_t>(), &set);
+    }
+}
+
+/// A global allocator that counts allocations (`alloc`, `alloc_zeroed` and `realloc`; frees
+/// are not counted), for the tests that a steady-state step allocates nothing. A test binary
+/// installs it with `#[global_allocator] static A: CountingAlloc = CountingAlloc::new();` and
+/// compares [`CountingAlloc::allocations`] before and after. Counts are process-wide, so such
+/// a test binary holds one test.
+pub struct CountingAlloc {
+    count: std::sync::atomic::AtomicUsize,
+}
+
+impl CountingAlloc {
+    /// A counter at zero.
+    pub const fn new() -> Self {
+        Self { count: std::sync::atomic::AtomicUsize::new(0) }
+    }
+
+    /// Allocations so far.
+    pub fn allocations(&self) -> usize {
+        self.count.load(std::sync::atomic::Ordering::Relaxed)
+    }
+}
+
+impl Default for CountingAlloc {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+// SAFETY: every call is forwarded unchanged to the system allocator; only a counter is added.
+unsafe impl std::alloc::GlobalAlloc for CountingAlloc {
+    unsafe fn alloc(&self, l: std::alloc::Layout) -> *mut u8 {
+        self.count.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        // SAFETY: the caller's contract is the system allocator's.
+        unsafe { std::alloc::System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: std::alloc::Layout) {
+        // SAFETY: as above.
+        unsafe { std::alloc::System.dealloc(p, l) }
+    }
+    unsafe fn alloc_zeroed(&self, l: std::alloc::Layout) -> *mut u8 {
+        self.count.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        // SAFETY: as above.
+        unsafe { std::alloc::System.alloc_zeroed(l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: std::alloc::Layout, n: usize) -> *mut u8 {
+        self.count.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        // SAFETY: as above.
+        unsafe { std::alloc::System.realloc(p, l, n) }
     }
 }

@@ -1,35 +1,12 @@
 //! After warm-up, a scan allocates nothing: counted by a global allocator.
 
+use robotx_bus::testing::CountingAlloc;
 use robotx_lidar::world::VehiclePose;
 use robotx_lidar::{Detector, LidarConfig};
 use robotx_msgs::{FeatureList, LidarPoint, Mount, Stamp};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-struct Counting;
-
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn alloc_zeroed(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc_zeroed(l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.realloc(p, l, n) }
-    }
-}
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAlloc = CountingAlloc::new();
 
 /// A scan: water all around, a ring of buoys, a wall; `k` shifts everything a little.
 fn scan(k: usize) -> Vec<LidarPoint> {
@@ -81,13 +58,13 @@ fn no_allocation_per_scan_after_warm_up() {
         d.process(t, s, &mount, &pose(k));
         d.features(t, &mut list);
     }
-    let before = ALLOCS.load(Ordering::Relaxed);
+    let before = GLOBAL.allocations();
     for (k, s) in scans.iter().enumerate().skip(10) {
         let t = Stamp(k as i64 * 100_000_000);
         d.process(t, s, &mount, &pose(k));
         d.features(t, &mut list);
     }
-    let after = ALLOCS.load(Ordering::Relaxed);
+    let after = GLOBAL.allocations();
     assert!(list.features.len() >= 30, "{} features", list.features.len());
     assert_eq!(after - before, 0, "allocations in 20 scans after warm-up");
 }
