@@ -1,6 +1,6 @@
-//! Test helpers: topics for the bus's own tests and benchmarks (`test/*`) and the peer process they talk to
-//! (`robotx-bus-peer`), never recorded; core pinning for benchmarks; the counting allocator of
-//! the no-allocation tests.
+//! Test helpers: topics for the bus's own tests and benchmarks (`test/*`) and the peer process
+//! they talk to (`robotx-bus-peer`), never recorded; core pinning for benchmarks; the counting
+//! allocator of the no-allocation tests.
 
 use iceoryx2::prelude::ZeroCopySend;
 use robotx_msgs::{SliceTopic, Topic};
