@@ -18,6 +18,7 @@
 //! picks the strongest bin. The frequency is then refined on the ping's window by a golden-
 //! section search, and the snapshot computed there on every channel.
 
+use crate::bank::Bank;
 use std::f64::consts::TAU;
 
 /// Detection parameters.
@@ -136,17 +137,6 @@ pub struct Ping {
     pub samples: usize,
 }
 
-/// One bank frequency's sliding sum on channel 0.
-#[derive(Clone, Copy, Debug, Default)]
-struct Bin {
-    /// `e^{-j w}`.
-    step: C64,
-    /// `e^{-j w n}` at the next sample, and at the sample leaving the window.
-    phasor: C64,
-    tail: C64,
-    sum: C64,
-}
-
 /// The detector's state, kept from block to block.
 #[derive(Debug)]
 pub struct PingDetector {
@@ -154,7 +144,7 @@ pub struct PingDetector {
     fs: f64,
     channels: usize,
     window: usize,
-    bins: Vec<Bin>,
+    bank: Bank,
     freqs: Vec<f64>,
     /// Per channel, the last `history` samples then the current block (f64, Pa).
     buf: Vec<Vec<f64>>,
@@ -165,13 +155,13 @@ pub struct PingDetector {
     next: u64,
     /// Time of absolute sample 0, s.
     t0: Option<f64>,
-    /// Per new sample, the bank's most power and its bin.
-    power: Vec<(f64, u8)>,
+    /// Per new sample, the bank's most power.
+    power: Vec<f64>,
     scratch: Vec<f64>,
     noise_mean: f64,
-    /// The detection under way: peak power, its sample's absolute index, its bin; and the
-    /// sample where it started.
-    run: Option<(f64, u64, usize)>,
+    /// The detection under way: peak power and its sample's absolute index; and the sample
+    /// where it started.
+    run: Option<(f64, u64)>,
     run_start: u64,
     holdoff_until: u64,
     gaps: u64,
@@ -216,10 +206,7 @@ impl PingDetector {
         if !(params.holdoff_s.is_finite() && params.holdoff_s >= 0.0 && params.min_snr_db.is_finite()) {
             return bad("holdoff_s and min_snr_db must be finite, holdoff_s >= 0".into());
         }
-        let bins = freqs
-            .iter()
-            .map(|f| Bin { step: C64::cis(-TAU * f / fs_hz), phasor: C64::new(1.0, 0.0), ..Bin::default() })
-            .collect();
+        let bank = Bank::new(&freqs.iter().map(|f| f / fs_hz).collect::<Vec<_>>());
         // A detection's window ends up to two windows after it started, and the block may end
         // just before that: three windows of history keep it.
         let history = 3 * window;
@@ -228,7 +215,7 @@ impl PingDetector {
             fs: fs_hz,
             channels,
             window,
-            bins,
+            bank,
             freqs,
             buf: vec![Vec::new(); channels],
             history,
@@ -306,70 +293,48 @@ impl PingDetector {
         }
         self.clipped += samples.iter().filter(|&&s| s == i16::MAX || s == i16::MIN).count() as u64;
         self.buf_start = self.next - keep as u64;
-        // The bank's power at every new sample: each bin's power, the strongest kept.
+        // The bank's power at every new sample, the strongest bin's.
         let mut power = std::mem::take(&mut self.power);
         power.clear();
-        power.resize(n, (0.0, 0));
-        let x = &self.buf[0];
+        power.resize(n, 0.0);
         let l = self.window;
-        for (bi, bin) in self.bins.iter_mut().enumerate() {
-            for (i, best) in power.iter_mut().enumerate() {
-                let j = keep + i;
-                let abs = self.next + i as u64;
-                let inp = bin.phasor.scale(x[j]);
-                bin.sum = bin.sum.plus(inp);
-                bin.phasor = bin.phasor.times(bin.step);
-                if abs >= l as u64 {
-                    // The sample leaving the window is `abs - L`, at buffer index `j - L`.
-                    bin.sum = bin.sum.plus(bin.tail.scale(-x[j - l]));
-                    bin.tail = bin.tail.times(bin.step);
-                }
-                let p = bin.sum.norm2();
-                if p > best.0 {
-                    *best = (p, bi as u8);
-                }
-            }
-            // Keep the phasors on the unit circle.
-            let (a, b) = (bin.phasor.norm2().sqrt(), bin.tail.norm2().sqrt());
-            bin.phasor = bin.phasor.scale(1.0 / a);
-            bin.tail = bin.tail.scale(1.0 / b);
-        }
+        self.bank.run(&self.buf[0], keep, self.next, l, &mut power);
         // The noise: the median over the block, the windows that are filled only.
         let filled = (l as u64).saturating_sub(self.next).min(n as u64) as usize;
         self.scratch.clear();
-        self.scratch.extend(power[filled..].iter().map(|p| p.0));
+        self.scratch.extend_from_slice(&power[filled..]);
         if !self.scratch.is_empty() {
             let mid = self.scratch.len() / 2;
             let (_, m, _) = self.scratch.select_nth_unstable_by(mid, f64::total_cmp);
             // The bank's maximum over `B` independent exponentials has median
             // `mu * -ln(1 - 0.5^(1/B))`.
-            let b = self.bins.len() as f64;
+            let b = self.bank.len() as f64;
             let med_factor = -(1.0 - 0.5f64.powf(1.0 / b)).ln();
             self.noise_mean = *m / med_factor;
         }
         let mu = self.noise_mean;
         // The threshold: the bank's maximum exceeds `T mu` with probability `1 - (1 - e^-T)^B`.
-        let t = (self.bins.len() as f64 / self.params.false_alarm).ln();
+        let t = (self.bank.len() as f64 / self.params.false_alarm).ln();
         // A detection starts where the power first crosses the threshold, and its peak is the
         // most power in the next two windows: the window slides onto the ping, covers it, and
         // slides off in that time. (Ending at the first dip under the threshold would report
         // a window half on the ping, when noise dips it on the way up.)
-        for (i, &(p, bin)) in power.iter().enumerate().skip(filled) {
+        for (i, &p) in power.iter().enumerate().skip(filled) {
             let abs = self.next + i as u64;
             match &mut self.run {
                 None if p > t * mu && abs >= self.holdoff_until => {
-                    self.run = Some((p, abs, bin as usize));
+                    self.run = Some((p, abs));
                     self.run_start = abs;
                 }
                 None => {}
                 Some(run) => {
                     if p > run.0 {
-                        *run = (p, abs, bin as usize);
+                        *run = (p, abs);
                     }
                     if abs >= self.run_start + 2 * l as u64 {
-                        let (peak, at, bi) = *run;
+                        let (peak, at) = *run;
                         self.run = None;
-                        if let Some(ping) = self.finish(peak, at, bi, mu) {
+                        if let Some(ping) = self.finish(peak, at, mu) {
                             out.push(ping);
                             self.holdoff_until = at + (self.params.holdoff_s * self.fs) as u64;
                         }
@@ -389,17 +354,13 @@ impl PingDetector {
         for b in &mut self.buf {
             b.clear();
         }
-        for b in &mut self.bins {
-            b.phasor = C64::new(1.0, 0.0);
-            b.tail = C64::new(1.0, 0.0);
-            b.sum = C64::default();
-        }
+        self.bank.reset();
         self.run = None;
         self.holdoff_until = 0;
     }
 
-    /// The ping whose window ends at absolute sample `at`, found in bin `bi` with power `peak`.
-    fn finish(&self, peak: f64, at: u64, bi: usize, mu: f64) -> Option<Ping> {
+    /// The ping whose window ends at absolute sample `at`, found with power `peak`.
+    fn finish(&self, peak: f64, at: u64, mu: f64) -> Option<Ping> {
         let l = self.window;
         let end = at.checked_sub(self.buf_start)? as usize;
         let start = (end + 1).checked_sub(l)?;
@@ -409,8 +370,9 @@ impl PingDetector {
         // Refine the frequency on channel 0's window: a scan a step either side of the bin, at
         // a fifth of the DFT's main-lobe half-width (so the scan cannot pick a sidelobe), then
         // golden section around the best.
-        let f0 = self.freqs[bi];
         let power_at = |f: f64| dft(&self.buf[0][start..=end], f / self.fs, at + 1 - l as u64).norm2();
+        // The bin it was found in: the bank keeps only the strongest power, so ask again.
+        let f0 = self.freqs.iter().copied().max_by(|a, b| power_at(*a).total_cmp(&power_at(*b))).unwrap_or(0.0);
         let f = if self.freqs.len() > 1 {
             let fine = 0.2 * self.fs / l as f64;
             let n = (self.params.step_hz / fine).ceil() as i64;

@@ -8,6 +8,7 @@
 //! cross-check); [`node`] puts them on the bus, with [`config`]'s parameters. All but `node` are pure computation that knows
 //! nothing of the bus.
 
+mod bank;
 pub mod beam;
 pub mod config;
 pub mod detect;
