@@ -203,12 +203,12 @@ impl PlacardDetector {
                     taken.push(r.bbox);
                     out.push(p);
                 }
-                Err(Drop::Abstained) => {
+                Err(Reject::Abstained) => {
                     taken.push(r.bbox);
                     self.rejections.abstained += 1;
                 }
-                Err(Drop::Nesting) => self.rejections.nesting += 1,
-                Err(Drop::Holes) => self.rejections.holes += 1,
+                Err(Reject::Nesting) => self.rejections.nesting += 1,
+                Err(Reject::Holes) => self.rejections.holes += 1,
             }
         }
         self.regions = regions;
@@ -223,7 +223,7 @@ impl PlacardDetector {
         seed: (usize, usize),
         level: u8,
         bbox: [usize; 4],
-    ) -> Result<Placard, Drop> {
+    ) -> Result<Placard, Reject> {
         let Self { grey: g, mask, stack, templates, params, .. } = self;
         let [x0, y0, x1, y1] = bbox;
         // The ring: the box grown by a third of the symbol's width across and of its height
@@ -258,7 +258,7 @@ impl PlacardDetector {
         }
         let mid = 0.5 * (board + dark as f32);
         if board - mid < params.min_contrast {
-            return Err(Drop::Nesting);
+            return Err(Reject::Nesting);
         }
         // Board: the ring's pixels above three quarters of the way up from the symbol, in all
         // but one side (a post or a buoy in front may take one).
@@ -267,7 +267,7 @@ impl PlacardDetector {
             sides.iter().map(|sd| sd.iter().filter(|v| bright(v)).count() as f32 / sd.len().max(1) as f32).collect();
         let total = ring.iter().filter(|v| bright(v)).count() as f32 / ring.len() as f32;
         if lit.iter().filter(|&&l| l >= params.min_ring).count() < 3 || total < 0.6 {
-            return Err(Drop::Nesting);
+            return Err(Reject::Nesting);
         }
         // The flood stops under the region's own level where that is lower than the midpoint:
         // a darker symbol against a dark occluder is still closed.
@@ -286,7 +286,7 @@ impl PlacardDetector {
         while let Some(i) = stack.pop() {
             let (cx, cy) = (i as usize % cw, i as usize / cw);
             if cx == 0 || cy == 0 || cx + 1 == cw || cy + 1 == ch {
-                return Err(Drop::Nesting);
+                return Err(Reject::Nesting);
             }
             mom.add(cx as f64, cy as f64);
             (bx0, by0, bx1, by1) = (bx0.min(cx), by0.min(cy), bx1.max(cx), by1.max(cy));
@@ -302,12 +302,12 @@ impl PlacardDetector {
         let area = mom.n as u32;
         let fits = |a: usize, b: usize| 4 * (a + 3) >= 3 * b;
         if area < params.min_area || !fits(bx1 - bx0, x1 - x0) || !fits(by1 - by0, y1 - y0) {
-            return Err(Drop::Nesting);
+            return Err(Reject::Nesting);
         }
         // Holes: what the outside, flooded from the symbol box's rim, does not reach.
         let holes = holes(mask, stack, cw, [bx0, by0, bx1, by1]);
         if holes as f32 > params.max_hole * area as f32 {
-            return Err(Drop::Holes);
+            return Err(Reject::Holes);
         }
         let solidity = area as f32 / hull_area(mask, cw, [bx0, by0, bx1, by1]).max(1.0);
         let (mu, c) = mom.mean_cov();
@@ -357,7 +357,7 @@ impl PlacardDetector {
             || lead < params.min_margin
             || ncc[best] - ncc[3] < params.min_square_margin
         {
-            return Err(Drop::Abstained);
+            return Err(Reject::Abstained);
         }
         let confidence = ((ncc[best] - params.min_ncc) / (1.0 - params.min_ncc)).clamp(0.0, 1.0).sqrt()
             * ((lead - params.min_margin) / (0.3 - params.min_margin)).clamp(0.0, 1.0).sqrt();
@@ -380,7 +380,8 @@ impl Default for PlacardDetector {
     }
 }
 
-enum Drop {
+/// Why [`PlacardDetector::examine`] dropped a candidate.
+enum Reject {
     Nesting,
     Holes,
     Abstained,
