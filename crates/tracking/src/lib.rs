@@ -1,0 +1,8 @@
+//! Between perception and the helm (the paper's 2.3 and 5.1.1): lidar features become tracks
+//! with stable ids and colour decisions ([`track`]).
+//!
+//! Pure computation that knows nothing of the bus.
+
+pub mod track;
+
+pub use track::{Track, Tracker, TrackerParams};

@@ -1,0 +1,374 @@
+//! Tracks: lidar features associated over time into objects with stable ids (the paper's 2.3).
+//!
+//! Each cycle's features are matched to the tracks in three steps:
+//! 1. A feature keeps the track that last took its lidar id, when it is still within the gate:
+//!    Algorithm 1's persistent list already holds most ids, so this is the common case.
+//! 2. The rest are paired nearest first: every (track, feature) pair within `gate_m`, sorted by
+//!    distance, taken greedily so each is used once. A feature that Algorithm 1 gave a new id
+//!    (a far object that faded and came back, a cluster split and merged) finds its old track.
+//! 3. A feature left over starts a track.
+//!
+//! A matched track moves towards its feature by `smoothing` (`p += a (z - p)`): a buoy drifts
+//! on its mooring, and the lidar's centroid jitters by a decimetre. Its last `history`
+//! positions are kept for the obstacle manager's hull. A track unseen for `expiry_s` ends.
+//!
+//! Colour votes (from `perception/colours`, on lidar ids) go to the track that last took that
+//! id, weighted by their confidence; the decision is the heaviest colour, its confidence the
+//! share of the weight it has.
+
+use robotx_msgs::{Colour, ColourVotes, Feature, FeatureList, Point2, Stamp};
+
+/// Parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackerParams {
+    /// Largest distance from a track to a feature it takes, m.
+    pub gate_m: f64,
+    /// A track unseen this long ends, s.
+    pub expiry_s: f64,
+    /// Positions kept per track.
+    pub history: usize,
+    /// Weight of a new detection in the track's position, 0..=1.
+    pub smoothing: f64,
+}
+
+impl Default for TrackerParams {
+    /// A 2 m gate: buoys 2 m apart or more stay apart, and a buoy drifts well under 2 m
+    /// between two lidar turns. Ten seconds' expiry, as Algorithm 1's.
+    fn default() -> Self {
+        Self { gate_m: 2.0, expiry_s: 10.0, history: 20, smoothing: 0.5 }
+    }
+}
+
+/// The colours a vote can carry (`Colour` without `Unknown`), in `Colour`'s order.
+const COLOURS: [Colour; 7] =
+    [Colour::Red, Colour::Green, Colour::Orange, Colour::Yellow, Colour::Blue, Colour::White, Colour::Black];
+
+/// One tracked object.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Track {
+    /// Stable id.
+    pub id: u32,
+    /// Smoothed position, ENU m.
+    pub position: [f64; 2],
+    /// The last detection's size and heights (from its feature).
+    pub feature: Feature,
+    /// The lidar id it last took.
+    pub lidar_id: u32,
+    /// Detections.
+    pub hits: u32,
+    /// First and last seen.
+    pub first_seen: Stamp,
+    /// Last seen.
+    pub last_seen: Stamp,
+    /// The last positions, oldest first (at most `history`).
+    history: Vec<[f64; 2]>,
+    /// Confidence-weighted votes per colour ([`COLOURS`]).
+    votes: [f64; 7],
+}
+
+impl Track {
+    /// The last positions, oldest first.
+    pub fn history(&self) -> &[[f64; 2]] {
+        &self.history
+    }
+
+    /// The decided colour and its confidence (the share of the vote weight it has); `Unknown`
+    /// and 0 before any vote.
+    pub fn colour(&self) -> (Colour, f32) {
+        let total: f64 = self.votes.iter().sum();
+        let (i, w) = self.votes.iter().enumerate().fold((0, 0.0), |b, (i, &w)| if w > b.1 { (i, w) } else { b });
+        if total <= 0.0 { (Colour::Unknown, 0.0) } else { (COLOURS[i], (w / total) as f32) }
+    }
+
+    /// The colour votes' total weight.
+    pub fn vote_weight(&self) -> f64 {
+        self.votes.iter().sum()
+    }
+}
+
+/// The tracker and its buffers.
+#[derive(Clone, Debug, Default)]
+pub struct Tracker {
+    params: TrackerParams,
+    tracks: Vec<Track>,
+    next_id: u32,
+    /// Per feature of the cycle, the track it went to.
+    taken_by: Vec<Option<usize>>,
+    track_used: Vec<bool>,
+    pairs: Vec<(f64, usize, usize)>,
+    ended: Vec<u32>,
+}
+
+impl Tracker {
+    /// A tracker with `params`.
+    pub fn new(params: TrackerParams) -> Self {
+        Self { params, next_id: 1, ..Self::default() }
+    }
+
+    /// The tracks.
+    pub fn tracks(&self) -> &[Track] {
+        &self.tracks
+    }
+
+    /// The ids of the tracks the last update ended.
+    pub fn ended(&self) -> &[u32] {
+        &self.ended
+    }
+
+    /// One cycle's features, stamped `list.stamp`. Non-finite positions are skipped.
+    pub fn update(&mut self, list: &FeatureList) {
+        let now = list.stamp;
+        let feats = list.features.as_slice();
+        let gate2 = self.params.gate_m * self.params.gate_m;
+        self.taken_by.clear();
+        self.taken_by.resize(feats.len(), None);
+        self.track_used.clear();
+        self.track_used.resize(self.tracks.len(), false);
+        let finite = |f: &Feature| f.position.x.is_finite() && f.position.y.is_finite();
+        let d2 =
+            |t: &Track, f: &Feature| (t.position[0] - f.position.x).powi(2) + (t.position[1] - f.position.y).powi(2);
+        // 1. The track that last took this lidar id, within the gate.
+        for (fi, f) in feats.iter().enumerate() {
+            if !finite(f) {
+                continue;
+            }
+            if let Some(ti) = self.tracks.iter().position(|t| t.lidar_id == f.id)
+                && !self.track_used[ti]
+                && d2(&self.tracks[ti], f) <= gate2
+            {
+                self.taken_by[fi] = Some(ti);
+                self.track_used[ti] = true;
+            }
+        }
+        // 2. Nearest first among the rest.
+        self.pairs.clear();
+        for (fi, f) in feats.iter().enumerate() {
+            if self.taken_by[fi].is_some() || !finite(f) {
+                continue;
+            }
+            for (ti, t) in self.tracks.iter().enumerate() {
+                if self.track_used[ti] {
+                    continue;
+                }
+                let d = d2(t, f);
+                if d <= gate2 {
+                    self.pairs.push((d, ti, fi));
+                }
+            }
+        }
+        self.pairs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        for &(_, ti, fi) in &self.pairs {
+            if !self.track_used[ti] && self.taken_by[fi].is_none() {
+                self.track_used[ti] = true;
+                self.taken_by[fi] = Some(ti);
+            }
+        }
+        // Matched tracks move; the rest of the features start tracks.
+        let (a, cap) = (self.params.smoothing, self.params.history.max(1));
+        for (fi, f) in feats.iter().enumerate() {
+            if !finite(f) {
+                continue;
+            }
+            let z = [f.position.x, f.position.y];
+            match self.taken_by[fi] {
+                Some(ti) => {
+                    let t = &mut self.tracks[ti];
+                    t.position =
+                        [t.position[0] + a * (z[0] - t.position[0]), t.position[1] + a * (z[1] - t.position[1])];
+                    t.feature = *f;
+                    t.lidar_id = f.id;
+                    t.hits += 1;
+                    t.last_seen = now;
+                    if t.history.len() == cap {
+                        t.history.remove(0);
+                    }
+                    t.history.push(z);
+                }
+                None => {
+                    let id = self.next_id;
+                    self.next_id = self.next_id.wrapping_add(1).max(1);
+                    let mut history = Vec::with_capacity(cap);
+                    history.push(z);
+                    self.tracks.push(Track {
+                        id,
+                        position: z,
+                        feature: *f,
+                        lidar_id: f.id,
+                        hits: 1,
+                        first_seen: now,
+                        last_seen: now,
+                        history,
+                        votes: [0.0; 7],
+                    });
+                }
+            }
+        }
+        // Expiry.
+        let limit = (self.params.expiry_s * 1e9) as i64;
+        self.ended.clear();
+        let ended = &mut self.ended;
+        self.tracks.retain(|t| {
+            let keep = now.nanos().saturating_sub(t.last_seen.nanos()) <= limit;
+            if !keep {
+                ended.push(t.id);
+            }
+            keep
+        });
+    }
+
+    /// One frame's colour votes: each to the track that last took its lidar id.
+    pub fn on_colours(&mut self, votes: &ColourVotes) {
+        for v in votes.votes.iter() {
+            let Some(k) = COLOURS.iter().position(|&c| c == v.colour) else { continue };
+            if !(v.confidence.is_finite() && v.confidence > 0.0) {
+                continue;
+            }
+            if let Some(t) = self.tracks.iter_mut().find(|t| t.lidar_id == v.feature_id) {
+                t.votes[k] += v.confidence.min(1.0) as f64;
+            }
+        }
+    }
+
+    /// The tracks as a feature list (`tracking/features`): id, smoothed position, hits, the
+    /// colour decision. At most the list's capacity, the most seen first.
+    pub fn to_msg(&self, stamp: Stamp, out: &mut FeatureList) {
+        out.stamp = stamp;
+        out.features.clear();
+        let mut order: Vec<&Track> = self.tracks.iter().collect();
+        order.sort_unstable_by(|a, b| b.hits.cmp(&a.hits).then(a.id.cmp(&b.id)));
+        for t in order {
+            let (colour, colour_confidence) = t.colour();
+            let f = Feature {
+                id: t.id,
+                stamp: t.last_seen,
+                position: Point2 { x: t.position[0], y: t.position[1] },
+                hits: t.hits,
+                point_count: 0,
+                colour,
+                colour_confidence,
+                ..t.feature
+            };
+            if out.features.push(f).is_err() {
+                break;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use robotx_msgs::ColourVote;
+
+    fn list(stamp_s: f64, feats: &[(u32, f64, f64)]) -> FeatureList {
+        let mut l = FeatureList { stamp: Stamp::from_secs_f64(stamp_s), ..Default::default() };
+        for &(id, x, y) in feats {
+            let f = Feature { id, position: Point2 { x, y }, stamp: l.stamp, ..Default::default() };
+            l.features.push(f).unwrap();
+        }
+        l
+    }
+
+    /// SplitMix64 normals.
+    struct Rng(u64);
+    impl Rng {
+        fn uniform(&mut self) -> f64 {
+            self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        }
+        fn normal(&mut self) -> f64 {
+            let u = self.uniform().max(1e-300);
+            (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * self.uniform()).cos()
+        }
+    }
+
+    #[test]
+    fn drifting_buoys_keep_their_ids_when_the_lidar_renumbers_them() {
+        // 12 buoys 2.5 m or more apart, drifting 0.5 m on their moorings, seen with 0.1 m
+        // jitter; every 7 cycles the lidar gives every feature a new id.
+        let mut rng = Rng(5);
+        let anchors: Vec<[f64; 2]> = (0..12).map(|i| [(i % 4) as f64 * 2.6, (i / 4) as f64 * 2.5]).collect();
+        let mut tr = Tracker::new(TrackerParams::default());
+        let mut ids: Vec<Option<u32>> = vec![None; anchors.len()];
+        for k in 0..600 {
+            let t = k as f64 * 0.1;
+            let feats: Vec<(u32, f64, f64)> = anchors
+                .iter()
+                .enumerate()
+                .map(|(i, a)| {
+                    let drift = 0.5 * (0.05 * t + i as f64).sin();
+                    (1000 * (k / 7) as u32 + i as u32, a[0] + drift + 0.1 * rng.normal(), a[1] + 0.1 * rng.normal())
+                })
+                .collect();
+            tr.update(&list(t, &feats));
+            assert_eq!(tr.tracks().len(), anchors.len(), "cycle {k}");
+            for (i, a) in anchors.iter().enumerate() {
+                let near = tr
+                    .tracks()
+                    .iter()
+                    .min_by(|p, q| {
+                        let d = |t: &Track| (t.position[0] - a[0]).hypot(t.position[1] - a[1]);
+                        d(p).total_cmp(&d(q))
+                    })
+                    .unwrap();
+                match ids[i] {
+                    None => ids[i] = Some(near.id),
+                    Some(id) => assert_eq!(id, near.id, "buoy {i} switched ids at cycle {k}"),
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn colour_votes_decide_by_weight_and_unseen_tracks_expire() {
+        let mut tr = Tracker::new(TrackerParams { expiry_s: 2.0, ..TrackerParams::default() });
+        tr.update(&list(0.0, &[(7, 10.0, 0.0), (8, 20.0, 0.0)]));
+        let vote = |id, colour, confidence| ColourVote { feature_id: id, colour, confidence, u: 0.0, v: 0.0 };
+        let mut v = ColourVotes::default();
+        for vv in [
+            vote(7, Colour::Red, 0.9),
+            vote(7, Colour::Red, 0.8),
+            vote(7, Colour::Orange, 0.6),
+            vote(8, Colour::Unknown, 1.0),
+        ] {
+            v.votes.push(vv).unwrap();
+        }
+        tr.on_colours(&v);
+        let t7 = tr.tracks().iter().find(|t| t.lidar_id == 7).unwrap();
+        let (c, conf) = t7.colour();
+        assert_eq!(c, Colour::Red);
+        assert!((conf - 1.7 / 2.3).abs() < 1e-6, "{conf}");
+        assert_eq!(tr.tracks().iter().find(|t| t.lidar_id == 8).unwrap().colour(), (Colour::Unknown, 0.0));
+        // Only the first is seen from now on; the second ends after 2 s.
+        for k in 1..=30 {
+            tr.update(&list(k as f64 * 0.1, &[(7, 10.0, 0.0)]));
+        }
+        assert_eq!(tr.tracks().len(), 1);
+        let mut ended = Vec::new();
+        let mut tr2 = Tracker::new(TrackerParams { expiry_s: 2.0, ..TrackerParams::default() });
+        tr2.update(&list(0.0, &[(8, 20.0, 0.0)]));
+        tr2.update(&list(2.5, &[]));
+        ended.extend_from_slice(tr2.ended());
+        assert_eq!(ended, [1]);
+        // The message: the decision, the smoothed position, the most seen first.
+        let mut out = FeatureList::default();
+        tr.to_msg(Stamp::from_secs_f64(3.0), &mut out);
+        assert_eq!(out.features.len(), 1);
+        assert_eq!((out.features.as_slice()[0].colour, out.features.as_slice()[0].hits), (Colour::Red, 31));
+    }
+
+    #[test]
+    fn two_features_never_take_one_track_and_nan_is_skipped() {
+        let mut tr = Tracker::new(TrackerParams::default());
+        tr.update(&list(0.0, &[(1, 0.0, 0.0)]));
+        // The buoy and a new object 1 m away: the nearer keeps the track, the other is new.
+        tr.update(&list(0.1, &[(5, 1.0, 0.0), (6, 0.2, 0.0), (9, f64::NAN, 0.0)]));
+        assert_eq!(tr.tracks().len(), 2);
+        let first = tr.tracks().iter().find(|t| t.id == 1).unwrap();
+        assert_eq!(first.lidar_id, 6);
+        assert!(tr.tracks().iter().all(|t| t.position[0].is_finite()));
+    }
+}
