@@ -6,11 +6,17 @@
 //! 2. The rest are paired nearest first: every (track, feature) pair within `gate_m`, sorted by
 //!    distance, taken greedily so each is used once. A feature that Algorithm 1 gave a new id
 //!    (a far object that faded and came back, a cluster split and merged) finds its old track.
-//! 3. A feature left over starts a track.
+//! 3. A track unseen for `dormant_s` takes the nearest feature left within `reacquire_m`: a
+//!    moored buoy the boat looked away from may have swung further than the gate.
+//! 4. A feature left over starts a track.
 //!
 //! A matched track moves towards its feature by `smoothing` (`p += a (z - p)`): a buoy drifts
 //! on its mooring, and the lidar's centroid jitters by a decimetre. Its last `history`
-//! positions are kept for the obstacle manager's hull. A track unseen for `expiry_s` ends.
+//! (smoothed) positions are kept for the obstacle manager's hull. A tentative track unseen for `expiry_s`
+//! ends; a confirmed one (`confirm_hits`) lasts `confirmed_expiry_s`, so a buoy the boat
+//! turned away from comes back under its id. A feature within `merge_m` (plus the object's
+//! size) of a track starts no track of its own (a cluster split in two), and tracks that come
+//! that close merge into the older.
 //!
 //! Colour votes (from `perception/colours`, on lidar ids) go to the track that last took that
 //! id, weighted by their confidence; the decision is the heaviest colour, its confidence the
@@ -23,8 +29,21 @@ use robotx_msgs::{Colour, ColourVotes, Feature, FeatureList, Point2, Stamp};
 pub struct TrackerParams {
     /// Largest distance from a track to a feature it takes, m.
     pub gate_m: f64,
-    /// A track unseen this long ends, s.
+    /// A tentative track (under `confirm_hits`) unseen this long ends, s.
     pub expiry_s: f64,
+    /// Detections that confirm a track.
+    pub confirm_hits: u32,
+    /// A confirmed track unseen this long ends, s: a moored buoy out of the lidar's reach
+    /// for a while is still there, and must come back under its id.
+    pub confirmed_expiry_s: f64,
+    /// A track unseen this long is dormant, s: a feature may take it from further away.
+    pub dormant_s: f64,
+    /// How far a dormant track reaches for a feature no live track took, m (a moored buoy's
+    /// swing).
+    pub reacquire_m: f64,
+    /// A feature this close to a track (plus the larger's size) starts no track (a
+    /// cluster split in two), and two tracks this close merge into the older, m.
+    pub merge_m: f64,
     /// Positions kept per track.
     pub history: usize,
     /// Weight of a new detection in the track's position, 0..=1.
@@ -35,7 +54,17 @@ impl Default for TrackerParams {
     /// A 2 m gate: buoys 2 m apart or more stay apart, and a buoy drifts well under 2 m
     /// between two lidar turns. Ten seconds' expiry, as Algorithm 1's.
     fn default() -> Self {
-        Self { gate_m: 2.0, expiry_s: 10.0, history: 20, smoothing: 0.5 }
+        Self {
+            gate_m: 2.0,
+            expiry_s: 10.0,
+            confirm_hits: 10,
+            confirmed_expiry_s: 600.0,
+            dormant_s: 1.0,
+            reacquire_m: 4.0,
+            merge_m: 1.0,
+            history: 20,
+            smoothing: 0.5,
+        }
     }
 }
 
@@ -56,6 +85,9 @@ pub struct Track {
     pub lidar_id: u32,
     /// Detections.
     pub hits: u32,
+    /// The largest horizontal size any of its detections had, m (the lidar sees less of an
+    /// object from afar, or none of its width in a single ring).
+    pub size: f64,
     /// First and last seen.
     pub first_seen: Stamp,
     /// Last seen.
@@ -163,6 +195,29 @@ impl Tracker {
                 self.taken_by[fi] = Some(ti);
             }
         }
+        // 3. A track unseen for a while (the boat looked away) may have swung further on its
+        // mooring than the gate: a feature left over takes the nearest such track within
+        // `reacquire_m`, before it could start a second track for the same buoy.
+        let (re2, dormant) = (self.params.reacquire_m.powi(2), (self.params.dormant_s * 1e9) as i64);
+        self.pairs.clear();
+        for (fi, f) in feats.iter().enumerate() {
+            if self.taken_by[fi].is_some() || !finite(f) {
+                continue;
+            }
+            for (ti, t) in self.tracks.iter().enumerate() {
+                let d = d2(t, f);
+                if !self.track_used[ti] && d <= re2 && now.nanos().saturating_sub(t.last_seen.nanos()) >= dormant {
+                    self.pairs.push((d, ti, fi));
+                }
+            }
+        }
+        self.pairs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        for &(_, ti, fi) in &self.pairs {
+            if !self.track_used[ti] && self.taken_by[fi].is_none() {
+                self.track_used[ti] = true;
+                self.taken_by[fi] = Some(ti);
+            }
+        }
         // Matched tracks move; the rest of the features start tracks.
         let (a, cap) = (self.params.smoothing, self.params.history.max(1));
         for (fi, f) in feats.iter().enumerate() {
@@ -178,12 +233,22 @@ impl Tracker {
                     t.feature = *f;
                     t.lidar_id = f.id;
                     t.hits += 1;
+                    t.size = t.size.max(f.extent[0].max(f.extent[1]) as f64);
                     t.last_seen = now;
                     if t.history.len() == cap {
                         t.history.remove(0);
                     }
-                    t.history.push(z);
+                    // The smoothed position: the hull follows the drift, not the centroid's
+                    // jitter.
+                    t.history.push(t.position);
                 }
+                // A large object's clusters split further apart: the distance grows by its
+                // size.
+                None if self.tracks.iter().any(|t| {
+                    let half =
+                        0.5 * t.feature.extent[0].max(t.feature.extent[1]).max(f.extent[0]).max(f.extent[1]) as f64;
+                    (t.position[0] - z[0]).hypot(t.position[1] - z[1]) < self.params.merge_m + half
+                }) => {}
                 None => {
                     let id = self.next_id;
                     self.next_id = self.next_id.wrapping_add(1).max(1);
@@ -195,6 +260,7 @@ impl Tracker {
                         feature: *f,
                         lidar_id: f.id,
                         hits: 1,
+                        size: f.extent[0].max(f.extent[1]) as f64,
                         first_seen: now,
                         last_seen: now,
                         history,
@@ -203,12 +269,45 @@ impl Tracker {
                 }
             }
         }
-        // Expiry.
-        let limit = (self.params.expiry_s * 1e9) as i64;
+        // Merges: the younger of two tracks within `merge_m` ends, its votes to the older.
         self.ended.clear();
+        let mut i = 0;
+        while i < self.tracks.len() {
+            let close = (0..self.tracks.len()).find(|&j| {
+                j != i && {
+                    let (a, b) = (&self.tracks[i], &self.tracks[j]);
+                    let reach = self.params.merge_m + a.size.max(b.size);
+                    (a.position[0] - b.position[0]).powi(2) + (a.position[1] - b.position[1]).powi(2) < reach * reach
+                        && (b.first_seen, b.id) < (a.first_seen, a.id)
+                }
+            });
+            match close {
+                Some(j) => {
+                    let young = self.tracks.swap_remove(i);
+                    // `j` may have moved into `i`'s place by the swap.
+                    let j = if j == self.tracks.len() { i } else { j };
+                    let old = &mut self.tracks[j];
+                    old.hits += young.hits;
+                    old.size = old.size.max(young.size);
+                    for (v, w) in old.votes.iter_mut().zip(young.votes) {
+                        *v += w;
+                    }
+                    if young.last_seen > old.last_seen {
+                        old.last_seen = young.last_seen;
+                        old.lidar_id = young.lidar_id;
+                    }
+                    self.ended.push(young.id);
+                }
+                None => i += 1,
+            }
+        }
+        // Expiry.
+        let (limit, confirmed) = ((self.params.expiry_s * 1e9) as i64, (self.params.confirmed_expiry_s * 1e9) as i64);
+        let confirm = self.params.confirm_hits;
         let ended = &mut self.ended;
         self.tracks.retain(|t| {
-            let keep = now.nanos().saturating_sub(t.last_seen.nanos()) <= limit;
+            let age = now.nanos().saturating_sub(t.last_seen.nanos());
+            let keep = age <= if t.hits >= confirm { confirmed } else { limit };
             if !keep {
                 ended.push(t.id);
             }
@@ -364,11 +463,20 @@ mod tests {
     fn two_features_never_take_one_track_and_nan_is_skipped() {
         let mut tr = Tracker::new(TrackerParams::default());
         tr.update(&list(0.0, &[(1, 0.0, 0.0)]));
-        // The buoy and a new object 1 m away: the nearer keeps the track, the other is new.
-        tr.update(&list(0.1, &[(5, 1.0, 0.0), (6, 0.2, 0.0), (9, f64::NAN, 0.0)]));
+        // The buoy and a new object 1.5 m away: the nearer keeps the track, the other is new.
+        tr.update(&list(0.1, &[(5, 1.5, 0.0), (6, 0.2, 0.0), (9, f64::NAN, 0.0)]));
         assert_eq!(tr.tracks().len(), 2);
         let first = tr.tracks().iter().find(|t| t.id == 1).unwrap();
         assert_eq!(first.lidar_id, 6);
         assert!(tr.tracks().iter().all(|t| t.position[0].is_finite()));
+        // A split cluster, 0.6 m from the taken track, starts nothing; a second track that
+        // comes within a metre of the first merges into it.
+        tr.update(&list(0.2, &[(6, 0.2, 0.0), (7, 0.8, 0.0), (5, 1.5, 0.0)]));
+        assert_eq!(tr.tracks().len(), 2);
+        tr.update(&list(0.3, &[(6, 0.2, 0.0), (5, 0.9, 0.0)]));
+        tr.update(&list(0.4, &[(6, 0.2, 0.0), (5, 0.5, 0.0)]));
+        assert_eq!(tr.tracks().len(), 1, "{:?}", tr.tracks());
+        assert_eq!(tr.tracks()[0].id, 1);
+        assert_eq!(tr.ended(), [2]);
     }
 }
