@@ -77,6 +77,11 @@ pub struct LidarConfig {
     /// Most voxels in a cluster; larger ones (shore, walls) are dropped (min..1000000; default
     /// 20000).
     pub max_cluster_size: u32,
+    /// Clusters at most this wide are taken for round objects (buoys): the lidar sees only
+    /// their near face, so the centroid of the points lies `(2/pi) r` short of the centre
+    /// (the mean of a half circle's arc), and is moved that far away from the sensor, m
+    /// (0..5; default 1.5; 0: no correction).
+    pub round_max_m: f32,
     /// Persistence epsilon: a new centroid within this horizontal distance of a persistent
     /// one is the same object, m (0.05..20; default 1.5).
     pub epsilon_m: f32,
@@ -115,6 +120,7 @@ impl Default for LidarConfig {
             cluster_tolerance_z_m: 1.5,
             min_cluster_size: 1,
             max_cluster_size: 20_000,
+            round_max_m: 1.5,
             epsilon_m: 1.5,
             k_min: 2,
             k_max: 20,
@@ -164,6 +170,7 @@ impl LidarConfig {
         check("cluster_tolerance_z_m", self.cluster_tolerance_z_m as f64, 0.05, 20.0)?;
         check("min_cluster_size", self.min_cluster_size as f64, 1.0, 100_000.0)?;
         check("max_cluster_size", self.max_cluster_size as f64, self.min_cluster_size as f64, 1_000_000.0)?;
+        check("round_max_m", self.round_max_m as f64, 0.0, 5.0)?;
         check("epsilon_m", self.epsilon_m as f64, 0.05, 20.0)?;
         check("k_min", self.k_min as f64, 0.0, 1000.0)?;
         check("k_max", self.k_max as f64, self.k_min as f64 + 1.0, 10_000.0)?;

@@ -6,7 +6,7 @@ use crate::cluster::{Cluster, ClusterParams, Clusterer};
 use crate::config::{ConfigError, LidarConfig};
 use crate::cull::{CullParams, cull_into};
 use crate::grid::Bounds;
-use crate::math::{LevelPoint, Transform};
+use crate::math::{LevelPoint, Real, Transform};
 use crate::persist::{Observation, PersistParams, PersistentList};
 use crate::voxel::{Voxel, VoxelGrid};
 use crate::world::{VehiclePose, inside_polygon};
@@ -96,12 +96,12 @@ impl Detector {
         for c in &self.clusters {
             let t = Stamp(stamp.0 + (c.time as f64 * 1e9) as i64);
             let at = pose.at(t);
-            let position = at.to_world(c.centroid);
+            let d = [c.max[0] - c.min[0], c.max[1] - c.min[1], c.max[2] - c.min[2]];
+            let position = at.to_world(round_centre(c.centroid, d, self.config.round_max_m));
             if !inside_polygon(&self.config.boundary_enu_m, position) {
                 outside += 1;
                 continue;
             }
-            let d = [c.max[0] - c.min[0], c.max[1] - c.min[1], c.max[2] - c.min[2]];
             self.observations.push(Observation {
                 position,
                 z: c.centroid[2],
@@ -173,6 +173,21 @@ impl Detector {
     }
 }
 
+/// The centre of a round object from the centroid of the points on its near face, in the
+/// level frame (the sensor at the origin): a cluster at most `round_max` wide, of width `w`
+/// across, moves `(2/pi)(w/2)` further from the sensor. The points of a cylinder of radius
+/// `r` seen from afar lie on its near half circle, whose arc's mean is `(2/pi) r` from the
+/// centre.
+fn round_centre(c: [Real; 3], extent: [Real; 3], round_max: f32) -> [Real; 3] {
+    let w = extent[0].max(extent[1]);
+    let range = c[0].hypot(c[1]);
+    if round_max <= 0.0 || w > round_max as Real || range < 1e-3 {
+        return c;
+    }
+    let shift = std::f32::consts::FRAC_2_PI * 0.5 * w / range;
+    [c[0] * (1.0 + shift), c[1] * (1.0 + shift), c[2]]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -211,7 +226,10 @@ mod tests {
             assert_eq!(list.features.len(), if k == 2 { 2 } else { 0 });
         }
         for f in list.features.iter() {
-            assert!((f.position.y - 30.0).abs() < 1e-4, "{f:?}");
+            // The points' centroid is 20 m ahead; a round object's centre lies (2/pi) r
+            // further, r half the width across (east here).
+            let shift = std::f64::consts::FRAC_2_PI * 0.5 * f.extent[0] as f64;
+            assert!(shift > 0.04 && (f.position.y - 30.0 - shift).abs() < 1e-3, "{f:?}");
             assert!((f.position.x - 50.0).abs() < 0.2 || (f.position.x - 48.4).abs() < 0.2, "{f:?}");
             assert!((f.height - 1.0).abs() < 1e-5 && f.hits == 3 && f.point_count == 5);
         }

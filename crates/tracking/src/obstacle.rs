@@ -34,10 +34,10 @@ pub struct ObstacleParams {
 }
 
 impl Default for ObstacleParams {
-    /// The WAM-V's 2.44 m beam and a metre, a metre of buffer, 0.4 m at the least (the lidar's
-    /// centroid of a buoy sits towards its near face, a few tenths from the true centre).
+    /// The WAM-V's 2.49 m beam and a metre, a metre of buffer, 0.25 m at the least (the lidar's
+    /// centroids of buoys are moved to their centres, and jitter by a decimetre or two).
     fn default() -> Self {
-        Self { buffer_m: 1.0, min_buffer_m: 0.4, passage_m: 3.44, default_half_m: 0.3 }
+        Self { buffer_m: 1.0, min_buffer_m: 0.25, passage_m: 3.49, default_half_m: 0.3 }
     }
 }
 
@@ -233,15 +233,15 @@ mod tests {
                 assert!(inside(by(1).polygon.as_slice(), 0.325 * th.cos(), d + 0.325 * th.sin()), "{d} {a}");
             }
         }
-        // The far one keeps the full buffer; the pair shrinks towards leaving 3.44 m, down to
-        // its floor (half-size and 0.4 m), which still leaves the boat's beam and half a metre.
+        // The far one keeps the full buffer; the pair shrinks to leave 3.49 m (the beam and a
+        // metre), above its floor (half-size and 0.25 m).
         assert!((by(3).buffer_m - 1.325).abs() < 1e-6, "{:?}", by(3).buffer_m);
         let (b1, b2) = (by(1).buffer_m as f64, by(2).buffer_m as f64);
         assert!(b1 < 1.325 && b2 < 1.325, "{b1} {b2}");
         let right_of_1 = by(1).polygon.iter().map(|p| p.x).fold(f64::MIN, f64::max);
         let left_of_2 = by(2).polygon.iter().map(|p| p.x).fold(f64::MAX, f64::min);
-        assert!(left_of_2 - right_of_1 >= 2.44 + 0.5, "passage {}", left_of_2 - right_of_1);
-        assert!((b1 - 0.725).abs() < 1e-6 && (b2 - 0.725).abs() < 1e-6, "{b1} {b2}");
+        assert!(left_of_2 - right_of_1 >= 3.49 - 0.05, "passage {}", left_of_2 - right_of_1);
+        assert!(b1 >= 0.575 && b2 >= 0.575, "{b1} {b2}");
         // When a track ends its id is resolved.
         tr.update(&feats(20.0, &[(1, 0.0, 0.0), (2, 4.65, 0.0)]));
         om.update(tr.tracks(), tr.ended(), Stamp::from_secs_f64(20.0), &mut out);
