@@ -221,6 +221,8 @@ fn sim(run: SimRun) -> Result<()> {
     let mut ls = robotx_bus::LockStep::new();
     // Colour votes, and the light sequence last reported.
     let vision: std::rc::Rc<std::cell::RefCell<(u64, Option<robotx_msgs::LightSequence>)>> = Default::default();
+    // Tracks, obstacles and gates in the last lists.
+    let tracking: std::rc::Rc<std::cell::RefCell<(usize, usize, usize)>> = Default::default();
     // Bearings heard, and the last pinger estimate.
     let acoustic: std::rc::Rc<std::cell::RefCell<(u64, Option<robotx_msgs::PingerEstimate>)>> = Default::default();
     // Placard messages, and the frames each symbol (circle, triangle, cross) was read in.
@@ -256,6 +258,13 @@ fn sim(run: SimRun) -> Result<()> {
                     lidar.boundary_enu_m = course.boundary_m.clone();
                 }
                 ls.add(robotx_lidar::LidarNode::new(lidar, course.origin)?)?;
+                ls.add(robotx_tracking::TrackingNode::new(Default::default(), Default::default(), Default::default()))?;
+                let seen = tracking.clone();
+                ls.tap::<robotx_msgs::topic::Tracks>(move |_, m| seen.borrow_mut().0 = m.features.len())?;
+                let seen = tracking.clone();
+                ls.tap::<robotx_msgs::topic::Obstacles>(move |_, m| seen.borrow_mut().1 = m.obstacles.len())?;
+                let seen = tracking.clone();
+                ls.tap::<robotx_msgs::topic::Gates>(move |_, m| seen.borrow_mut().2 = m.gates.len())?;
                 let count = features.clone();
                 ls.tap::<robotx_msgs::topic::LidarFeatures>(move |_, m| {
                     let mut c = count.borrow_mut();
@@ -345,6 +354,10 @@ fn sim(run: SimRun) -> Result<()> {
     let f = features.borrow();
     if f.0 > 0 {
         println!("lidar: {} feature lists, {} distinct features, {} in the last", f.0, f.1.len(), f.2);
+    }
+    let t = tracking.borrow();
+    if f.0 > 0 {
+        println!("tracking: {} tracks, {} obstacles, {} gates in the last lists", t.0, t.1, t.2);
     }
     let v = vision.borrow();
     if v.0 > 0 {
