@@ -188,13 +188,7 @@ impl Tracker {
                 }
             }
         }
-        self.pairs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-        for &(_, ti, fi) in &self.pairs {
-            if !self.track_used[ti] && self.taken_by[fi].is_none() {
-                self.track_used[ti] = true;
-                self.taken_by[fi] = Some(ti);
-            }
-        }
+        assign_nearest_first(&mut self.pairs, &mut self.track_used, &mut self.taken_by);
         // 3. A track unseen for a while (the boat looked away) may have swung further on its
         // mooring than the gate: a feature left over takes the nearest such track within
         // `reacquire_m`, before it could start a second track for the same buoy.
@@ -211,13 +205,7 @@ impl Tracker {
                 }
             }
         }
-        self.pairs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-        for &(_, ti, fi) in &self.pairs {
-            if !self.track_used[ti] && self.taken_by[fi].is_none() {
-                self.track_used[ti] = true;
-                self.taken_by[fi] = Some(ti);
-            }
-        }
+        assign_nearest_first(&mut self.pairs, &mut self.track_used, &mut self.taken_by);
         // Matched tracks move; the rest of the features start tracks.
         let (a, cap) = (self.params.smoothing, self.params.history.max(1));
         for (fi, f) in feats.iter().enumerate() {
@@ -350,6 +338,17 @@ impl Tracker {
             if out.features.push(f).is_err() {
                 break;
             }
+        }
+    }
+}
+
+/// Pairs `(distance^2, track, feature)` taken nearest first, each track and feature once.
+fn assign_nearest_first(pairs: &mut [(f64, usize, usize)], track_used: &mut [bool], taken_by: &mut [Option<usize>]) {
+    pairs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+    for &(_, ti, fi) in pairs.iter() {
+        if !track_used[ti] && taken_by[fi].is_none() {
+            track_used[ti] = true;
+            taken_by[fi] = Some(ti);
         }
     }
 }
