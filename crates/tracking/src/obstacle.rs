@@ -46,6 +46,7 @@ impl Default for ObstacleParams {
 pub struct ObstacleManager {
     params: ObstacleParams,
     hulls: Vec<Vec<[f64; 2]>>,
+    circles: Vec<([f64; 2], f64)>,
     radius: Vec<f64>,
     floor: Vec<f64>,
 }
@@ -69,11 +70,19 @@ impl ObstacleManager {
             self.radius.push(half + p.buffer_m);
             self.floor.push(half + p.min_buffer_m);
         }
-        // Passages: shrink the pair's buffers where their hulls leave room for the boat.
+        // Passages: shrink the pair's buffers where their hulls leave room for the boat. Each
+        // hull's bounding circle, once, rules out the pairs too far apart to matter.
+        self.circles.clear();
+        self.circles.extend(self.hulls.iter().take(n).map(|h| bounding_circle(h)));
         for i in 0..n {
             for j in i + 1..n {
                 let (ri, rj) = (self.radius[i], self.radius[j]);
-                let Some(g) = gap(&self.hulls[i], &self.hulls[j], ri + rj + p.passage_m) else { continue };
+                let ((ci, si), (cj, sj)) = (self.circles[i], self.circles[j]);
+                let reach = si + sj + ri + rj + p.passage_m;
+                if (ci[0] - cj[0]).powi(2) + (ci[1] - cj[1]).powi(2) > reach * reach {
+                    continue;
+                }
+                let Some(g) = gap(&self.hulls[i], &self.hulls[j]) else { continue };
                 if g >= p.passage_m && g - ri - rj < p.passage_m {
                     let each = 0.5 * (g - p.passage_m);
                     self.radius[i] = ri.min(each.max(self.floor[i]));
@@ -152,17 +161,18 @@ pub fn buffered(hull: &[[f64; 2]], r: f64) -> Vec<[f64; 2]> {
         .collect()
 }
 
-/// The gap between two convex polygons (or points, or segments), or `None` when it is surely
-/// more than `limit` (their bounding circles say so) or they overlap.
-fn gap(a: &[[f64; 2]], b: &[[f64; 2]], limit: f64) -> Option<f64> {
-    let circle = |p: &[[f64; 2]]| {
-        let n = p.len().max(1) as f64;
-        let c = [p.iter().map(|v| v[0]).sum::<f64>() / n, p.iter().map(|v| v[1]).sum::<f64>() / n];
-        let r = p.iter().map(|v| (v[0] - c[0]).hypot(v[1] - c[1])).fold(0.0, f64::max);
-        (c, r)
-    };
-    let ((ca, ra), (cb, rb)) = (circle(a), circle(b));
-    if a.is_empty() || b.is_empty() || (ca[0] - cb[0]).hypot(ca[1] - cb[1]) - ra - rb > limit {
+/// The centre of a hull's vertices and the largest distance of a vertex from it.
+fn bounding_circle(p: &[[f64; 2]]) -> ([f64; 2], f64) {
+    let n = p.len().max(1) as f64;
+    let c = [p.iter().map(|v| v[0]).sum::<f64>() / n, p.iter().map(|v| v[1]).sum::<f64>() / n];
+    let r2 = p.iter().map(|v| (v[0] - c[0]).powi(2) + (v[1] - c[1]).powi(2)).fold(0.0, f64::max);
+    (c, r2.sqrt())
+}
+
+/// The gap between two convex polygons (or points, or segments); `None` when they overlap or
+/// one is empty.
+fn gap(a: &[[f64; 2]], b: &[[f64; 2]]) -> Option<f64> {
+    if a.is_empty() || b.is_empty() {
         return None;
     }
     let d = point_polygon(a, b).min(point_polygon(b, a));
@@ -175,7 +185,8 @@ fn point_polygon(p: &[[f64; 2]], q: &[[f64; 2]]) -> f64 {
         let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
         let l2 = dx * dx + dy * dy;
         let t = if l2 > 0.0 { (((x[0] - a[0]) * dx + (x[1] - a[1]) * dy) / l2).clamp(0.0, 1.0) } else { 0.0 };
-        (x[0] - a[0] - t * dx).hypot(x[1] - a[1] - t * dy)
+        let (ex, ey) = (x[0] - a[0] - t * dx, x[1] - a[1] - t * dy);
+        (ex * ex + ey * ey).sqrt()
     };
     let mut best = f64::INFINITY;
     for &x in p {
