@@ -46,27 +46,11 @@ fn apply(effect: Effect, rgb: &mut [u8], w: usize, h: usize) {
     match effect {
         Effect::None => {}
         Effect::Defocus(r) => {
-            // A box blur of radius r, rows then columns.
-            let src = rgb.to_vec();
-            let mut tmp = src.clone();
-            for y in 0..h {
-                for x in 0..w {
-                    for c in 0..3 {
-                        let (a, b) = (x.saturating_sub(r), (x + r).min(w - 1));
-                        let s: u32 = (a..=b).map(|xx| src[3 * (y * w + xx) + c] as u32).sum();
-                        tmp[3 * (y * w + x) + c] = (s / (b - a + 1) as u32) as u8;
-                    }
-                }
-            }
-            for y in 0..h {
-                for x in 0..w {
-                    for c in 0..3 {
-                        let (a, b) = (y.saturating_sub(r), (y + r).min(h - 1));
-                        let s: u32 = (a..=b).map(|yy| tmp[3 * (yy * w + x) + c] as u32).sum();
-                        rgb[3 * (y * w + x) + c] = (s / (b - a + 1) as u32) as u8;
-                    }
-                }
-            }
+            // A box blur of radius r: along rows (step 1 pixel of n = w), then along columns
+            // (step w pixels of n = h).
+            let mut tmp = rgb.to_vec();
+            box_pass(rgb, &mut tmp, w, h, r, true);
+            box_pass(&tmp, rgb, w, h, r, false);
         }
         Effect::Glare { at, radius, gain } => {
             for (i, p) in rgb.chunks_exact_mut(3).enumerate() {
@@ -83,6 +67,21 @@ fn apply(effect: Effect, rgb: &mut [u8], w: usize, h: usize) {
                 if ((i % w) as f64 - x).abs() <= 0.5 * width {
                     p.copy_from_slice(&[70, 62, 55]);
                 }
+            }
+        }
+    }
+}
+
+/// One pass of a box blur of radius `r` from `src` into `dst`, along rows or columns.
+fn box_pass(src: &[u8], dst: &mut [u8], w: usize, h: usize, r: usize, rows: bool) {
+    let (n, stride) = if rows { (w, 1) } else { (h, w) };
+    for y in 0..h {
+        for x in 0..w {
+            let (i, base) = if rows { (x, y * w) } else { (y, x) };
+            let (a, b) = (i.saturating_sub(r), (i + r).min(n - 1));
+            for c in 0..3 {
+                let s: u32 = (a..=b).map(|k| src[3 * (base + k * stride) + c] as u32).sum();
+                dst[3 * (y * w + x) + c] = (s / (b - a + 1) as u32) as u8;
             }
         }
     }
