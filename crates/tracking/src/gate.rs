@@ -30,48 +30,64 @@ impl Default for GateParams {
     }
 }
 
-/// The gate finder and the ids it has handed out.
+/// The gate finder, the ids it has handed out, and its buffers.
 #[derive(Clone, Debug, Default)]
 pub struct GateFinder {
     params: GateParams,
     /// (left track, right track, gate id).
     known: Vec<(u32, u32, u32)>,
     next_id: u32,
+    /// This cycle's tracks of the left and the right colour, and the pairs within spacing.
+    left: Vec<usize>,
+    right: Vec<usize>,
+    pairs: Vec<(f64, usize, usize)>,
+    used: Vec<bool>,
 }
 
 impl GateFinder {
     /// A finder with `params`.
     pub fn new(params: GateParams) -> Self {
-        Self { params, known: Vec::new(), next_id: 1 }
+        Self { params, next_id: 1, ..Self::default() }
     }
 
     /// The gates among `tracks` into `out`, stamped `stamp`.
     pub fn update(&mut self, tracks: &[Track], stamp: Stamp, out: &mut GateList) {
         let p = self.params;
-        let of = |c: Colour| {
-            tracks.iter().filter(move |t| {
-                let (colour, conf) = t.colour();
-                colour == c && conf >= p.min_confidence
-            })
-        };
-        let mut pairs: Vec<(f64, &Track, &Track)> = Vec::new();
-        for l in of(p.left) {
-            for r in of(p.right) {
-                let d = (r.position[0] - l.position[0]).hypot(r.position[1] - l.position[1]);
-                if (p.spacing_m[0]..=p.spacing_m[1]).contains(&d) {
-                    pairs.push((d, l, r));
+        let (left, right) = (&mut self.left, &mut self.right);
+        left.clear();
+        right.clear();
+        for (i, t) in tracks.iter().enumerate() {
+            let (colour, conf) = t.colour();
+            if conf >= p.min_confidence {
+                if colour == p.left {
+                    left.push(i);
+                } else if colour == p.right {
+                    right.push(i);
                 }
             }
         }
-        pairs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        let (lo2, hi2) = (p.spacing_m[0].powi(2), p.spacing_m[1].powi(2));
+        self.pairs.clear();
+        for &l in left.iter() {
+            for &r in right.iter() {
+                let (a, b) = (tracks[l].position, tracks[r].position);
+                let d2 = (b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2);
+                if (lo2..=hi2).contains(&d2) {
+                    self.pairs.push((d2, l, r));
+                }
+            }
+        }
+        self.pairs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
         out.stamp = stamp;
         out.gates.clear();
-        let mut used: Vec<u32> = Vec::new();
-        for (_, l, r) in pairs {
-            if used.contains(&l.id) || used.contains(&r.id) || out.gates.len() == MAX_GATES {
+        self.used.clear();
+        self.used.resize(tracks.len(), false);
+        for &(_, li, ri) in &self.pairs {
+            if self.used[li] || self.used[ri] || out.gates.len() == MAX_GATES {
                 continue;
             }
-            used.extend([l.id, r.id]);
+            (self.used[li], self.used[ri]) = (true, true);
+            let (l, r) = (&tracks[li], &tracks[ri]);
             let id = match self.known.iter().find(|k| k.0 == l.id && k.1 == r.id) {
                 Some(k) => k.2,
                 None => {
@@ -82,16 +98,17 @@ impl GateFinder {
                 }
             };
             let v = [r.position[0] - l.position[0], r.position[1] - l.position[1]];
+            let ((lc, lconf), (rc, rconf)) = (l.colour(), r.colour());
             let _ = out.gates.push(Gate {
                 id,
                 left: Point2 { x: l.position[0], y: l.position[1] },
                 right: Point2 { x: r.position[0], y: r.position[1] },
                 left_id: l.id,
                 right_id: r.id,
-                left_colour: l.colour().0,
-                right_colour: r.colour().0,
+                left_colour: lc,
+                right_colour: rc,
                 direction: v[0].atan2(-v[1]),
-                confidence: l.colour().1.min(r.colour().1),
+                confidence: lconf.min(rconf),
             });
         }
         // Forget the pairs whose tracks have ended.

@@ -2,16 +2,18 @@
 //! a polygon the helm keeps clear of.
 //!
 //! - **Hull**: the convex hull of the track's recent positions (its history), so a drifting
-//!   buoy's polygon covers where it has been.
-//! - **Buffer**: grown by `r` = the object's half-size plus `buffer_m`. The grown shape is
-//!   described by its support function, `h(u) = max_i p_i . u + r`, sampled in [`SIDES`]
-//!   directions; the polygon is the intersection of the half-planes `x . u_k <= h(u_k)`. It
-//!   contains the exact Minkowski sum of the hull and the disc (every half-plane does), it is
-//!   convex and counter-clockwise by construction, and it always has [`SIDES`] vertices.
+//!   buoy's polygon covers where it has been. It is never built: everything below needs only
+//!   its support function `h(u) = max_i p_i . u`, which the points give directly.
+//! - **Buffer**: grown by `r` = the object's half-size plus `buffer_m`. The grown shape's
+//!   support function is `h(u) + r`, sampled in [`SIDES`] directions; the polygon is the
+//!   intersection of the half-planes `x . u_k <= h(u_k) + r`. It contains the exact Minkowski
+//!   sum of the hull and the disc (every half-plane does), it is convex and counter-clockwise
+//!   by construction, and it always has [`SIDES`] vertices.
 //! - **Passages**: where two objects' hulls leave a gap `g` of at least `passage_m` (the boat's
-//!   beam and a margin) but their buffers would close it, both buffers shrink to
+//!   beam and a margin) but their full buffers would close it, both buffers shrink to
 //!   `(g - passage_m) / 2`, never under the object's half-size plus `min_buffer_m`: the helm
-//!   can still go through, and the footprint stays inside.
+//!   can still go through, and the footprint stays inside. The gap is exact (GJK, [`gap`]);
+//!   only pairs whose bounding circles come within reach are tried, found by a sweep along x.
 //! - Ids are the tracks'; an ended track's id is reported as resolved.
 
 use crate::track::Track;
@@ -41,59 +43,94 @@ impl Default for ObstacleParams {
     }
 }
 
-/// The manager's buffers.
-#[derive(Clone, Debug, Default)]
+/// One track's shape this cycle.
+#[derive(Clone, Copy, Debug, Default)]
+struct Shape {
+    /// Support values `h(u_k)` of its positions.
+    support: [f64; SIDES],
+    /// Mean position and the largest distance of a position from it.
+    centre: [f64; 2],
+    spread: f64,
+    /// The full buffer and its floor, m.
+    full: f64,
+    floor: f64,
+}
+
+/// The manager's buffers (kept between cycles: an update allocates nothing once they have
+/// grown to the number of tracks).
+#[derive(Clone, Debug)]
 pub struct ObstacleManager {
     params: ObstacleParams,
-    hulls: Vec<Vec<[f64; 2]>>,
-    circles: Vec<([f64; 2], f64)>,
+    /// The sampled directions `u_k`, at angle `(k + 1/2) 2 pi / S`.
+    dirs: [[f64; 2]; SIDES],
+    shapes: Vec<Shape>,
     radius: Vec<f64>,
-    floor: Vec<f64>,
+    /// Track indices by the x of their centres.
+    by_x: Vec<(f64, usize)>,
+}
+
+impl Default for ObstacleManager {
+    fn default() -> Self {
+        Self::new(ObstacleParams::default())
+    }
 }
 
 impl ObstacleManager {
     /// A manager with `params`.
     pub fn new(params: ObstacleParams) -> Self {
-        Self { params, ..Self::default() }
+        Self { params, dirs: directions(), shapes: Vec::new(), radius: Vec::new(), by_x: Vec::new() }
     }
 
     /// The obstacles of `tracks` into `out` (its `resolved` from `ended`), stamped `stamp`.
     pub fn update(&mut self, tracks: &[Track], ended: &[u32], stamp: Stamp, out: &mut ObstacleList) {
         let p = self.params;
         let n = tracks.len().min(robotx_msgs::MAX_OBSTACLES);
-        self.hulls.resize_with(n, Vec::new);
-        self.radius.clear();
-        self.floor.clear();
-        for (t, h) in tracks.iter().zip(self.hulls.iter_mut()).take(n) {
-            convex_hull(t.history(), h);
+        let tracks = &tracks[..n];
+        self.shapes.clear();
+        self.by_x.clear();
+        let (mut max_spread, mut max_full) = (0.0f64, 0.0f64);
+        for (i, t) in tracks.iter().enumerate() {
             let half = if t.size > 0.0 { 0.5 * t.size } else { p.default_half_m };
-            self.radius.push(half + p.buffer_m);
-            self.floor.push(half + p.min_buffer_m);
+            let mut s = Shape { full: half + p.buffer_m, floor: half + p.min_buffer_m, ..Shape::default() };
+            shape_of(t.history(), &self.dirs, &mut s);
+            max_spread = max_spread.max(s.spread);
+            max_full = max_full.max(s.full);
+            self.by_x.push((s.centre[0], i));
+            self.shapes.push(s);
         }
-        // Passages: shrink the pair's buffers where their hulls leave room for the boat. Each
-        // hull's bounding circle, once, rules out the pairs too far apart to matter.
-        self.circles.clear();
-        self.circles.extend(self.hulls.iter().take(n).map(|h| bounding_circle(h)));
-        for i in 0..n {
-            for j in i + 1..n {
-                let (ri, rj) = (self.radius[i], self.radius[j]);
-                let ((ci, si), (cj, sj)) = (self.circles[i], self.circles[j]);
-                let reach = si + sj + ri + rj + p.passage_m;
-                if (ci[0] - cj[0]).powi(2) + (ci[1] - cj[1]).powi(2) > reach * reach {
+        self.radius.clear();
+        self.radius.extend(self.shapes.iter().map(|s| s.full));
+        // Passages: a pair matters when its full buffers could close a gap of `passage_m`, so
+        // its bounding circles come within `reach`; the sweep along x finds those pairs.
+        self.by_x.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        let widest = 2.0 * (max_spread + max_full) + p.passage_m;
+        for (k, &(xi, i)) in self.by_x.iter().enumerate() {
+            for &(xj, j) in self.by_x[k + 1..].iter().take_while(|e| e.0 - xi <= widest) {
+                let (a, b) = (&self.shapes[i], &self.shapes[j]);
+                let reach = a.spread + b.spread + a.full + b.full + p.passage_m;
+                let dy = a.centre[1] - b.centre[1];
+                if (xj - xi).powi(2) + dy * dy > reach * reach {
                     continue;
                 }
-                let Some(g) = gap(&self.hulls[i], &self.hulls[j]) else { continue };
-                if g >= p.passage_m && g - ri - rj < p.passage_m {
+                // Along each sampled direction the hulls are at least this far apart.
+                let lower =
+                    (0..SIDES).map(|k| -(a.support[k] + b.support[(k + SIDES / 2) % SIDES])).fold(f64::MIN, f64::max);
+                if lower - a.full - b.full >= p.passage_m {
+                    continue;
+                }
+                let v0 = [a.centre[0] - b.centre[0], a.centre[1] - b.centre[1]];
+                let Some(g) = gap_from(tracks[i].history(), tracks[j].history(), v0) else { continue };
+                if g >= p.passage_m && g - a.full - b.full < p.passage_m {
                     let each = 0.5 * (g - p.passage_m);
-                    self.radius[i] = ri.min(each.max(self.floor[i]));
-                    self.radius[j] = rj.min(each.max(self.floor[j]));
+                    self.radius[i] = self.radius[i].min(each.max(a.floor));
+                    self.radius[j] = self.radius[j].min(each.max(b.floor));
                 }
             }
         }
         out.stamp = stamp;
         out.obstacles.clear();
         out.resolved.clear();
-        for (k, t) in tracks.iter().enumerate().take(n) {
+        for (k, t) in tracks.iter().enumerate() {
             let mut o = Obstacle {
                 id: t.id,
                 feature_id: t.id,
@@ -101,9 +138,9 @@ impl ObstacleManager {
                 colour: t.colour().0,
                 ..Obstacle::default()
             };
-            for v in buffered(&self.hulls[k], self.radius[k]) {
+            polygon(&self.shapes[k].support, self.radius[k], &self.dirs, |v| {
                 let _ = o.polygon.push(Point2 { x: v[0], y: v[1] });
-            }
+            });
             if out.obstacles.push(o).is_err() {
                 break;
             }
@@ -116,85 +153,158 @@ impl ObstacleManager {
     }
 }
 
-/// The convex hull of `pts` into `out`, counter-clockwise (Andrew's monotone chain); one or
-/// two points are their own hull.
-pub fn convex_hull(pts: &[[f64; 2]], out: &mut Vec<[f64; 2]>) {
-    out.clear();
-    let mut s: Vec<[f64; 2]> = pts.iter().copied().filter(|p| p[0].is_finite() && p[1].is_finite()).collect();
-    s.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
-    s.dedup();
-    if s.len() < 3 {
-        out.extend_from_slice(&s);
+/// The unit vectors at angles `(k + 1/2) 2 pi / SIDES`.
+fn directions() -> [[f64; 2]; SIDES] {
+    let step = std::f64::consts::TAU / SIDES as f64;
+    std::array::from_fn(|k| {
+        let (s, c) = ((k as f64 + 0.5) * step).sin_cos();
+        [c, s]
+    })
+}
+
+/// The support values, centre and spread of `pts` into `s`; non-finite points count for
+/// nothing (a comparison with NaN is false). With no finite point the support is `-inf` and
+/// the polygon empty.
+fn shape_of(pts: &[[f64; 2]], dirs: &[[f64; 2]; SIDES], s: &mut Shape) {
+    // Directions as two arrays, and `max` written as a comparison: the loop over the 16
+    // directions is then two vector lanes' worth of multiply-adds and maxima.
+    let (ux, uy): ([f64; SIDES], [f64; SIDES]) = (dirs.map(|u| u[0]), dirs.map(|u| u[1]));
+    let mut h = [f64::NEG_INFINITY; SIDES];
+    let (mut c, mut n) = ([0.0; 2], 0usize);
+    for q in pts {
+        for k in 0..SIDES {
+            let v = q[0] * ux[k] + q[1] * uy[k];
+            h[k] = if v > h[k] { v } else { h[k] };
+        }
+        if q[0].is_finite() && q[1].is_finite() {
+            c = [c[0] + q[0], c[1] + q[1]];
+            n += 1;
+        }
+    }
+    s.support = h;
+    let n = n.max(1) as f64;
+    s.centre = [c[0] / n, c[1] / n];
+    let far2 = pts
+        .iter()
+        .map(|q| (q[0] - s.centre[0]).powi(2) + (q[1] - s.centre[1]).powi(2))
+        .fold(0.0, |m: f64, d| if d > m { d } else { m });
+    s.spread = far2.sqrt();
+}
+
+/// The vertices of the polygon `x . u_k <= h_k + r`, counter-clockwise, to `emit`: vertex `k`
+/// is where the lines `k` and `k + 1` meet, solved by Cramer's rule (`det = sin(2 pi / S)`).
+fn polygon(support: &[f64; SIDES], r: f64, dirs: &[[f64; 2]; SIDES], mut emit: impl FnMut([f64; 2])) {
+    if !support[0].is_finite() {
         return;
     }
-    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
-    for pass in 0..2 {
-        let start = out.len();
-        let iter: Box<dyn Iterator<Item = &[f64; 2]>> =
-            if pass == 0 { Box::new(s.iter()) } else { Box::new(s.iter().rev()) };
-        for &q in iter {
-            while out.len() >= start + 2 && cross(out[out.len() - 2], out[out.len() - 1], q) <= 0.0 {
-                out.pop();
-            }
-            out.push(q);
+    let det = (std::f64::consts::TAU / SIDES as f64).sin();
+    for k in 0..SIDES {
+        let j = (k + 1) % SIDES;
+        let ([c0, s0], [c1, s1], h0, h1) = (dirs[k], dirs[j], support[k] + r, support[j] + r);
+        emit([(h0 * s1 - s0 * h1) / det, (c0 * h1 - h0 * c1) / det]);
+    }
+}
+
+/// The polygon of [`SIDES`] half-planes around the points `pts` grown by `r` (what
+/// [`ObstacleManager`] publishes for one track).
+pub fn buffered(pts: &[[f64; 2]], r: f64) -> Vec<[f64; 2]> {
+    let dirs = directions();
+    let mut s = Shape::default();
+    shape_of(pts, &dirs, &mut s);
+    let mut out = Vec::with_capacity(SIDES);
+    polygon(&s.support, r, &dirs, |v| out.push(v));
+    out
+}
+
+/// The distance between the convex hulls of `a` and `b`, by GJK (Gilbert, Johnson and Keerthi,
+/// 1988) on their difference `D = A - B`: the gap is `|v|` for the point `v` of `D` nearest the
+/// origin. Each step adds the support point of `D` towards the origin, `w = s_A(-v) - s_B(v)`,
+/// to the simplex and keeps its face nearest the origin; it stops when `w` comes no closer
+/// than the bound `|v| - v . w / |v| <= 1e-10 m`. `None` when the hulls touch or overlap, or
+/// either has no finite point.
+pub fn gap(a: &[[f64; 2]], b: &[[f64; 2]]) -> Option<f64> {
+    gap_from(a, b, [1.0, 0.0])
+}
+
+/// [`gap`], starting from the support point of `A - B` along `-v0` (the line between the two
+/// objects' centres is where the nearest points usually are: one or two steps then suffice).
+fn gap_from(a: &[[f64; 2]], b: &[[f64; 2]], v0: [f64; 2]) -> Option<f64> {
+    let sub = |p: [f64; 2], q: [f64; 2]| [p[0] - q[0], p[1] - q[1]];
+    let w_of = |v: [f64; 2]| Some(sub(support(a, [-v[0], -v[1]])?, support(b, v)?));
+    let mut s = [w_of(v0)?; 3];
+    let mut m = 1;
+    let mut v = s[0];
+    for _ in 0..64 {
+        let vv = dot(v, v);
+        if vv <= 1e-24 {
+            return None;
         }
-        out.pop();
+        let w = w_of(v)?;
+        if vv - dot(v, w) <= 1e-10 * vv.sqrt() {
+            return Some(vv.sqrt()).filter(|g| g.is_finite());
+        }
+        s[m] = w;
+        m += 1;
+        (v, m) = if m == 2 { nearest_on_segment(&mut s, 0, 1) } else { nearest_on_triangle(&mut s)? };
+    }
+    Some(dot(v, v).sqrt()).filter(|g| g.is_finite())
+}
+
+fn dot(p: [f64; 2], q: [f64; 2]) -> f64 {
+    p[0] * q[0] + p[1] * q[1]
+}
+
+/// The point of `pts` furthest along `d`; a point with a NaN never is (the comparison is
+/// false). Written without branches: the argmax of 20 points is a few selects each.
+fn support(pts: &[[f64; 2]], d: [f64; 2]) -> Option<[f64; 2]> {
+    let (mut best, mut at) = (f64::NEG_INFINITY, usize::MAX);
+    for (i, p) in pts.iter().enumerate() {
+        let h = dot(*p, d);
+        let better = h > best;
+        best = if better { h } else { best };
+        at = if better { i } else { at };
+    }
+    pts.get(at).copied()
+}
+
+/// The point of the segment `s[i] s[j]` nearest the origin; the simplex becomes the segment, or
+/// the one end that is nearest, at the front of `s`. Returns the point and the simplex's size.
+fn nearest_on_segment(s: &mut [[f64; 2]; 3], i: usize, j: usize) -> ([f64; 2], usize) {
+    let (p, q) = (s[i], s[j]);
+    let d = [q[0] - p[0], q[1] - p[1]];
+    let l2 = dot(d, d);
+    let t = if l2 > 0.0 { (-dot(p, d) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    if t <= 0.0 {
+        s[0] = p;
+        (p, 1)
+    } else if t >= 1.0 {
+        s[0] = q;
+        (q, 1)
+    } else {
+        s[0] = p;
+        s[1] = q;
+        ([p[0] + t * d[0], p[1] + t * d[1]], 2)
     }
 }
 
-/// The polygon of [`SIDES`] half-planes around `hull` grown by `r`: vertex `k` is where the
-/// lines `x . u_k = h_k` and `x . u_{k+1} = h_{k+1}` meet, `u_k` at angle `(k + 1/2) 2 pi / S`.
-pub fn buffered(hull: &[[f64; 2]], r: f64) -> Vec<[f64; 2]> {
-    if hull.is_empty() {
-        return Vec::new();
-    }
-    let step = std::f64::consts::TAU / SIDES as f64;
-    let u: Vec<(f64, f64)> = (0..SIDES).map(|k| ((k as f64 + 0.5) * step).sin_cos()).map(|(s, c)| (c, s)).collect();
-    let h: Vec<f64> =
-        u.iter().map(|&(c, s)| hull.iter().map(|p| p[0] * c + p[1] * s).fold(f64::MIN, f64::max) + r).collect();
-    let det = step.sin();
-    (0..SIDES)
-        .map(|k| {
-            let (j, (c0, s0), (c1, s1)) = ((k + 1) % SIDES, u[k], u[(k + 1) % SIDES]);
-            [(h[k] * s1 - s0 * h[j]) / det, (c0 * h[j] - h[k] * c1) / det]
-        })
-        .collect()
-}
-
-/// The centre of a hull's vertices and the largest distance of a vertex from it.
-fn bounding_circle(p: &[[f64; 2]]) -> ([f64; 2], f64) {
-    let n = p.len().max(1) as f64;
-    let c = [p.iter().map(|v| v[0]).sum::<f64>() / n, p.iter().map(|v| v[1]).sum::<f64>() / n];
-    let r2 = p.iter().map(|v| (v[0] - c[0]).powi(2) + (v[1] - c[1]).powi(2)).fold(0.0, f64::max);
-    (c, r2.sqrt())
-}
-
-/// The gap between two convex polygons (or points, or segments); `None` when they overlap or
-/// one is empty.
-fn gap(a: &[[f64; 2]], b: &[[f64; 2]]) -> Option<f64> {
-    if a.is_empty() || b.is_empty() {
+/// The face of the triangle `s` nearest the origin, or `None` when the origin is inside it.
+fn nearest_on_triangle(s: &mut [[f64; 2]; 3]) -> Option<([f64; 2], usize)> {
+    let cross = |o: [f64; 2], p: [f64; 2], q: [f64; 2]| (p[0] - o[0]) * (q[1] - o[1]) - (p[1] - o[1]) * (q[0] - o[0]);
+    let area = cross(s[0], s[1], s[2]);
+    let o = [0.0, 0.0];
+    let sides = [cross(s[0], s[1], o), cross(s[1], s[2], o), cross(s[2], s[0], o)];
+    if area.abs() > 1e-18 && sides.iter().all(|&c| c * area >= 0.0) {
         return None;
     }
-    let d = point_polygon(a, b).min(point_polygon(b, a));
-    (d > 0.0).then_some(d)
-}
-
-/// The least distance from a vertex of `p` to the boundary of `q`.
-fn point_polygon(p: &[[f64; 2]], q: &[[f64; 2]]) -> f64 {
-    let seg = |x: [f64; 2], a: [f64; 2], b: [f64; 2]| {
-        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-        let l2 = dx * dx + dy * dy;
-        let t = if l2 > 0.0 { (((x[0] - a[0]) * dx + (x[1] - a[1]) * dy) / l2).clamp(0.0, 1.0) } else { 0.0 };
-        let (ex, ey) = (x[0] - a[0] - t * dx, x[1] - a[1] - t * dy);
-        (ex * ex + ey * ey).sqrt()
-    };
-    let mut best = f64::INFINITY;
-    for &x in p {
-        for k in 0..q.len() {
-            best = best.min(seg(x, q[k], q[(k + 1) % q.len()]));
+    let mut best = (f64::INFINITY, 0, 0);
+    for (i, j) in [(0, 1), (1, 2), (2, 0)] {
+        let mut t = *s;
+        let (v, _) = nearest_on_segment(&mut t, i, j);
+        if dot(v, v) < best.0 {
+            best = (dot(v, v), i, j);
         }
     }
-    best
+    Some(nearest_on_segment(s, best.1, best.2))
 }
 
 #[cfg(test)]
@@ -217,6 +327,32 @@ mod tests {
             l.features.push(f).unwrap();
         }
         l
+    }
+
+    /// The distance from `x` to the segment `a b`.
+    fn point_segment(x: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let l2 = dx * dx + dy * dy;
+        let t = if l2 > 0.0 { (((x[0] - a[0]) * dx + (x[1] - a[1]) * dy) / l2).clamp(0.0, 1.0) } else { 0.0 };
+        (x[0] - a[0] - t * dx).hypot(x[1] - a[1] - t * dy)
+    }
+
+    /// The distance between the hulls of two disjoint point sets by brute force: the nearest
+    /// points lie on hull edges, which are among the chords between any two points, and every
+    /// chord lies inside its hull.
+    fn brute_gap(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
+        let one_way = |p: &[[f64; 2]], q: &[[f64; 2]]| {
+            let mut best = f64::INFINITY;
+            for &x in p {
+                for &u in q {
+                    for &w in q {
+                        best = best.min(point_segment(x, u, w));
+                    }
+                }
+            }
+            best
+        };
+        one_way(a, b).min(one_way(b, a))
     }
 
     #[test]
@@ -261,9 +397,11 @@ mod tests {
 
     #[test]
     fn the_buffered_polygon_contains_the_grown_hull() {
-        let hull = vec![[0.0, 0.0], [2.0, 0.0], [2.0, 1.0]];
-        let poly: Vec<Point2> = buffered(&hull, 0.5).into_iter().map(|v| Point2 { x: v[0], y: v[1] }).collect();
-        for p in &hull {
+        // The triangle's corners and points inside it (which must change nothing).
+        let pts = vec![[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.5, 0.5], [1.0, 0.2]];
+        let poly: Vec<Point2> = buffered(&pts, 0.5).into_iter().map(|v| Point2 { x: v[0], y: v[1] }).collect();
+        assert_eq!(poly.len(), SIDES);
+        for p in &pts {
             for a in 0..64 {
                 let th = a as f64 * std::f64::consts::TAU / 64.0;
                 assert!(inside(&poly, p[0] + 0.5 * th.cos(), p[1] + 0.5 * th.sin()));
@@ -271,8 +409,40 @@ mod tests {
         }
         // And not much more: every vertex within 1.5 r of the triangle (an acute corner between
         // two sampled directions is where it reaches furthest).
-        let to_hull = |x: f64, y: f64| point_polygon(&[[x, y]], &hull);
-        let far = poly.iter().map(|v| to_hull(v.x, v.y)).fold(0.0, f64::max);
+        let tri = [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0]];
+        let far = poly.iter().map(|v| brute_gap(&[[v.x, v.y]], &tri)).fold(0.0, f64::max);
         assert!(far <= 0.75, "{far}");
+        assert!(buffered(&[], 0.5).is_empty());
+    }
+
+    #[test]
+    fn gjk_gives_the_exact_gap_between_hulls() {
+        let mut seed = 11u64;
+        let mut uniform = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut cloud = |n: usize, cx: f64, cy: f64, r: f64| -> Vec<[f64; 2]> {
+            (0..n).map(|_| [cx + r * (2.0 * uniform() - 1.0), cy + r * (2.0 * uniform() - 1.0)]).collect()
+        };
+        for k in 0..500 {
+            // Clouds of 1 to 20 points, 0 to 1 m across, 2.5 to 8 m apart in any direction:
+            // disjoint, so the brute force is exact.
+            let th = k as f64 * 0.37;
+            let d = 2.5 + 5.5 * (k % 11) as f64 / 10.0;
+            let a = cloud(1 + k % 20, 0.0, 0.0, 0.5 * (k % 3) as f64);
+            let b = cloud(1 + (k * 7) % 20, d * th.cos(), d * th.sin(), 0.5 * (k % 5) as f64 / 4.0);
+            let want = brute_gap(&a, &b);
+            let got = if k % 2 == 0 { gap(&a, &b) } else { gap_from(&a, &b, [-th.cos(), -th.sin()]) }.unwrap();
+            assert!((got - want).abs() < 1e-8, "{k}: {got} against {want}");
+        }
+        // Overlap, touching, containment, and nothing at all.
+        let square = [[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]];
+        assert_eq!(gap(&square, &[[1.0, 1.0]]), None);
+        assert_eq!(gap(&square, &[[1.0, 1.0], [5.0, 1.0]]), None);
+        assert_eq!(gap(&square, &[[2.0, 0.5], [3.0, 0.5]]), None);
+        assert_eq!(gap(&square, &[]), None);
+        assert_eq!(gap(&[[f64::NAN, 0.0]], &square), None);
+        assert!((gap(&square, &[[3.0, 5.0], [5.0, 3.0]]).unwrap() - 8.0f64.sqrt()).abs() < 1e-9);
     }
 }

@@ -118,7 +118,8 @@ impl Track {
     }
 }
 
-/// The tracker and its buffers.
+/// The tracker and its buffers (kept between cycles: an update allocates only for a new
+/// track's history).
 #[derive(Clone, Debug, Default)]
 pub struct Tracker {
     params: TrackerParams,
@@ -129,6 +130,20 @@ pub struct Tracker {
     track_used: Vec<bool>,
     pairs: Vec<(f64, usize, usize)>,
     ended: Vec<u32>,
+    /// `(lidar id, track)` sorted, rebuilt after every update: step 1 and the colour votes.
+    by_lidar: Vec<(u32, usize)>,
+    /// `(x, track)` sorted: the range queries of steps 2 and 3, spawning and merging.
+    by_x: Vec<(f64, usize)>,
+    /// Per track, the track it merged into (itself when it did not).
+    merged_into: Vec<usize>,
+    /// The output order of [`Tracker::to_msg`].
+    order: Vec<usize>,
+}
+
+/// The entries of `by_x` (sorted by x) whose x is within `reach` of `x`.
+fn near_x(by_x: &[(f64, usize)], x: f64, reach: f64) -> impl Iterator<Item = usize> + '_ {
+    let lo = by_x.partition_point(|e| e.0 < x - reach);
+    by_x[lo..].iter().take_while(move |e| e.0 <= x + reach).map(|e| e.1)
 }
 
 impl Tracker {
@@ -159,31 +174,33 @@ impl Tracker {
         let finite = |f: &Feature| f.position.x.is_finite() && f.position.y.is_finite();
         let d2 =
             |t: &Track, f: &Feature| (t.position[0] - f.position.x).powi(2) + (t.position[1] - f.position.y).powi(2);
-        // 1. The track that last took this lidar id, within the gate.
+        // 1. The track that last took this lidar id, within the gate (the most recently seen
+        // first, should two tracks hold it).
         for (fi, f) in feats.iter().enumerate() {
             if !finite(f) {
                 continue;
             }
-            if let Some(ti) = self.tracks.iter().position(|t| t.lidar_id == f.id)
-                && !self.track_used[ti]
-                && d2(&self.tracks[ti], f) <= gate2
-            {
-                self.taken_by[fi] = Some(ti);
-                self.track_used[ti] = true;
+            let lo = self.by_lidar.partition_point(|e| e.0 < f.id);
+            for &(_, ti) in self.by_lidar[lo..].iter().take_while(|e| e.0 == f.id) {
+                if !self.track_used[ti] && d2(&self.tracks[ti], f) <= gate2 {
+                    self.taken_by[fi] = Some(ti);
+                    self.track_used[ti] = true;
+                    break;
+                }
             }
         }
+        self.by_x.clear();
+        self.by_x.extend(self.tracks.iter().enumerate().map(|(i, t)| (t.position[0], i)));
+        self.by_x.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
         // 2. Nearest first among the rest.
         self.pairs.clear();
         for (fi, f) in feats.iter().enumerate() {
             if self.taken_by[fi].is_some() || !finite(f) {
                 continue;
             }
-            for (ti, t) in self.tracks.iter().enumerate() {
-                if self.track_used[ti] {
-                    continue;
-                }
-                let d = d2(t, f);
-                if d <= gate2 {
+            for ti in near_x(&self.by_x, f.position.x, self.params.gate_m) {
+                let d = d2(&self.tracks[ti], f);
+                if !self.track_used[ti] && d <= gate2 {
                     self.pairs.push((d, ti, fi));
                 }
             }
@@ -198,7 +215,8 @@ impl Tracker {
             if self.taken_by[fi].is_some() || !finite(f) {
                 continue;
             }
-            for (ti, t) in self.tracks.iter().enumerate() {
+            for ti in near_x(&self.by_x, f.position.x, self.params.reacquire_m) {
+                let t = &self.tracks[ti];
                 let d = d2(t, f);
                 if !self.track_used[ti] && d <= re2 && now.nanos().saturating_sub(t.last_seen.nanos()) >= dormant {
                     self.pairs.push((d, ti, fi));
@@ -206,89 +224,67 @@ impl Tracker {
             }
         }
         assign_nearest_first(&mut self.pairs, &mut self.track_used, &mut self.taken_by);
-        // Matched tracks move; the rest of the features start tracks.
+        // Matched tracks move.
         let (a, cap) = (self.params.smoothing, self.params.history.max(1));
-        for (fi, f) in feats.iter().enumerate() {
-            if !finite(f) {
+        for (f, ti) in feats.iter().zip(&self.taken_by) {
+            let Some(ti) = *ti else { continue };
+            let t = &mut self.tracks[ti];
+            let z = [f.position.x, f.position.y];
+            t.position = [t.position[0] + a * (z[0] - t.position[0]), t.position[1] + a * (z[1] - t.position[1])];
+            t.feature = *f;
+            t.lidar_id = f.id;
+            t.hits += 1;
+            t.size = t.size.max(f.extent[0].max(f.extent[1]) as f64);
+            t.last_seen = now;
+            if t.history.len() >= cap {
+                t.history.remove(0);
+            }
+            // The smoothed position: the hull follows the drift, not the centroid's jitter.
+            t.history.push(t.position);
+        }
+        // The rest of the features start tracks, unless within `merge_m` of a track (the
+        // larger size added: a large object's clusters split further apart), the ones started
+        // this cycle included.
+        self.by_x.clear();
+        self.by_x.extend(self.tracks.iter().enumerate().map(|(i, t)| (t.position[0], i)));
+        self.by_x.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        let largest =
+            self.tracks.iter().map(|t| t.feature.extent[0].max(t.feature.extent[1]) as f64).fold(0.0, f64::max);
+        let existing = self.tracks.len();
+        for (f, ti) in feats.iter().zip(&self.taken_by) {
+            if ti.is_some() || !finite(f) {
                 continue;
             }
             let z = [f.position.x, f.position.y];
-            match self.taken_by[fi] {
-                Some(ti) => {
-                    let t = &mut self.tracks[ti];
-                    t.position =
-                        [t.position[0] + a * (z[0] - t.position[0]), t.position[1] + a * (z[1] - t.position[1])];
-                    t.feature = *f;
-                    t.lidar_id = f.id;
-                    t.hits += 1;
-                    t.size = t.size.max(f.extent[0].max(f.extent[1]) as f64);
-                    t.last_seen = now;
-                    if t.history.len() == cap {
-                        t.history.remove(0);
-                    }
-                    // The smoothed position: the hull follows the drift, not the centroid's
-                    // jitter.
-                    t.history.push(t.position);
-                }
-                // A large object's clusters split further apart: the distance grows by its
-                // size.
-                None if self.tracks.iter().any(|t| {
-                    let half =
-                        0.5 * t.feature.extent[0].max(t.feature.extent[1]).max(f.extent[0]).max(f.extent[1]) as f64;
-                    (t.position[0] - z[0]).hypot(t.position[1] - z[1]) < self.params.merge_m + half
-                }) => {}
-                None => {
-                    let id = self.next_id;
-                    self.next_id = self.next_id.wrapping_add(1).max(1);
-                    let mut history = Vec::with_capacity(cap);
-                    history.push(z);
-                    self.tracks.push(Track {
-                        id,
-                        position: z,
-                        feature: *f,
-                        lidar_id: f.id,
-                        hits: 1,
-                        size: f.extent[0].max(f.extent[1]) as f64,
-                        first_seen: now,
-                        last_seen: now,
-                        history,
-                        votes: [0.0; 7],
-                    });
-                }
+            let merge_m = self.params.merge_m;
+            let close = |t: &Track| {
+                let half = 0.5 * t.feature.extent[0].max(t.feature.extent[1]).max(f.extent[0]).max(f.extent[1]) as f64;
+                (t.position[0] - z[0]).hypot(t.position[1] - z[1]) < merge_m + half
+            };
+            let reach = merge_m + 0.5 * largest.max(f.extent[0].max(f.extent[1]) as f64);
+            if near_x(&self.by_x, z[0], reach).any(|i| close(&self.tracks[i]))
+                || self.tracks[existing..].iter().any(close)
+            {
+                continue;
             }
-        }
-        // Merges: the younger of two tracks within `merge_m` ends, its votes to the older.
-        self.ended.clear();
-        let mut i = 0;
-        while i < self.tracks.len() {
-            let close = (0..self.tracks.len()).find(|&j| {
-                j != i && {
-                    let (a, b) = (&self.tracks[i], &self.tracks[j]);
-                    let reach = self.params.merge_m + a.size.max(b.size);
-                    (a.position[0] - b.position[0]).powi(2) + (a.position[1] - b.position[1]).powi(2) < reach * reach
-                        && (b.first_seen, b.id) < (a.first_seen, a.id)
-                }
+            let id = self.next_id;
+            self.next_id = self.next_id.wrapping_add(1).max(1);
+            let mut history = Vec::with_capacity(cap);
+            history.push(z);
+            self.tracks.push(Track {
+                id,
+                position: z,
+                feature: *f,
+                lidar_id: f.id,
+                hits: 1,
+                size: f.extent[0].max(f.extent[1]) as f64,
+                first_seen: now,
+                last_seen: now,
+                history,
+                votes: [0.0; 7],
             });
-            match close {
-                Some(j) => {
-                    let young = self.tracks.swap_remove(i);
-                    // `j` may have moved into `i`'s place by the swap.
-                    let j = if j == self.tracks.len() { i } else { j };
-                    let old = &mut self.tracks[j];
-                    old.hits += young.hits;
-                    old.size = old.size.max(young.size);
-                    for (v, w) in old.votes.iter_mut().zip(young.votes) {
-                        *v += w;
-                    }
-                    if young.last_seen > old.last_seen {
-                        old.last_seen = young.last_seen;
-                        old.lidar_id = young.lidar_id;
-                    }
-                    self.ended.push(young.id);
-                }
-                None => i += 1,
-            }
         }
+        self.merge();
         // Expiry.
         let (limit, confirmed) = ((self.params.expiry_s * 1e9) as i64, (self.params.confirmed_expiry_s * 1e9) as i64);
         let confirm = self.params.confirm_hits;
@@ -301,6 +297,73 @@ impl Tracker {
             }
             keep
         });
+        self.by_lidar.clear();
+        self.by_lidar.extend(self.tracks.iter().enumerate().map(|(i, t)| (t.lidar_id, i)));
+        let tracks = &self.tracks;
+        self.by_lidar.sort_unstable_by(|a, b| a.0.cmp(&b.0).then(tracks[b.1].last_seen.cmp(&tracks[a.1].last_seen)));
+    }
+
+    /// Merges: of two tracks within `merge_m` (plus the larger's size), the younger ends and
+    /// its hits, size and votes go to the older. Pairs are taken nearest first; a track that
+    /// has merged passes on to the one it merged into. Ended ids go to `ended`.
+    fn merge(&mut self) {
+        self.ended.clear();
+        let largest = self.tracks.iter().map(|t| t.size).fold(0.0, f64::max);
+        let reach = self.params.merge_m + largest;
+        self.by_x.clear();
+        self.by_x.extend(self.tracks.iter().enumerate().map(|(i, t)| (t.position[0], i)));
+        self.by_x.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        self.pairs.clear();
+        for (k, &(xi, i)) in self.by_x.iter().enumerate() {
+            for &(_, j) in self.by_x[k + 1..].iter().take_while(|e| e.0 - xi <= reach) {
+                let (a, b) = (&self.tracks[i], &self.tracks[j]);
+                let r = self.params.merge_m + a.size.max(b.size);
+                let d2 = (a.position[0] - b.position[0]).powi(2) + (a.position[1] - b.position[1]).powi(2);
+                if d2 < r * r {
+                    self.pairs.push((d2, i, j));
+                }
+            }
+        }
+        if self.pairs.is_empty() {
+            return;
+        }
+        self.pairs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+        self.merged_into.clear();
+        self.merged_into.extend(0..self.tracks.len());
+        let root = |m: &[usize], mut i: usize| {
+            while m[i] != i {
+                i = m[i];
+            }
+            i
+        };
+        for &(_, i, j) in &self.pairs {
+            let (i, j) = (root(&self.merged_into, i), root(&self.merged_into, j));
+            if i == j {
+                continue;
+            }
+            let key = |t: &Track| (t.first_seen, t.id);
+            let (old, young) = if key(&self.tracks[i]) < key(&self.tracks[j]) { (i, j) } else { (j, i) };
+            self.merged_into[young] = old;
+            let y = &self.tracks[young];
+            let (id, hits, size, votes, last_seen, lidar_id) = (y.id, y.hits, y.size, y.votes, y.last_seen, y.lidar_id);
+            let o = &mut self.tracks[old];
+            o.hits += hits;
+            o.size = o.size.max(size);
+            for (v, w) in o.votes.iter_mut().zip(votes) {
+                *v += w;
+            }
+            if last_seen > o.last_seen {
+                o.last_seen = last_seen;
+                o.lidar_id = lidar_id;
+            }
+            self.ended.push(id);
+        }
+        let mut k = 0;
+        let m = &self.merged_into;
+        self.tracks.retain(|_| {
+            k += 1;
+            m[k - 1] == k - 1
+        });
     }
 
     /// One frame's colour votes: each to the track that last took its lidar id.
@@ -310,20 +373,25 @@ impl Tracker {
             if !(v.confidence.is_finite() && v.confidence > 0.0) {
                 continue;
             }
-            if let Some(t) = self.tracks.iter_mut().find(|t| t.lidar_id == v.feature_id) {
-                t.votes[k] += v.confidence.min(1.0) as f64;
+            let lo = self.by_lidar.partition_point(|e| e.0 < v.feature_id);
+            if let Some(&(id, ti)) = self.by_lidar.get(lo)
+                && id == v.feature_id
+            {
+                self.tracks[ti].votes[k] += v.confidence.min(1.0) as f64;
             }
         }
     }
 
     /// The tracks as a feature list (`tracking/features`): id, smoothed position, hits, the
     /// colour decision. At most the list's capacity, the most seen first.
-    pub fn to_msg(&self, stamp: Stamp, out: &mut FeatureList) {
+    pub fn to_msg(&mut self, stamp: Stamp, out: &mut FeatureList) {
         out.stamp = stamp;
         out.features.clear();
-        let mut order: Vec<&Track> = self.tracks.iter().collect();
-        order.sort_unstable_by(|a, b| b.hits.cmp(&a.hits).then(a.id.cmp(&b.id)));
-        for t in order {
+        self.order.clear();
+        self.order.extend(0..self.tracks.len());
+        let tracks = &self.tracks;
+        self.order.sort_unstable_by(|&a, &b| tracks[b].hits.cmp(&tracks[a].hits).then(tracks[a].id.cmp(&tracks[b].id)));
+        for t in self.order.iter().map(|&i| &tracks[i]) {
             let (colour, colour_confidence) = t.colour();
             let f = Feature {
                 id: t.id,
