@@ -1,6 +1,6 @@
 //! Test helpers: topics for the bus's own tests and benchmarks (`test/*`) and the peer process
 //! they talk to (`robotx-bus-peer`), never recorded; core pinning for benchmarks; the counting
-//! allocator of the no-allocation tests.
+//! allocator of the no-allocation tests; a scripted publisher for system tests.
 
 use iceoryx2::prelude::ZeroCopySend;
 use robotx_msgs::{SliceTopic, Topic};
@@ -140,5 +140,45 @@ unsafe impl std::alloc::GlobalAlloc for CountingAlloc {
         self.count.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         // SAFETY: as above.
         unsafe { std::alloc::System.realloc(p, l, n) }
+    }
+}
+
+/// A node that publishes what a script gives, every `period`: commands, e-stops and other
+/// inputs of a system under test, from a function of simulated time.
+pub struct Script<T: Topic> {
+    name: &'static str,
+    period: std::time::Duration,
+    script: Box<dyn FnMut(robotx_msgs::Stamp) -> Option<T::Msg> + Send>,
+    out: Option<crate::Output<T>>,
+}
+
+impl<T: Topic> Script<T> {
+    /// Publishes `script(now)` on `T` every `period` when it is `Some`.
+    pub fn new(
+        name: &'static str,
+        period: std::time::Duration,
+        script: impl FnMut(robotx_msgs::Stamp) -> Option<T::Msg> + Send + 'static,
+    ) -> Self {
+        Self { name, period, script: Box::new(script), out: None }
+    }
+}
+
+impl<T: Topic> crate::Node for Script<T> {
+    fn name(&self) -> &str {
+        self.name
+    }
+
+    fn setup(&mut self, s: &mut crate::Setup<'_>) -> Result<(), crate::BusError> {
+        self.out = Some(s.publish::<T>()?);
+        s.period(self.period);
+        Ok(())
+    }
+
+    fn tick(&mut self, ctx: &mut crate::Context<'_>) -> Result<(), crate::NodeError> {
+        let out = self.out.ok_or("script not set up")?;
+        if let Some(m) = (self.script)(ctx.now()) {
+            ctx.publish(&out, &m);
+        }
+        Ok(())
     }
 }

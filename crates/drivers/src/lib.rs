@@ -7,9 +7,12 @@
 //!   allocation, assembled into rotations of [`robotx_msgs::LidarPoint`] with a
 //!   [`robotx_msgs::LidarScanMeta`], stamped from the packets' hour clock, from a UDP socket or
 //!   a capture. Transport-free: a sink receives each rotation (the bus node comes later).
+//! - [`estop`]: the e-stop chain that chooses the motors' command among the autonomy's, a
+//!   human's and zero (e-stop, lost commands or heartbeat).
 //! - [`pcap`]: classic libpcap captures read as UDP datagrams, for tests and replay.
 //!
 //! See `README.md` for what is supported and the counts measured on the sample captures.
 
+pub mod estop;
 pub mod pcap;
 pub mod velodyne;

@@ -22,6 +22,59 @@ pub enum HelmMode {
     AllStop,
 }
 
+/// What the mission asks of the helm.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub enum HelmGoal {
+    /// Nothing: thrust zero.
+    #[default]
+    Idle,
+    /// Follow `waypoints` in order at `speed`.
+    Waypoints,
+    /// Pass through the gate `gate_id` (or between `gate_left` and `gate_right`), perpendicular
+    /// to it, then hold the course `exit_m` beyond.
+    GatePass,
+    /// Hold position at `point`.
+    StationKeep,
+    /// Hold `heading` at `speed`.
+    ConstantHeading,
+    /// Observation mode (paper 5.2): turn in place to face `point` (or hold `heading` when
+    /// `point` is not finite), within `hold_tolerance`, bypassing the optimisation.
+    Observe,
+}
+
+/// The mission's order to the helm, on `helm/command`. A new `seq` restarts the behaviors (the
+/// waypoint list from its first point); the same `seq` again only refreshes the order. The helm
+/// goes idle, thrust zero, when no command has come for its command timeout.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub struct HelmCommand {
+    /// Time, ns.
+    pub stamp: Stamp,
+    /// Sequence number of the order.
+    pub seq: u32,
+    /// What to do.
+    pub goal: HelmGoal,
+    /// Waypoints, ENU m (`Waypoints`).
+    pub waypoints: FixedVec<crate::geo::Point2, 32>,
+    /// Cruise speed, m/s (0 = the helm's default).
+    pub speed: f64,
+    /// Station or observation point, ENU m.
+    pub point: crate::geo::Point2,
+    /// Heading to hold, ENU yaw rad (`ConstantHeading`, `Observe` without a point).
+    pub heading: f64,
+    /// Observation tolerance, rad (0 = the helm's default).
+    pub hold_tolerance: f64,
+    /// The gate's id in `tracking/gates` (0 = use `gate_left`/`gate_right` as given).
+    pub gate_id: u32,
+    /// The gate's buoy to leave to port, ENU m.
+    pub gate_left: crate::geo::Point2,
+    /// The gate's buoy to leave to starboard, ENU m.
+    pub gate_right: crate::geo::Point2,
+    /// Avoid the obstacle manager's obstacles (true in every normal use).
+    pub avoid: bool,
+}
+
 /// One behavior's part in a decision.
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[repr(C)]

@@ -111,6 +111,8 @@ fixed_topics! {
     Obstacles: crate::ObstacleList = "tracking/obstacles";
     /// Recognised gates.
     Gates: crate::GateList = "tracking/gates";
+    /// The mission's order to the helm.
+    HelmCommand: crate::HelmCommand = "helm/command";
     /// The helm's decision.
     HelmDecision: crate::HelmDecision = "helm/decision";
     /// Thrust requested by the autonomy (helm and observation mode).
@@ -168,6 +170,7 @@ macro_rules! for_each_topic {
         $m!(fixed Tracks);
         $m!(fixed Obstacles);
         $m!(fixed Gates);
+        $m!(fixed HelmCommand);
         $m!(fixed HelmDecision);
         $m!(fixed ThrustAuto);
         $m!(fixed ThrustManual);

@@ -19,6 +19,8 @@
 //! - [`judge`]: scores the five tasks from the boat's true pose, contacts and reports; a
 //!   [`Scorecard`] printable as a table and as JSON (rules in `crates/sim/README.md`).
 //!
+//! - [`truth`]: perfect perception from the ground truth, for testing the tracker and the helm
+//!   apart from the sensors.
 //! - [`node`]: the simulator on the bus (thrust in, ground truth out, the judge fed), stepped by
 //!   the bus's LockStep executor.
 //!
@@ -39,6 +41,7 @@ pub mod judge;
 pub mod node;
 pub mod sensors;
 mod spans;
+pub mod truth;
 pub mod vehicle;
 pub mod world;
 
@@ -50,5 +53,6 @@ pub use helmsman::Helmsman;
 pub use judge::{ContactEvent, Judge, JudgeConfig, JudgeError, Scorecard, TaskScore};
 pub use node::{SimHandle, SimNode, SimNodeError};
 pub use spans::ParseFailure;
+pub use truth::TruthFeed;
 pub use vehicle::{VehicleError, VehicleParams};
 pub use world::{Contact, ObjectTruth, SimWorld, WorldError, WorldObject, WorldParams};

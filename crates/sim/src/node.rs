@@ -134,6 +134,16 @@ impl SimNode {
         Ok((node, SimHandle { judge }))
     }
 
+    /// A simulator of a world built by hand (`SimWorld::from_objects`: a test's buoy field, a
+    /// different vehicle), judged against `course`'s rules.
+    pub fn from_world(world: SimWorld, course: &Course) -> Result<(Self, SimHandle), SimNodeError> {
+        let judge = Arc::new(Mutex::new(Judge::new(course, JudgeConfig::default())?));
+        let task_of = world.objects().iter().map(|o| task_of_path(&o.path)).collect();
+        let node =
+            Self { world, judge: judge.clone(), task_of, ports: None, ticks: 0, objects_every: 10, sensors: None };
+        Ok((node, SimHandle { judge }))
+    }
+
     /// A simulator that also runs the boat's sensors (`config`, mounted as `calib` says), noise
     /// seeded by `seed`, and publishes them on the drivers' topics (`nav/fix`, `nav/heading`,
     /// `sensors/*`) with their ground truth on `sim/lidar_hits`.

@@ -116,6 +116,7 @@ native_fixed!(
     Pinger,
     Tracks,
     Gates,
+    HelmCommand,
     HelmDecision,
     ThrustAuto,
     ThrustManual,

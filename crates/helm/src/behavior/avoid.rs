@@ -1,0 +1,337 @@
+//! AvoidObstacle: one per obstacle id of the obstacle manager.
+//!
+//! For every course the boat's path is the turn onto it ([`super::turn`]) and then the ray
+//! along it. The obstacle is its buffered polygon; the boat is a point with `half_beam_m` of
+//! width on either side. Along the ray, with `d` the course's unit vector, `n` its normal and
+//! the polygon's vertices `v_k` taken from the turn's end `p`:
+//!
+//! - the polygon spans `[n_min, n_max]` across the ray and `[d_min, d_max]` along it;
+//! - the ray **hits** when `n_min - b <= 0 <= n_max + b` and `d_max > 0`: it enters no nearer
+//!   than `s = max(d_min, 0)`, so the time to collision at speed `v` is at least
+//!   `t_turn + s / v`;
+//! - otherwise the closest point of approach is at least `max(n_min, -n_max)` across (or
+//!   `-d_max` when the polygon is behind), and the clearance is that less `b`; the pass
+//!   happens about `t_turn + (d_min + d_max) / 2v` from now.
+//!
+//! The arc of the turn is checked against the polygon's bounding circle, when it is long
+//! enough to reach it. Utility: 0 for a hit within `allowable_ttc_s`, rising to 100 at
+//! `clear_ttc_s`; for a miss, `100 - (100 - c) (1 - t_pass / clear_ttc_s)` with `c` the
+//! clearance over `max_clearance_m` times 100: a close pass counts as much as it is near. Stopping
+//! (speed 0) is worth the clearance the boat has where it is. The priority is the
+//! weight times the relevance: 1 within `inner_m` of the polygon, falling to 0 at `outer_m`,
+//! where the behavior falls silent. From inside the polygon, the function points out of it,
+//! away from its centre.
+
+use super::Situation;
+use crate::domain::Grid;
+use robotx_msgs::{FixedStr, MAX_POLYGON, Obstacle, Stamp};
+
+/// Parameters.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AvoidParams {
+    /// Half the boat's beam and a margin: the path's half-width, m.
+    pub half_beam_m: f64,
+    /// A collision sooner than this is utility 0, s.
+    pub allowable_ttc_s: f64,
+    /// A collision later than this is utility 100, s.
+    pub clear_ttc_s: f64,
+    /// A clearance this large is utility 100, m.
+    pub max_clearance_m: f64,
+    /// Times to collision and to a pass are reckoned at no less than this speed, m/s: creeping
+    /// at an obstacle is not a way to avoid it.
+    pub ttc_speed_floor: f64,
+    /// Relevance 1 within this range of the polygon, m.
+    pub inner_m: f64,
+    /// Relevance 0 (and no function) beyond this range, m.
+    pub outer_m: f64,
+    /// Priority weight at relevance 1.
+    pub weight: f64,
+}
+
+impl Default for AvoidParams {
+    /// The WAM-V's half beam (1.245 m) and 5 cm. The 2014 helm's 20 s allowable time to
+    /// collision vetoed nearly every course in a field of buoys 8 m apart (28 m ahead at
+    /// cruise); 8 s is two hard 90 deg turns.
+    fn default() -> Self {
+        Self {
+            half_beam_m: 1.3,
+            allowable_ttc_s: 8.0,
+            clear_ttc_s: 16.0,
+            max_clearance_m: 2.0,
+            ttc_speed_floor: 1.0,
+            inner_m: 10.0,
+            outer_m: 40.0,
+            weight: 150.0,
+        }
+    }
+}
+
+/// The behavior for one obstacle.
+#[derive(Clone, Debug)]
+pub struct AvoidObstacle {
+    /// The obstacle's id.
+    pub id: u32,
+    /// Instance name, `avoid_<id>`.
+    pub name: FixedStr<24>,
+    polygon: [[f64; 2]; MAX_POLYGON],
+    len: usize,
+    centre: [f64; 2],
+    radius: f64,
+    /// When the obstacle manager last reported it.
+    pub updated: Stamp,
+    /// Range from the boat to the polygon at the last build, m (negative inside).
+    pub range_m: f64,
+}
+
+impl AvoidObstacle {
+    /// The behavior for `o`, reported at `stamp`.
+    pub fn new(o: &Obstacle, stamp: Stamp) -> Self {
+        let name = numbered_name("avoid_", o.id);
+        let mut a = Self {
+            id: o.id,
+            name,
+            polygon: [[0.0; 2]; MAX_POLYGON],
+            len: 0,
+            centre: [0.0; 2],
+            radius: 0.0,
+            updated: stamp,
+            range_m: f64::INFINITY,
+        };
+        a.update(o, stamp);
+        a
+    }
+
+    /// A new polygon for the same obstacle (non-finite vertices dropped).
+    pub fn update(&mut self, o: &Obstacle, stamp: Stamp) {
+        self.len = 0;
+        for p in o.polygon.iter().filter(|p| p.x.is_finite() && p.y.is_finite()) {
+            self.polygon[self.len] = [p.x, p.y];
+            self.len += 1;
+        }
+        let n = self.len.max(1) as f64;
+        let poly = &self.polygon[..self.len];
+        self.centre = [poly.iter().map(|p| p[0]).sum::<f64>() / n, poly.iter().map(|p| p[1]).sum::<f64>() / n];
+        let c = self.centre;
+        self.radius = poly.iter().map(|p| (p[0] - c[0]).hypot(p[1] - c[1])).fold(0.0, f64::max);
+        self.updated = stamp;
+    }
+
+    /// The polygon.
+    pub fn polygon(&self) -> &[[f64; 2]] {
+        &self.polygon[..self.len]
+    }
+
+    /// Signed distance from `x` to the polygon: positive outside, negative inside (then the
+    /// depth to the nearest edge).
+    pub fn signed_distance(&self, x: [f64; 2]) -> f64 {
+        let poly = self.polygon();
+        if poly.is_empty() {
+            return f64::INFINITY;
+        }
+        let (mut best, mut inside) = (f64::INFINITY, poly.len() >= 3);
+        for k in 0..poly.len() {
+            let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            let cross = dx * (x[1] - a[1]) - dy * (x[0] - a[0]);
+            inside &= cross >= 0.0;
+            let l2 = dx * dx + dy * dy;
+            let t = if l2 > 0.0 { (((x[0] - a[0]) * dx + (x[1] - a[1]) * dy) / l2).clamp(0.0, 1.0) } else { 0.0 };
+            best = best.min((x[0] - a[0] - t * dx).hypot(x[1] - a[1] - t * dy));
+        }
+        if inside { -best } else { best }
+    }
+
+    /// Builds the function into `grid`; the weight (the priority times the relevance), or
+    /// `None` beyond `outer_m` or with no polygon.
+    pub fn build(&mut self, p: &AvoidParams, s: &Situation<'_>, grid: &mut Grid) -> Option<f32> {
+        if self.len == 0 {
+            return None;
+        }
+        let range = self.signed_distance(s.position);
+        self.range_m = range;
+        if range >= p.outer_m {
+            return None;
+        }
+        let relevance = ((p.outer_m - range) / (p.outer_m - p.inner_m).max(1e-6)).clamp(0.0, 1.0);
+        let d = s.domain;
+        if range < 0.0 {
+            // Inside: out, away from the centre, slowly.
+            let away = (s.position[1] - self.centre[1]).atan2(s.position[0] - self.centre[0]);
+            for i in 0..d.courses {
+                let u = 50.0 * (1.0 + (d.course(i) - away).cos());
+                let row = grid.row_mut(i);
+                row[0] = 0.0;
+                for (j, cell) in row.iter_mut().enumerate().skip(1) {
+                    *cell = (u * (1.0 - 0.5 * d.speed(j) / d.speed_max)) as f32;
+                }
+            }
+            grid.normalise();
+            return Some(p.weight as f32);
+        }
+        // Vertices relative to the boat, in f32 (metres from the boat: plenty of precision).
+        let mut vx = [0f32; MAX_POLYGON];
+        let mut vy = [0f32; MAX_POLYGON];
+        for (k, q) in self.polygon().iter().enumerate() {
+            vx[k] = (q[0] - s.position[0]) as f32;
+            vy[k] = (q[1] - s.position[1]) as f32;
+        }
+        let (vx, vy) = (&vx[..self.len], &vy[..self.len]);
+        let b = p.half_beam_m as f32;
+        let c = [(self.centre[0] - s.position[0]) as f32, (self.centre[1] - s.position[1]) as f32];
+        let range32 = range as f32;
+        let (allow, clear) = (p.allowable_ttc_s as f32, p.clear_ttc_s as f32);
+        let floor = p.ttc_speed_floor.max(0.05) as f32;
+        // Stopping here is worth the clearance the boat has here: a stop among buoys is no
+        // refuge from them.
+        let stay = (100.0 * (range32 - b) / p.max_clearance_m.max(1e-3) as f32).clamp(0.0, 100.0);
+        let (ttc_span, max_clear) = ((clear - allow).max(1e-3), p.max_clearance_m.max(1e-3) as f32);
+        let t = s.turn;
+        for i in 0..d.courses {
+            let [dx, dy] = t.dir[i];
+            let [ex, ey] = t.end[i];
+            // The polygon's extent across and along the ray from the turn's end.
+            let (np, dp) = (-dy * ex + dx * ey, dx * ex + dy * ey);
+            let (mut n_min, mut n_max, mut d_min, mut d_max) = (f32::MAX, f32::MIN, f32::MAX, f32::MIN);
+            for (&x, &y) in vx.iter().zip(vy) {
+                let (n, a) = (-dy * x + dx * y - np, dx * x + dy * y - dp);
+                n_min = n_min.min(n);
+                n_max = n_max.max(n);
+                d_min = d_min.min(a);
+                d_max = d_max.max(a);
+            }
+            let hit = n_min - b <= 0.0 && n_max + b >= 0.0 && d_max > 0.0;
+            // The arc, when it is long enough to reach the polygon's circle.
+            let arc_hit = t.length[i] + b >= range32 && {
+                let r = self.radius as f32 + b;
+                segment_point_distance([0.0, 0.0], t.mid[i], c) < r || segment_point_distance(t.mid[i], t.end[i], c) < r
+            };
+            let row = grid.row_mut(i);
+            row[0] = stay;
+            if arc_hit {
+                row[1..].fill(0.0);
+            } else if hit {
+                let (entry, turn) = (d_min.max(0.0), t.time[i]);
+                for (j, cell) in row.iter_mut().enumerate().skip(1) {
+                    let ttc = turn + entry / (d.speed(j) as f32).max(floor);
+                    *cell = (100.0 * (ttc - allow) / ttc_span).clamp(0.0, 100.0);
+                }
+            } else {
+                let across = n_min.max(-n_max);
+                let cpa = if d_max > 0.0 { across } else { across.max(-d_max) };
+                let miss = (100.0 * (cpa - b) / max_clear).clamp(0.0, 100.0);
+                // A close pass matters as much as it is near in time: one 15 s ahead is
+                // a choice the helm can still revisit, and a field of buoys must not add up
+                // to a wall.
+                let (pass, turn) = ((0.5 * (d_min + d_max)).max(0.0), t.time[i]);
+                for (j, cell) in row.iter_mut().enumerate().skip(1) {
+                    let soon = (1.0 - (turn + pass / (d.speed(j) as f32).max(floor)) / clear).clamp(0.0, 1.0);
+                    *cell = 100.0 - (100.0 - miss) * soon;
+                }
+            }
+        }
+        Some((p.weight * relevance) as f32)
+    }
+}
+
+/// `prefix` followed by `id` in decimal, without allocating.
+pub fn numbered_name(prefix: &str, id: u32) -> FixedStr<24> {
+    let mut buf = [0u8; 24];
+    let p = prefix.as_bytes();
+    let n = p.len().min(13);
+    buf[..n].copy_from_slice(&p[..n]);
+    let mut digits = [0u8; 10];
+    let (mut k, mut v) = (0, id);
+    loop {
+        digits[k] = b'0' + (v % 10) as u8;
+        k += 1;
+        v /= 10;
+        if v == 0 {
+            break;
+        }
+    }
+    for i in 0..k {
+        buf[n + i] = digits[k - 1 - i];
+    }
+    FixedStr::truncated(std::str::from_utf8(&buf[..n + k]).unwrap_or(prefix))
+}
+
+/// Distance from `c` to the segment `a b`.
+fn segment_point_distance(a: [f32; 2], b: [f32; 2], c: [f32; 2]) -> f32 {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let l2 = dx * dx + dy * dy;
+    let t = if l2 > 0.0 { (((c[0] - a[0]) * dx + (c[1] - a[1]) * dy) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    (c[0] - a[0] - t * dx).hypot(c[1] - a[1] - t * dy)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::behavior::turn::{TurnParams, TurnTable};
+    use crate::domain::Domain;
+    use robotx_msgs::Point2;
+
+    /// A square obstacle of half-side `h` at `c`.
+    fn square(id: u32, c: [f64; 2], h: f64) -> Obstacle {
+        let mut o = Obstacle { id, ..Default::default() };
+        for (x, y) in [(-h, -h), (h, -h), (h, h), (-h, h)] {
+            o.polygon.push(Point2 { x: c[0] + x, y: c[1] + y }).unwrap();
+        }
+        o
+    }
+
+    #[test]
+    fn courses_into_the_obstacle_are_zero_and_clear_ones_full() {
+        let d = Domain::default();
+        let mut t = TurnTable::new(&d);
+        // Heading east at 2 m/s; a 2 m square 15 m ahead.
+        t.update(&d, 0.0, 2.0, &TurnParams::default());
+        let s = Situation { position: [0.0, 0.0], yaw: 0.0, speed: 2.0, domain: &d, turn: &t };
+        let mut a = AvoidObstacle::new(&square(7, [15.0, 0.0], 1.0), Stamp::ZERO);
+        assert_eq!(a.name.as_str(), "avoid_7");
+        let mut g = Grid::new(&d);
+        let w = a.build(&AvoidParams::default(), &s, &mut g).unwrap();
+        // 14 m from the polygon: relevance (40 - 14) / 30.
+        assert!((w - 150.0 * 26.0 / 30.0).abs() < 1e-3, "{w}");
+        // Straight on at 2 m/s: collision in 7 s, utility 0; stopped: 100.
+        assert_eq!(g.at(0, 10), 0.0);
+        assert_eq!(g.at(0, 0), 100.0, "14 m clear");
+        // Creeping at it is no better than 1 m/s: 14 s, under the 16 s of a clear course.
+        assert!(g.at(0, 1) < 100.0 && g.at(0, 1) == g.at(0, 5), "{} {}", g.at(0, 1), g.at(0, 5));
+        // North and south: clear.
+        assert_eq!(g.at(90, 10), 100.0);
+        assert_eq!(g.at(270, 10), 100.0);
+        // Ten degrees off, after the turn's arc, the ray passes 1.32 m from the square's
+        // corner: clear of the 1.3 m half-width by 2 cm, in 7.5 s, so about half the
+        // penalty of a pass now.
+        assert!(g.at(10, 10) > 40.0 && g.at(10, 10) < 55.0, "{}", g.at(10, 10));
+        // Forty degrees off: clear by more than 3 m.
+        assert_eq!(g.at(40, 10), 100.0);
+        // Beyond 40 m: nothing.
+        let mut far = AvoidObstacle::new(&square(8, [60.0, 0.0], 1.0), Stamp::ZERO);
+        assert!(far.build(&AvoidParams::default(), &s, &mut g).is_none());
+    }
+
+    #[test]
+    fn a_turn_that_sweeps_the_obstacle_is_zero_and_inside_points_out() {
+        let d = Domain::default();
+        let mut t = TurnTable::new(&d);
+        // Heading north at 2 m/s (R = 8 m): a hard left turn (onto west) runs along the circle
+        // about (-8, 0) through (-4, 6.9), where the obstacle is; a right turn does not.
+        t.update(&d, std::f64::consts::FRAC_PI_2, 2.0, &TurnParams::default());
+        let s = Situation { position: [0.0, 0.0], yaw: std::f64::consts::FRAC_PI_2, speed: 2.0, domain: &d, turn: &t };
+        let mut a = AvoidObstacle::new(&square(1, [-4.0, 6.9], 0.5), Stamp::ZERO);
+        let mut g = Grid::new(&d);
+        a.build(&AvoidParams::default(), &s, &mut g).unwrap();
+        assert_eq!(g.at(180, 5), 0.0, "the left turn's arc crosses it");
+        assert_eq!(g.at(0, 5), 100.0);
+        // From inside: away from the centre (west), never stopped.
+        let s2 = Situation { position: [-4.3, 6.9], ..s };
+        let w = a.build(&AvoidParams::default(), &s2, &mut g).unwrap();
+        assert_eq!(w, 150.0);
+        assert!(a.range_m < 0.0);
+        let best = (0..d.cells()).max_by(|&x, &y| g.values()[x].total_cmp(&g.values()[y])).unwrap();
+        assert_eq!(best / d.speeds, 180, "west, away from the centre at (-4, 6.9)");
+        assert_eq!(g.at(180, 0), 0.0);
+    }
+}

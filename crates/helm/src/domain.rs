@@ -1,0 +1,178 @@
+//! The decision space and objective functions over it.
+//!
+//! The helm decides a course and a speed. The domain samples courses over a full turn, course
+//! `i` being the ENU yaw `i 2 pi / courses` (0 = east, counter-clockwise), and speeds from 0 to
+//! `speed_max` in `speeds` steps (MOOS-IvP's marine default is 360 x 21 over 0..4 m/s). An
+//! objective function is a dense grid of f32 utilities over it, row-major by course, each in
+//! 0..100: on a grid the weighted sum and its argmax are exact, and both vectorise.
+
+/// The decision space.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Domain {
+    /// Course samples over a full turn.
+    pub courses: usize,
+    /// Speed samples from 0 to `speed_max` inclusive.
+    pub speeds: usize,
+    /// Highest speed, m/s.
+    pub speed_max: f64,
+}
+
+impl Default for Domain {
+    /// 1 degree by 0.2 m/s up to 4 m/s.
+    fn default() -> Self {
+        Self { courses: 360, speeds: 21, speed_max: 4.0 }
+    }
+}
+
+impl Domain {
+    /// `None` unless there are at least 8 courses and 2 speeds up to a positive, finite
+    /// `speed_max`, and at most 4096 x 256 cells.
+    pub fn checked(self) -> Option<Self> {
+        let ok = (8..=4096).contains(&self.courses)
+            && (2..=256).contains(&self.speeds)
+            && self.speed_max.is_finite()
+            && self.speed_max > 0.0;
+        ok.then_some(self)
+    }
+
+    /// Cells of a grid.
+    pub fn cells(&self) -> usize {
+        self.courses * self.speeds
+    }
+
+    /// Course `i`'s ENU yaw, rad, in `[0, 2 pi)`.
+    pub fn course(&self, i: usize) -> f64 {
+        i as f64 * std::f64::consts::TAU / self.courses as f64
+    }
+
+    /// Speed `j`, m/s.
+    pub fn speed(&self, j: usize) -> f64 {
+        j as f64 * self.speed_max / (self.speeds - 1) as f64
+    }
+
+    /// The course sample nearest the yaw `yaw` (any angle; NaN gives 0).
+    pub fn nearest_course(&self, yaw: f64) -> usize {
+        let k = (yaw.rem_euclid(std::f64::consts::TAU) / std::f64::consts::TAU * self.courses as f64).round();
+        if k.is_finite() { (k as usize) % self.courses } else { 0 }
+    }
+
+    /// The speed sample nearest `v` (clamped to the domain).
+    pub fn nearest_speed(&self, v: f64) -> usize {
+        let k = (v / self.speed_max * (self.speeds - 1) as f64).round();
+        if k.is_finite() { (k.max(0.0) as usize).min(self.speeds - 1) } else { 0 }
+    }
+
+    /// Steps around the circle between two course indices.
+    pub fn course_steps(&self, a: usize, b: usize) -> usize {
+        let d = a.abs_diff(b) % self.courses;
+        d.min(self.courses - d)
+    }
+}
+
+/// An objective function (or the sum of several): utilities over a [`Domain`], row-major
+/// `[course][speed]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Grid {
+    courses: usize,
+    speeds: usize,
+    v: Vec<f32>,
+}
+
+impl Grid {
+    /// A grid of zeros over `domain`.
+    pub fn new(domain: &Domain) -> Self {
+        Self { courses: domain.courses, speeds: domain.speeds, v: vec![0.0; domain.cells()] }
+    }
+
+    /// All utilities, row-major `[course][speed]`.
+    pub fn values(&self) -> &[f32] {
+        &self.v
+    }
+
+    /// All utilities, mutable.
+    pub fn values_mut(&mut self) -> &mut [f32] {
+        &mut self.v
+    }
+
+    /// The utilities of course `i` over the speeds.
+    pub fn row(&self, i: usize) -> &[f32] {
+        &self.v[i * self.speeds..(i + 1) * self.speeds]
+    }
+
+    /// The utilities of course `i`, mutable.
+    pub fn row_mut(&mut self, i: usize) -> &mut [f32] {
+        &mut self.v[i * self.speeds..(i + 1) * self.speeds]
+    }
+
+    /// The utility at course `i`, speed `j`.
+    pub fn at(&self, i: usize, j: usize) -> f32 {
+        self.v[i * self.speeds + j]
+    }
+
+    /// Every cell set to `u`.
+    pub fn fill(&mut self, u: f32) {
+        self.v.fill(u);
+    }
+
+    /// The separable function `w_c c(i) + w_s s(j)` from a course profile and a speed profile
+    /// (the waypoint's, station keeping's and constant heading's shape).
+    pub fn set_separable(&mut self, course: &[f32], speed: &[f32], w_course: f32, w_speed: f32) {
+        for (i, &c) in course.iter().enumerate().take(self.courses) {
+            for (cell, &s) in self.row_mut(i).iter_mut().zip(speed) {
+                *cell = w_course * c + w_speed * s;
+            }
+        }
+    }
+
+    /// Every utility brought into 0..=100, NaN to 0: a behavior's bug cannot outweigh the
+    /// others or poison the sum.
+    pub fn normalise(&mut self) {
+        for u in &mut self.v {
+            *u = if u.is_nan() { 0.0 } else { u.clamp(0.0, 100.0) };
+        }
+    }
+}
+
+/// The utility of being `off` rad from a peak: 100 within `peak / 2`, then falling linearly to
+/// 0 over `base` (a ZAIC-style peak).
+pub fn peak_utility(off: f64, peak: f64, base: f64) -> f32 {
+    let d = off.abs() - 0.5 * peak;
+    if d <= 0.0 {
+        100.0
+    } else if base <= 0.0 {
+        0.0
+    } else {
+        (100.0 * (1.0 - d / base)).max(0.0) as f32
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn courses_and_speeds_map_both_ways() {
+        let d = Domain::default();
+        assert_eq!(d.cells(), 7560);
+        assert!((d.course(90) - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        assert_eq!(d.nearest_course(-std::f64::consts::FRAC_PI_2), 270);
+        assert_eq!(d.nearest_course(std::f64::consts::TAU - 1e-9), 0);
+        assert_eq!(d.nearest_course(f64::NAN), 0);
+        assert!((d.speed(20) - 4.0).abs() < 1e-12);
+        assert_eq!(d.nearest_speed(1.5), 8);
+        assert_eq!(d.nearest_speed(-3.0), 0);
+        assert_eq!(d.nearest_speed(9.0), 20);
+        assert_eq!(d.course_steps(359, 2), 3);
+        assert!(Domain { courses: 4, ..d }.checked().is_none());
+        assert!(Domain { speed_max: f64::NAN, ..d }.checked().is_none());
+        let mut g = Grid::new(&d);
+        g.values_mut()[3] = f32::NAN;
+        g.values_mut()[4] = 250.0;
+        g.normalise();
+        assert_eq!((g.values()[3], g.values()[4]), (0.0, 100.0));
+        assert_eq!(peak_utility(0.04, 0.1, 1.0), 100.0);
+        assert!((peak_utility(0.55, 0.1, 1.0) - 50.0).abs() < 1e-4);
+        assert_eq!(peak_utility(3.0, 0.1, 1.0), 0.0);
+    }
+}

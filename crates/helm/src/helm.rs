@@ -1,0 +1,566 @@
+//! The helm: the mission's command, the obstacle manager's obstacles and the boat's pose in;
+//! a decision and a thrust command out, every tick.
+//!
+//! - **Autonomy** (the paper's 5.1): the goal's behavior and one [`AvoidObstacle`] per
+//!   obstacle id each build their function; the solver takes the argmax of the weighted sum.
+//!   A collision within the allowable time is a constraint, not only a preference: such cells
+//!   are vetoed, so no weighting can trade a collision for progress. If every moving cell is
+//!   vetoed the helm stops and names the obstacle.
+//! - **Obstacles** are reconciled the moment a list arrives ([`Helm::on_obstacles`]): new ids
+//!   spawn their behavior, known ones take the new polygon, resolved or vanished ones retire.
+//!   The first tick after the list already avoids them (the 2014 strike came from a late
+//!   spawn).
+//! - **Observation** (5.2): the optimisation is bypassed; the boat turns in place, opposed
+//!   thrust of equal force, until within the tolerance of the hold heading.
+//! - **Never silent**: stale navigation, a silent obstacle manager, no command or no safe
+//!   course each stop the boat with the reason in the decision.
+//!
+//! A steady-state tick allocates nothing: every grid and buffer is sized when it is made, and
+//! a retired behavior's grid is kept for the next one.
+
+use crate::behavior::Situation;
+use crate::behavior::avoid::{AvoidObstacle, AvoidParams};
+use crate::behavior::gate::{GateParams, GatePass};
+use crate::behavior::heading::{ConstantHeading, HeadingParams};
+use crate::behavior::station::{StationKeep, StationParams};
+use crate::behavior::turn::{TurnParams, TurnTable};
+use crate::behavior::waypoint::{Waypoint, WaypointParams};
+use crate::control::{ControlParams, Controller};
+use crate::domain::{Domain, Grid};
+use crate::solver::Choice;
+use robotx_msgs::{
+    BehaviorState, FixedStr, GateList, HelmCommand, HelmDecision, HelmGoal, HelmMode, ObstacleList, Stamp,
+    ThrustCommand, ThrustSource,
+};
+
+/// Everything the helm is configured with.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HelmConfig {
+    /// The decision space.
+    pub domain: Domain,
+    /// The turn model of the avoidance behaviors.
+    pub turn: TurnParams,
+    /// Waypoint behavior.
+    pub waypoint: WaypointParams,
+    /// Gate passing.
+    pub gate: GateParams,
+    /// Station keeping.
+    pub station: StationParams,
+    /// Constant heading.
+    pub heading: HeadingParams,
+    /// Obstacle avoidance.
+    pub avoid: AvoidParams,
+    /// The inner loop.
+    pub control: ControlParams,
+    /// Observation mode's default tolerance, rad.
+    pub hold_tolerance: f64,
+    /// Navigation older than this stops the boat, s.
+    pub nav_timeout_s: f64,
+    /// No command for this long and the helm goes idle, s.
+    pub command_timeout_s: f64,
+    /// No obstacle list for this long while avoiding, and the boat stops, s.
+    pub obstacles_timeout_s: f64,
+}
+
+impl Default for HelmConfig {
+    fn default() -> Self {
+        Self {
+            domain: Domain::default(),
+            turn: TurnParams::default(),
+            waypoint: WaypointParams::default(),
+            gate: GateParams::default(),
+            station: StationParams::default(),
+            heading: HeadingParams::default(),
+            avoid: AvoidParams::default(),
+            control: ControlParams::default(),
+            hold_tolerance: 5f64.to_radians(),
+            nav_timeout_s: 0.5,
+            command_timeout_s: 3.0,
+            obstacles_timeout_s: 1.0,
+        }
+    }
+}
+
+/// The boat's state as the helm uses it.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BoatState {
+    /// When it was measured.
+    pub stamp: Stamp,
+    /// East, north, m.
+    pub position: [f64; 2],
+    /// ENU yaw, rad.
+    pub yaw: f64,
+    /// Velocity east, north, m/s.
+    pub velocity: [f64; 2],
+    /// Yaw rate, rad/s.
+    pub yaw_rate: f64,
+}
+
+impl BoatState {
+    /// Speed along the heading, m/s.
+    pub fn speed(&self) -> f64 {
+        let (s, c) = self.yaw.sin_cos();
+        self.velocity[0] * c + self.velocity[1] * s
+    }
+}
+
+/// The goal being pursued.
+#[derive(Clone, Debug)]
+enum Goal {
+    Idle,
+    Waypoints(Waypoint),
+    Gate(GatePass),
+    Station(StationKeep),
+    Heading(ConstantHeading),
+    Observe { point: Option<[f64; 2]>, heading: f64, tolerance: f64 },
+}
+
+/// One avoidance behavior and its grid.
+#[derive(Clone, Debug)]
+struct Slot {
+    behavior: AvoidObstacle,
+    grid: Grid,
+    weight: f32,
+    seen: u64,
+}
+
+/// The helm.
+#[derive(Clone, Debug)]
+pub struct Helm {
+    cfg: HelmConfig,
+    goal: Goal,
+    goal_name: &'static str,
+    seq: Option<u32>,
+    command_at: Option<Stamp>,
+    avoiding: bool,
+    /// Sorted by obstacle id.
+    slots: Vec<Slot>,
+    spare: Vec<Grid>,
+    generation: u64,
+    obstacles_at: Option<Stamp>,
+    gates: Box<GateList>,
+    turn: TurnTable,
+    goal_grid: Grid,
+    goal_weight: f32,
+    combined: Grid,
+    safe: Grid,
+    controller: Controller,
+    last_tick: Option<Stamp>,
+    decision: HelmDecision,
+    choice: Option<Choice>,
+}
+
+/// The helm's output of one tick.
+#[derive(Clone, Copy, Debug)]
+pub struct TickOutput<'a> {
+    /// The decision.
+    pub decision: &'a HelmDecision,
+    /// The thrust command.
+    pub thrust: ThrustCommand,
+    /// The combined objective function and the chosen cell, in autonomy mode.
+    pub grid: Option<(&'a Grid, Choice)>,
+}
+
+impl Helm {
+    /// A helm with `cfg`; `None` if its domain is unusable.
+    pub fn new(cfg: HelmConfig) -> Option<Self> {
+        let d = cfg.domain.checked()?;
+        Some(Self {
+            cfg,
+            goal: Goal::Idle,
+            goal_name: "idle",
+            seq: None,
+            command_at: None,
+            avoiding: true,
+            slots: Vec::with_capacity(robotx_msgs::MAX_OBSTACLES),
+            spare: Vec::with_capacity(robotx_msgs::MAX_OBSTACLES),
+            generation: 0,
+            obstacles_at: None,
+            gates: Box::default(),
+            turn: TurnTable::new(&d),
+            goal_grid: Grid::new(&d),
+            goal_weight: 0.0,
+            combined: Grid::new(&d),
+            safe: Grid::new(&d),
+            controller: Controller::new(cfg.control),
+            last_tick: None,
+            decision: HelmDecision::default(),
+            choice: None,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &HelmConfig {
+        &self.cfg
+    }
+
+    /// The avoidance behaviors alive, by obstacle id.
+    pub fn avoiding(&self) -> impl Iterator<Item = &AvoidObstacle> {
+        self.slots.iter().map(|s| &s.behavior)
+    }
+
+    /// The current waypoint behavior, if the goal has one.
+    pub fn waypoint(&self) -> Option<&Waypoint> {
+        match &self.goal {
+            Goal::Waypoints(w) => Some(w),
+            Goal::Gate(g) => Some(g.waypoint()),
+            _ => None,
+        }
+    }
+
+    /// A command from the mission, received at `now`, with the boat at `boat` (where a new
+    /// waypoint list starts from).
+    pub fn on_command(&mut self, cmd: &HelmCommand, now: Stamp, boat: Option<&BoatState>) {
+        self.command_at = Some(now);
+        self.avoiding = cmd.avoid;
+        if self.seq == Some(cmd.seq) {
+            if let Goal::Waypoints(w) = &mut self.goal
+                && cmd.speed > 0.0
+            {
+                w.params.speed = cmd.speed;
+            }
+            return;
+        }
+        self.seq = Some(cmd.seq);
+        self.controller.reset();
+        let d = self.cfg.domain;
+        let from = boat.map_or([f64::NAN; 2], |b| b.position);
+        let speed = |default: f64| if cmd.speed > 0.0 && cmd.speed.is_finite() { cmd.speed } else { default };
+        let finite = |p: robotx_msgs::Point2| (p.x.is_finite() && p.y.is_finite()).then_some([p.x, p.y]);
+        (self.goal, self.goal_name) = match cmd.goal {
+            HelmGoal::Idle => (Goal::Idle, "idle"),
+            HelmGoal::Waypoints => {
+                let mut w = Waypoint::new(WaypointParams { speed: speed(self.cfg.waypoint.speed), ..self.cfg.waypoint }, &d);
+                let start = if from[0].is_finite() { from } else { cmd.waypoints.iter().next().map_or([0.0; 2], |p| [p.x, p.y]) };
+                w.start(cmd.waypoints.as_slice(), start);
+                (Goal::Waypoints(w), "waypoint")
+            }
+            HelmGoal::GatePass => {
+                let (mut l, mut r) = (finite(cmd.gate_left), finite(cmd.gate_right));
+                if let Some(g) = self.gates.gates.iter().find(|g| cmd.gate_id != 0 && g.id == cmd.gate_id) {
+                    (l, r) = (Some([g.left.x, g.left.y]), Some([g.right.x, g.right.y]));
+                }
+                let wp = WaypointParams { speed: speed(self.cfg.waypoint.speed), ..self.cfg.waypoint };
+                match (l, r) {
+                    (Some(l), Some(r)) => match GatePass::new(self.cfg.gate, wp, cmd.gate_id, l, r, from, &d) {
+                        Some(g) => (Goal::Gate(g), "gate"),
+                        None => (Goal::Idle, "idle"),
+                    },
+                    _ => (Goal::Idle, "idle"),
+                }
+            }
+            HelmGoal::StationKeep => match finite(cmd.point) {
+                Some(p) => (Goal::Station(StationKeep::new(self.cfg.station, p, &d)), "station"),
+                None => (Goal::Idle, "idle"),
+            },
+            HelmGoal::ConstantHeading => {
+                let p = HeadingParams { speed: speed(self.cfg.heading.speed), ..self.cfg.heading };
+                (Goal::Heading(ConstantHeading::new(p, cmd.heading, &d)), "heading")
+            }
+            HelmGoal::Observe => {
+                let tolerance = if cmd.hold_tolerance > 0.0 { cmd.hold_tolerance } else { self.cfg.hold_tolerance };
+                (Goal::Observe { point: finite(cmd.point), heading: cmd.heading, tolerance }, "observe")
+            }
+        };
+    }
+
+    /// The obstacle manager's list at `now`: behaviors spawn, update and retire at once.
+    pub fn on_obstacles(&mut self, list: &ObstacleList, now: Stamp) {
+        self.obstacles_at = Some(now);
+        self.generation += 1;
+        let g = self.generation;
+        for o in list.obstacles.iter() {
+            if list.resolved.iter().any(|&r| r == o.id) {
+                continue;
+            }
+            match self.slots.binary_search_by_key(&o.id, |s| s.behavior.id) {
+                Ok(k) => {
+                    self.slots[k].behavior.update(o, now);
+                    self.slots[k].seen = g;
+                }
+                Err(k) => {
+                    let grid = self.spare.pop().unwrap_or_else(|| Grid::new(&self.cfg.domain));
+                    let slot = Slot { behavior: AvoidObstacle::new(o, now), grid, weight: 0.0, seen: g };
+                    self.slots.insert(k, slot);
+                }
+            }
+        }
+        // Retire what the list no longer holds (resolved ids included); keep the grids.
+        let mut k = 0;
+        while k < self.slots.len() {
+            if self.slots[k].seen == g {
+                k += 1;
+            } else {
+                let s = self.slots.remove(k);
+                self.spare.push(s.grid);
+            }
+        }
+    }
+
+    /// The tracker's gates (a gate pass follows its gate's buoys).
+    pub fn on_gates(&mut self, list: &GateList) {
+        *self.gates = *list;
+    }
+
+    /// One tick at `now` with the boat's newest state.
+    pub fn tick(&mut self, now: Stamp, boat: Option<&BoatState>) -> TickOutput<'_> {
+        let dt = self.last_tick.map_or(0.0, |t| now.secs_since(t).clamp(0.0, 0.5));
+        self.last_tick = Some(now);
+        self.choice = None;
+        let d = &mut self.decision;
+        d.stamp = now;
+        d.behaviors.clear();
+        d.utility = 0.0;
+        d.speed = 0.0;
+        let stale = |at: Option<Stamp>, limit: f64| at.is_none_or(|t| now.secs_since(t) > limit);
+        let Some(b) = boat.filter(|b| !stale(Some(b.stamp), self.cfg.nav_timeout_s)) else {
+            return self.stop(HelmMode::AllStop, "navigation stale: no pose within the timeout");
+        };
+        self.decision.heading = b.yaw;
+        if stale(self.command_at, self.cfg.command_timeout_s) {
+            return self.stop(HelmMode::Idle, "no command within the timeout");
+        }
+        if let Goal::Observe { point, heading, tolerance } = self.goal {
+            let hold = point.map_or(heading, |p| (p[1] - b.position[1]).atan2(p[0] - b.position[0]));
+            let ((left, right), held) = self.controller.turn_in_place(hold, tolerance, b.yaw, b.yaw_rate, dt);
+            let d = &mut self.decision;
+            d.mode = HelmMode::Observation;
+            d.heading = hold;
+            d.reason = FixedStr::truncated(if held { "holding the observation heading" } else { "turning in place" });
+            let thrust = ThrustCommand { stamp: now, left, right, source: ThrustSource::Auto };
+            return TickOutput { decision: &self.decision, thrust, grid: None };
+        }
+        if matches!(self.goal, Goal::Idle) {
+            return self.stop(HelmMode::Idle, "idle: no goal");
+        }
+        if self.avoiding && stale(self.obstacles_at, self.cfg.obstacles_timeout_s) {
+            return self.stop(HelmMode::AllStop, "obstacle manager silent: no obstacle list within the timeout");
+        }
+        // Every function of this tick.
+        let dom = self.cfg.domain;
+        self.turn.update(&dom, b.yaw, b.speed(), &self.cfg.turn);
+        let s = Situation { position: b.position, yaw: b.yaw, speed: b.speed(), domain: &dom, turn: &self.turn };
+        if let Goal::Gate(g) = &mut self.goal
+            && g.gate_id != 0
+            && let Some(t) = self.gates.gates.iter().find(|t| t.id == g.gate_id)
+        {
+            g.move_gate([t.left.x, t.left.y], [t.right.x, t.right.y]);
+        }
+        let w = match &mut self.goal {
+            Goal::Waypoints(w) => w.build(&s, &mut self.goal_grid),
+            Goal::Gate(g) => g.build(&s, &mut self.goal_grid),
+            Goal::Station(k) => k.build(&s, &mut self.goal_grid),
+            Goal::Heading(h) => h.build(&s, &mut self.goal_grid),
+            Goal::Idle | Goal::Observe { .. } => None,
+        };
+        let Some(w) = w else {
+            return self.stop(HelmMode::Idle, "goal complete: the last point is reached");
+        };
+        self.goal_grid.normalise();
+        self.goal_weight = w;
+        let avoid = self.cfg.avoid;
+        let mut any_avoid = false;
+        self.safe.fill(100.0);
+        for slot in &mut self.slots {
+            slot.weight = if self.avoiding { slot.behavior.build(&avoid, &s, &mut slot.grid).unwrap_or(0.0) } else { 0.0 };
+            if slot.weight > 0.0 {
+                slot.grid.normalise();
+                any_avoid = true;
+                for (m, &u) in self.safe.values_mut().iter_mut().zip(slot.grid.values()) {
+                    *m = m.min(u);
+                }
+            }
+        }
+        let parts = std::iter::once((self.goal_weight, &self.goal_grid))
+            .chain(self.slots.iter().filter(|s| s.weight > 0.0).map(|s| (s.weight, &s.grid)));
+        crate::solver::sum(parts, &mut self.combined);
+        // The veto: a cell some behavior scores 0 (a collision within the allowable time, or
+        // a sweep of the turn) is not a choice while any other moving cell is safe.
+        let mut safe_moving = !any_avoid;
+        if any_avoid {
+            for i in 0..dom.courses {
+                let (row, ok) = (self.combined.row_mut(i), self.safe.row(i));
+                for j in 1..dom.speeds {
+                    if ok[j] > 0.0 {
+                        safe_moving = true;
+                    } else {
+                        row[j] = -1.0;
+                    }
+                }
+            }
+        }
+        if !safe_moving {
+            // Which obstacle is nearest: the one to name (only when stopping, so a string may
+            // be made here).
+            let near = self.slots.iter().filter(|s| s.weight > 0.0).min_by(|a, b| a.behavior.range_m.total_cmp(&b.behavior.range_m));
+            let why = match near {
+                Some(s) => format!(
+                    "no safe course: every moving course meets an obstacle within {:.0} s; nearest {} at {:.1} m",
+                    self.cfg.avoid.allowable_ttc_s,
+                    s.behavior.name.as_str(),
+                    s.behavior.range_m
+                ),
+                None => "no safe course".to_string(),
+            };
+            return self.stop(HelmMode::AllStop, &why);
+        }
+        let c = crate::solver::argmax(&dom, &self.combined, b.yaw);
+        let (course, speed) = (dom.course(c.course), dom.speed(c.speed));
+        let (left, right) = self.controller.track(course, speed, b.yaw, b.yaw_rate, b.speed(), dt);
+        self.choice = Some(c);
+        let d = &mut self.decision;
+        d.mode = HelmMode::Autonomy;
+        d.heading = robotx_msgs::wrap_pi(course);
+        d.speed = speed;
+        d.utility = c.utility;
+        d.reason = FixedStr::default();
+        let _ = d.behaviors.push(BehaviorState {
+            name: FixedStr::truncated(self.goal_name),
+            weight: self.goal_weight,
+            utility: self.goal_grid.at(c.course, c.speed),
+        });
+        // The avoidance behaviors, heaviest first, as many as the message holds.
+        let mut last = f32::INFINITY;
+        while !d.behaviors.is_full() {
+            let next = self
+                .slots
+                .iter()
+                .filter(|s| s.weight > 0.0 && s.weight < last)
+                .max_by(|a, b| a.weight.total_cmp(&b.weight));
+            let Some(s) = next else { break };
+            last = s.weight;
+            for t in self.slots.iter().filter(|t| t.weight == s.weight) {
+                let _ = d.behaviors.push(BehaviorState {
+                    name: t.behavior.name,
+                    weight: t.weight,
+                    utility: t.grid.at(c.course, c.speed),
+                });
+            }
+        }
+        let thrust = ThrustCommand { stamp: now, left, right, source: ThrustSource::Auto };
+        TickOutput { decision: &self.decision, thrust, grid: Some((&self.combined, c)) }
+    }
+
+    /// Zero thrust, in `mode`, because of `reason`.
+    fn stop(&mut self, mode: HelmMode, reason: &str) -> TickOutput<'_> {
+        self.controller.reset();
+        let d = &mut self.decision;
+        d.mode = mode;
+        d.speed = 0.0;
+        d.reason = FixedStr::truncated(reason);
+        let thrust = ThrustCommand::zero(d.stamp, ThrustSource::Auto);
+        TickOutput { decision: &self.decision, thrust, grid: None }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use robotx_msgs::{Obstacle, Point2};
+
+    fn ring(id: u32, c: [f64; 2], r: f64) -> Obstacle {
+        let mut o = Obstacle { id, ..Default::default() };
+        for k in 0..16 {
+            let t = (k as f64 + 0.5) * std::f64::consts::TAU / 16.0;
+            o.polygon.push(Point2 { x: c[0] + r * t.cos(), y: c[1] + r * t.sin() }).unwrap();
+        }
+        o
+    }
+
+    fn boat(t: Stamp) -> BoatState {
+        BoatState { stamp: t, position: [0.0, 0.0], yaw: 0.0, velocity: [1.4, 0.0], yaw_rate: 0.0 }
+    }
+
+    fn to_east() -> HelmCommand {
+        let mut c = HelmCommand { seq: 1, goal: HelmGoal::Waypoints, avoid: true, ..Default::default() };
+        c.waypoints.push(Point2 { x: 100.0, y: 0.0 }).unwrap();
+        c
+    }
+
+    #[test]
+    fn an_obstacle_is_avoided_in_the_tick_its_list_arrives() {
+        let mut h = Helm::new(HelmConfig::default()).unwrap();
+        let t0 = Stamp::from_secs_f64(1.0);
+        h.on_command(&to_east(), t0, Some(&boat(t0)));
+        h.on_obstacles(&ObstacleList::default(), t0);
+        let out = h.tick(t0, Some(&boat(t0)));
+        assert_eq!(out.decision.mode, HelmMode::Autonomy);
+        assert!(out.decision.heading.abs() < 0.02, "straight on: {}", out.decision.heading);
+        // A buoy 12 m dead ahead arrives: the very next tick turns off the line.
+        let t1 = Stamp::from_secs_f64(1.1);
+        let mut list = ObstacleList::default();
+        list.obstacles.push(ring(42, [12.0, 0.0], 1.3)).unwrap();
+        h.on_obstacles(&list, t1);
+        let out = h.tick(t1, Some(&boat(t1)));
+        let d = out.decision;
+        assert!(d.behaviors.iter().any(|b| b.name.as_str() == "avoid_42" && b.weight > 0.0), "{d:?}");
+        assert!(d.heading.abs() > 10f64.to_radians(), "turned away: {}", d.heading.to_degrees());
+        let g = out.grid.unwrap();
+        // The choice is the combined grid's best cell, and it does not hit the buoy.
+        assert_eq!(g.0.at(g.1.course, g.1.speed), d.utility);
+        // Resolved: the behavior retires.
+        let mut gone = ObstacleList::default();
+        gone.resolved.push(42).unwrap();
+        h.on_obstacles(&gone, t1);
+        assert_eq!(h.avoiding().count(), 0);
+    }
+
+    #[test]
+    fn the_helm_stops_and_says_why() {
+        let mut h = Helm::new(HelmConfig::default()).unwrap();
+        let t = Stamp::from_secs_f64(10.0);
+        // No command yet: idle.
+        let out = h.tick(t, Some(&boat(t)));
+        assert_eq!((out.decision.mode, out.thrust.left, out.thrust.right), (HelmMode::Idle, 0.0, 0.0));
+        assert!(!out.decision.reason.is_empty());
+        h.on_command(&to_east(), t, Some(&boat(t)));
+        // No obstacle list yet while avoiding: all stop.
+        let out = h.tick(t, Some(&boat(t)));
+        assert_eq!(out.decision.mode, HelmMode::AllStop);
+        assert!(out.decision.reason.as_str().contains("obstacle manager"), "{}", out.decision.reason.as_str());
+        // Boxed in by eight buoys 4 m away: no safe course, the nearest named.
+        let mut list = ObstacleList::default();
+        for k in 0..8 {
+            let a = k as f64 * std::f64::consts::FRAC_PI_4;
+            list.obstacles.push(ring(k + 1, [4.0 * a.cos(), 4.0 * a.sin()], 1.6)).unwrap();
+        }
+        h.on_obstacles(&list, t);
+        let out = h.tick(t, Some(&boat(t)));
+        assert_eq!((out.decision.mode, out.thrust.left, out.thrust.right), (HelmMode::AllStop, 0.0, 0.0));
+        assert!(out.decision.reason.as_str().starts_with("no safe course"), "{}", out.decision.reason.as_str());
+        assert!(out.decision.reason.as_str().contains("avoid_"), "{}", out.decision.reason.as_str());
+        // Navigation 1 s old: all stop.
+        let old = boat(Stamp::from_secs_f64(9.0));
+        let out = h.tick(t, Some(&old));
+        assert!(out.decision.reason.as_str().starts_with("navigation stale"));
+        // The command 4 s old: idle.
+        let late = Stamp::from_secs_f64(14.0);
+        let out = h.tick(late, Some(&boat(late)));
+        assert_eq!(out.decision.mode, HelmMode::Idle);
+    }
+
+    #[test]
+    fn observation_turns_in_place_and_holds() {
+        let mut h = Helm::new(HelmConfig::default()).unwrap();
+        let t = Stamp::from_secs_f64(1.0);
+        let cmd = HelmCommand {
+            seq: 3,
+            goal: HelmGoal::Observe,
+            point: Point2 { x: 0.0, y: 20.0 },
+            ..Default::default()
+        };
+        h.on_command(&cmd, t, Some(&boat(t)));
+        let b = BoatState { velocity: [0.0, 0.0], ..boat(t) };
+        let out = h.tick(t, Some(&b));
+        assert_eq!(out.decision.mode, HelmMode::Observation);
+        // North is to port: the right thruster forward, the left in reverse, equal force.
+        let (l, r) = (out.thrust.left, out.thrust.right);
+        assert!(l < 0.0 && r > 0.0, "{l} {r}");
+        assert!((l as f64 * 100.0 + r as f64 * 250.0).abs() < 1e-3, "equal force: {l} {r}");
+        let held = BoatState { yaw: std::f64::consts::FRAC_PI_2 - 0.03, ..b };
+        let out = h.tick(t, Some(&held));
+        assert_eq!((out.thrust.left, out.thrust.right), (0.0, 0.0));
+        assert!(out.decision.reason.as_str().contains("holding"));
+    }
+}

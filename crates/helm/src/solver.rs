@@ -1,0 +1,110 @@
+//! The solver: the exact argmax over the grid of the weighted sum of the objective functions
+//! (the paper's eq. 12), `x* = argmax_x sum_i w_i f_i(x)`.
+//!
+//! Ties (cells whose sums are equal, as where every function is flat) go to the course nearest
+//! the current heading, then to the lower speed: the helm does not turn, or speed up, for
+//! nothing.
+
+use crate::domain::{Domain, Grid};
+
+/// The chosen cell.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Choice {
+    /// Course index.
+    pub course: usize,
+    /// Speed index.
+    pub speed: usize,
+    /// The weighted sum there.
+    pub utility: f32,
+}
+
+/// Sums `parts` (weight, function) into `combined` and returns its argmax, ties broken
+/// towards `heading` (ENU yaw). With no parts the sum is zero everywhere and the choice is the
+/// current heading at speed 0.
+pub fn solve<'a>(
+    domain: &Domain,
+    parts: impl IntoIterator<Item = (f32, &'a Grid)>,
+    combined: &mut Grid,
+    heading: f64,
+) -> Choice {
+    sum(parts, combined);
+    argmax(domain, combined, heading)
+}
+
+/// `combined = sum_i w_i f_i`.
+pub fn sum<'a>(parts: impl IntoIterator<Item = (f32, &'a Grid)>, combined: &mut Grid) {
+    combined.fill(0.0);
+    for (w, f) in parts {
+        for (c, &u) in combined.values_mut().iter_mut().zip(f.values()) {
+            *c += w * u;
+        }
+    }
+}
+
+/// The best cell of `combined`, ties broken towards `heading`, then the lower speed.
+pub fn argmax(domain: &Domain, combined: &Grid, heading: f64) -> Choice {
+    let best = combined.values().iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    let here = domain.nearest_course(heading);
+    let mut choice = Choice { course: here, speed: 0, utility: best };
+    let mut key = (usize::MAX, usize::MAX);
+    for i in 0..domain.courses {
+        let row = combined.row(i);
+        if !row.contains(&best) {
+            continue;
+        }
+        let steps = domain.course_steps(i, here);
+        if steps > key.0 {
+            continue;
+        }
+        if let Some(j) = row.iter().position(|&u| u == best)
+            && (steps, j) < key
+        {
+            key = (steps, j);
+            choice = Choice { course: i, speed: j, utility: best };
+        }
+    }
+    choice
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_argmax_of_the_weighted_sum_with_ties_to_the_heading() {
+        let d = Domain { courses: 36, speeds: 5, speed_max: 2.0 };
+        let (mut a, mut b, mut sum) = (Grid::new(&d), Grid::new(&d), Grid::new(&d));
+        // a prefers course 9 (north) at speed 3, b course 18 at speed 1; b weighs more.
+        for i in 0..36 {
+            for j in 0..5 {
+                a.row_mut(i)[j] = 100.0 - (d.course_steps(i, 9) * 5 + j.abs_diff(3) * 10) as f32;
+                b.row_mut(i)[j] = 100.0 - (d.course_steps(i, 18) * 5 + j.abs_diff(1) * 10) as f32;
+            }
+        }
+        a.normalise();
+        b.normalise();
+        let c = solve(&d, [(1.0, &a), (2.0, &b)], &mut sum, 0.0);
+        assert_eq!((c.course, c.speed), (18, 1));
+        // Brute force agrees.
+        let mut best = (f32::MIN, 0, 0);
+        for i in 0..36 {
+            for j in 0..5 {
+                let u = a.at(i, j) + 2.0 * b.at(i, j);
+                if u > best.0 {
+                    best = (u, i, j);
+                }
+            }
+        }
+        assert_eq!((best.1, best.2, best.0), (c.course, c.speed, c.utility));
+        // All flat: the current heading, speed 0.
+        let flat = Grid::new(&d);
+        let c = solve(&d, [(1.0, &flat)], &mut sum, 1.75);
+        assert_eq!((c.course, c.speed), (d.nearest_course(1.75), 0));
+        // Two equal peaks: the one nearer the heading.
+        let mut two = Grid::new(&d);
+        two.row_mut(5)[2] = 50.0;
+        two.row_mut(30)[2] = 50.0;
+        assert_eq!(solve(&d, [(1.0, &two)], &mut sum, d.course(28)).course, 30);
+        assert_eq!(solve(&d, [(1.0, &two)], &mut sum, d.course(8)).course, 5);
+    }
+}

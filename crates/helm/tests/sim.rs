@@ -1,0 +1,311 @@
+//! The helm in the simulator, apart from perception: the world's truth becomes features
+//! (`TruthFeed`), the tracker and obstacle manager make the obstacles, the helm decides, the
+//! e-stop chain passes its thrust to the simulated WAM-V. Contacts are the simulator's.
+
+use robotx_bus::LockStep;
+use robotx_bus::testing::Script;
+use robotx_drivers::estop::{ChainParams, EStopChain};
+use robotx_helm::{HelmConfig, HelmNode};
+use robotx_msgs::{
+    Colour, HelmCommand, HelmDecision, HelmGoal, HelmMode, NavState, Point2, SimContact, TruthObject, topic,
+};
+use robotx_sim::{BoatPose, BoatWorld, Catalogue, Course, Environment, Placed, SimNode, SimWorld, TruthFeed,
+    VehicleParams, Wind, WorldParams, DEFAULT_DT_S};
+use std::cell::RefCell;
+use std::rc::Rc;
+use std::time::Duration;
+
+/// One run's setting.
+struct Setting {
+    buoys: Vec<[f64; 2]>,
+    vehicle: VehicleParams,
+    wind: Wind,
+    seed: u64,
+    start: BoatPose,
+    command: HelmCommand,
+    helm: HelmConfig,
+    reveal: Option<Box<dyn FnMut(&TruthObject, &NavState) -> bool + Send>>,
+    seconds: f64,
+    /// Stop early once the boat's x passes this.
+    until_x: f64,
+}
+
+/// What happened.
+#[derive(Default)]
+struct Outcome {
+    /// (t, x, y, yaw, speed over ground).
+    track: Vec<(f64, f64, f64, f64, f64)>,
+    contacts: Vec<SimContact>,
+    decisions: Vec<(f64, HelmDecision)>,
+}
+
+fn calm() -> Wind {
+    Wind { mean_speed_m_s: 0.0, toward_rad: 0.0, gust_sigma_m_s: 0.0, gust_tau_s: 2.0 }
+}
+
+fn setting(command: HelmCommand) -> Setting {
+    Setting {
+        buoys: Vec::new(),
+        vehicle: VehicleParams::wamv().unwrap(),
+        wind: calm(),
+        seed: 1,
+        start: BoatPose { x: 0.0, y: 0.0, yaw: 0.0 },
+        command,
+        helm: HelmConfig::default(),
+        reveal: None,
+        seconds: 120.0,
+        until_x: f64::INFINITY,
+    }
+}
+
+fn waypoints(pts: &[[f64; 2]], speed: f64) -> HelmCommand {
+    let mut c = HelmCommand { seq: 1, goal: HelmGoal::Waypoints, speed, avoid: true, ..Default::default() };
+    for p in pts {
+        c.waypoints.push(Point2 { x: p[0], y: p[1] }).unwrap();
+    }
+    c
+}
+
+fn run(s: Setting) -> Outcome {
+    let env = Environment { wind: s.wind, current_m_s: [0.0, 0.0], seed: s.seed };
+    let boat = BoatWorld::new(s.vehicle, env, DEFAULT_DT_S, s.start).unwrap();
+    let catalogue = Catalogue::robotx().unwrap();
+    let objects: Vec<(String, Placed)> = s
+        .buoys
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let b = Placed { kind: "marker_buoy".into(), colour: Some(Colour::White), position_m: *p, yaw_rad: 0.0 };
+            (format!("objects[{i}]"), b)
+        })
+        .collect();
+    let world = SimWorld::from_objects(boat, &catalogue, &objects, WorldParams::default()).unwrap();
+    let course = Course::robotx2014().unwrap();
+    let (sim, _) = SimNode::from_world(world, &course).unwrap();
+    let mut ls = LockStep::new();
+    ls.add(sim).unwrap();
+    let mut feed = TruthFeed::new(&catalogue, 60.0, Duration::from_millis(100));
+    if let Some(r) = s.reveal {
+        feed = feed.with_reveal(r);
+    }
+    ls.add(feed).unwrap();
+    ls.add(robotx_tracking::TrackingNode::new(Default::default(), Default::default(), Default::default())).unwrap();
+    ls.add(HelmNode::new(s.helm, course.origin, Duration::from_millis(100)).unwrap()).unwrap();
+    ls.add(EStopChain::new(ChainParams::default())).unwrap();
+    let command = s.command;
+    ls.add(Script::<topic::HelmCommand>::new("mission", Duration::from_secs(1), move |_| Some(command))).unwrap();
+    let out: Rc<RefCell<Outcome>> = Default::default();
+    let o = out.clone();
+    ls.tap::<topic::TruthNav>(move |t, n| {
+        let mut o = o.borrow_mut();
+        let k = o.track.len();
+        // Every 0.1 s is plenty.
+        if k == 0 || t.secs_f64() - o.track[k - 1].0 >= 0.099 {
+            o.track.push((t.secs_f64(), n.pose.x, n.pose.y, n.pose.yaw, n.vx.hypot(n.vy)));
+        }
+    })
+    .unwrap();
+    let o = out.clone();
+    ls.tap::<topic::Contacts>(move |_, c| o.borrow_mut().contacts.push(*c)).unwrap();
+    let o = out.clone();
+    ls.tap::<topic::HelmDecision>(move |t, d| o.borrow_mut().decisions.push((t.secs_f64(), *d))).unwrap();
+    let mut t = 0.0;
+    while t < s.seconds {
+        t += 1.0;
+        ls.run_for(Duration::from_secs(1));
+        if out.borrow().track.last().is_some_and(|p| p.1 > s.until_x) {
+            break;
+        }
+    }
+    drop(ls);
+    Rc::try_unwrap(out).map(|c| c.into_inner()).unwrap_or_default()
+}
+
+/// Distance from `p` to the line through `a` and `b`.
+fn cross_track(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    ((p[0] - a[0]) * dy - (p[1] - a[1]) * dx).abs() / dx.hypot(dy)
+}
+
+#[test]
+fn waypoints_are_tracked_within_a_metre_in_calm_water() {
+    // A 50 m square, counter-clockwise, at the default 1.4 m/s.
+    let pts = [[50.0, 0.0], [50.0, 50.0], [0.0, 50.0], [0.0, 0.0]];
+    let mut s = setting(waypoints(&pts, 0.0));
+    s.start = BoatPose { x: 0.0, y: 0.0, yaw: 0.0 };
+    s.seconds = 200.0;
+    let o = run(s);
+    let legs = [[0.0, 0.0], pts[0], pts[1], pts[2], pts[3]];
+    // Each leg, from 10 m after its start (two boat lengths: the turn onto it) to its end.
+    let mut worst = 0.0f64;
+    let mut samples = 0;
+    for w in legs.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+        for &(_, x, y, _, _) in &o.track {
+            let along = ((x - a[0]) * (b[0] - a[0]) + (y - a[1]) * (b[1] - a[1])) / len;
+            if (10.0..len - 3.0).contains(&along) && cross_track([x, y], a, b) < 10.0 {
+                worst = worst.max(cross_track([x, y], a, b));
+                samples += 1;
+            }
+        }
+    }
+    let done = o.decisions.iter().find(|(_, d)| d.reason.as_str().starts_with("goal complete")).map(|(t, _)| *t);
+    let speed = o.track.iter().filter(|p| p.0 > 10.0 && p.0 < 30.0).map(|p| p.4).sum::<f64>() / 200.0;
+    println!("cross-track: worst {worst:.2} m over {samples} samples; square done at {done:?} s; speed {speed:.2} m/s");
+    assert!(samples > 900, "{samples}");
+    assert!(worst < 1.0, "worst cross-track {worst:.2} m");
+    assert!(done.is_some(), "the last point reached");
+    assert!((speed - 1.4).abs() < 0.1, "cruise {speed:.2}");
+    assert!(o.contacts.is_empty());
+}
+
+/// The VRX classic WAM-V (gazebo classic damping: 2.3 m/s flat out), and a helm told so.
+fn classic() -> (VehicleParams, HelmConfig) {
+    let mut v = VehicleParams::wamv().unwrap();
+    (v.damping.x_u, v.damping.x_uu, v.damping.y_v, v.damping.y_vv, v.damping.n_r, v.damping.n_rr) =
+        (51.3, 72.4, 40.0, 0.0, 400.0, 0.0);
+    let mut h = HelmConfig::default();
+    (h.control.plant.x_u, h.control.plant.x_uu) = (51.3, 72.4);
+    (v, h)
+}
+
+#[test]
+fn a_buoy_that_appears_15_m_ahead_at_2_m_s_is_avoided() {
+    // East at 2 m/s towards (200, 0); a buoy on the line at (90, 0), unseen until 15 m away
+    // (a low buoy in glare, say).
+    let (vehicle, helm) = classic();
+    let mut s = setting(waypoints(&[[200.0, 0.0]], 2.0));
+    (s.vehicle, s.helm) = (vehicle, helm);
+    s.buoys = vec![[90.0, 0.0]];
+    s.reveal = Some(Box::new(|o, n| (o.position.x - n.pose.x).hypot(o.position.y - n.pose.y) <= 15.0));
+    s.seconds = 100.0;
+    s.until_x = 110.0;
+    let o = run(s);
+    // The speed when it appeared.
+    let seen = o.track.iter().find(|p| (90.0 - p.1).hypot(p.2) <= 15.0).copied().unwrap();
+    let passed = o.track.iter().any(|p| p.1 > 100.0);
+    let closest = o.track.iter().map(|p| (90.0 - p.1).hypot(p.2)).fold(f64::MAX, f64::min);
+    let spawned = o
+        .decisions
+        .iter()
+        .find(|(_, d)| d.behaviors.iter().any(|b| b.name.as_str().starts_with("avoid_")))
+        .map(|(t, _)| *t);
+    println!(
+        "appeared at t {:.1} s, {:.2} m/s; avoidance from t {spawned:?}; closest centre {closest:.2} m; contacts {}",
+        seen.0,
+        seen.4,
+        o.contacts.len()
+    );
+    assert!(seen.4 > 1.9, "not at speed: {:.2} m/s", seen.4);
+    assert!(spawned.is_some_and(|t| t - seen.0 <= 0.35), "spawned late: {spawned:?} after {}", seen.0);
+    assert!(o.contacts.is_empty(), "{:?}", o.contacts);
+    assert!(passed, "did not get past");
+}
+
+/// A field of `n` marker buoys in x 20..80, y -20..20, centres at least `gap` apart, from a
+/// seed.
+fn field(seed: u64, n: usize, gap: f64) -> Vec<[f64; 2]> {
+    let mut state = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+    let mut u = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut b: Vec<[f64; 2]> = Vec::new();
+    while b.len() < n {
+        let p = [20.0 + 60.0 * u(), -20.0 + 40.0 * u()];
+        if b.iter().all(|q| (q[0] - p[0]).hypot(q[1] - p[1]) >= gap) {
+            b.push(p);
+        }
+    }
+    b
+}
+
+#[test]
+#[ignore = "issue 9, not met yet: 34 of 100 fields crossed without contact (target 98); run with --ignored"]
+fn fields_of_30_random_buoys_are_crossed_without_contact() {
+    // 100 seeds, split over two threads; each a 3 m/s gusting wind from a different side.
+    let results: Vec<(u64, usize, bool, f64)> = std::thread::scope(|sc| {
+        let jobs: Vec<_> = (0..2u64)
+            .map(|k| {
+                sc.spawn(move || {
+                    (0..50u64)
+                        .map(|i| {
+                            let seed = 2 * i + k;
+                            let mut s = setting(waypoints(&[[100.0, 0.0]], 0.0));
+                            s.buoys = field(seed, 30, 5.0);
+                            s.wind = Wind {
+                                mean_speed_m_s: 3.0,
+                                toward_rad: seed as f64,
+                                gust_sigma_m_s: 0.9,
+                                gust_tau_s: 2.0,
+                            };
+                            s.seed = seed;
+                            s.seconds = 180.0;
+                            s.until_x = 98.0;
+                            let o = run(s);
+                            let crossed = o.track.last().is_some_and(|p| p.1 > 98.0);
+                            let t = o.track.last().map_or(0.0, |p| p.0);
+                            (seed, o.contacts.len(), crossed, t)
+                        })
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        jobs.into_iter().flat_map(|j| j.join().unwrap()).collect()
+    });
+    let good = results.iter().filter(|r| r.1 == 0 && r.2).count();
+    let bad: Vec<_> = results.iter().filter(|r| !(r.1 == 0 && r.2)).collect();
+    let mean_t = results.iter().map(|r| r.3).sum::<f64>() / results.len() as f64;
+    println!("{good} of 100 fields crossed without contact, mean {mean_t:.0} s; the rest: {bad:?}");
+    assert!(good >= 98, "{good} of 100: {bad:?}");
+}
+
+#[test]
+#[ignore = "issue 9, not met yet: held within 1.47 m, target 1 m; run with --ignored"]
+fn station_keeping_holds_within_a_metre_in_the_default_wind() {
+    // `robotx sim`'s default weather: 3 m/s, gusts 0.9 m/s; the point 20 m off.
+    let mut c = HelmCommand { seq: 1, goal: HelmGoal::StationKeep, avoid: true, ..Default::default() };
+    c.point = Point2 { x: 20.0, y: 8.0 };
+    let mut s = setting(c);
+    s.wind = Wind { mean_speed_m_s: 3.0, toward_rad: 0.6, gust_sigma_m_s: 0.9, gust_tau_s: 2.0 };
+    s.seconds = 200.0;
+    let o = run(s);
+    let dist = |p: &(f64, f64, f64, f64, f64)| (p.1 - 20.0).hypot(p.2 - 8.0);
+    let arrived = o.track.iter().find(|p| dist(p) < 1.0).map(|p| p.0).unwrap();
+    let after: Vec<f64> = o.track.iter().filter(|p| p.0 > arrived + 10.0).map(dist).collect();
+    let worst = after.iter().copied().fold(0.0, f64::max);
+    println!("arrived at {arrived:.1} s; then {} s held, worst {worst:.2} m", after.len() / 10);
+    assert!(after.len() > 1200, "held for {} samples", after.len());
+    assert!(worst < 1.0, "drifted {worst:.2} m");
+}
+
+#[test]
+fn observation_mode_turns_in_place_to_the_hold_heading() {
+    // Facing east; watch a point to the north-west (bearing 150 deg).
+    let target = [-17.32, 10.0];
+    let c = HelmCommand {
+        seq: 1,
+        goal: HelmGoal::Observe,
+        point: Point2 { x: target[0], y: target[1] },
+        hold_tolerance: 5f64.to_radians(),
+        ..Default::default()
+    };
+    let mut s = setting(c);
+    s.seconds = 40.0;
+    let o = run(s);
+    let bearing = |p: &(f64, f64, f64, f64, f64)| (target[1] - p.2).atan2(target[0] - p.1);
+    let err = |p: &(f64, f64, f64, f64, f64)| robotx_msgs::wrap_pi(bearing(p) - p.3).abs();
+    let reached = o.track.iter().find(|p| err(p) < 5f64.to_radians()).map(|p| p.0).unwrap();
+    let later: Vec<_> = o.track.iter().filter(|p| p.0 > reached + 5.0).collect();
+    let worst = later.iter().map(|p| err(p)).fold(0.0, f64::max).to_degrees();
+    let moved = o.track.iter().map(|p| p.1.hypot(p.2)).fold(0.0, f64::max);
+    let modes: std::collections::BTreeSet<_> = o.decisions.iter().map(|(_, d)| format!("{:?}", d.mode)).collect();
+    println!("within 5 deg at {reached:.1} s; afterwards worst {worst:.1} deg; moved at most {moved:.2} m; {modes:?}");
+    assert!(reached < 20.0, "{reached}");
+    assert!(worst < 6.0, "{worst}");
+    assert!(moved < 1.5, "not in place: {moved:.2} m");
+    assert!(o.decisions.iter().skip(2).all(|(_, d)| d.mode == HelmMode::Observation));
+}
