@@ -60,8 +60,7 @@ fn the_chain_passes_overrides_and_stops() {
 
     // A required heartbeat: present for 1 s, then lost.
     let mut ls = LockStep::new();
-    ls.add(Script::<topic::ThrustAuto>::new("auto", Duration::from_millis(100), |_| Some(cmd(f32::NAN, 0.3))))
-        .unwrap();
+    ls.add(Script::<topic::ThrustAuto>::new("auto", Duration::from_millis(100), |_| Some(cmd(f32::NAN, 0.3)))).unwrap();
     ls.add(Script::<topic::Heartbeat>::new("shore", Duration::from_millis(250), move |t| {
         (t.0 < 10 * ms).then(Heartbeat::default)
     }))

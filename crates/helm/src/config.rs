@@ -51,7 +51,7 @@ impl HelmConfig {
 
     /// Every value within its range.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let positive: [(&'static str, f64); 23] = [
+        let positive: [(&'static str, f64); 26] = [
             ("domain.speed_max", self.domain.speed_max),
             ("turn.rate", self.turn.rate),
             ("waypoint.speed", self.waypoint.speed),
@@ -65,6 +65,9 @@ impl HelmConfig {
             ("avoid.allowable_ttc_s", self.avoid.allowable_ttc_s),
             ("avoid.max_clearance_m", self.avoid.max_clearance_m),
             ("avoid.ttc_speed_floor", self.avoid.ttc_speed_floor),
+            ("route.cell_m", self.route.cell_m),
+            ("route.horizon_m", self.route.horizon_m),
+            ("route.lead_m", self.route.lead_m),
             ("avoid.outer_m", self.avoid.outer_m),
             ("hold_tolerance", self.hold_tolerance),
             ("nav_timeout_s", self.nav_timeout_s),
@@ -81,7 +84,7 @@ impl HelmConfig {
                 return Err(ConfigError::Invalid { field, value, allowed: "a positive number" });
             }
         }
-        let non_negative: [(&'static str, f64); 19] = [
+        let non_negative: [(&'static str, f64); 23] = [
             ("waypoint.turn_radius_m", self.waypoint.turn_radius_m),
             ("waypoint.capture_radius_m", self.waypoint.capture_radius_m),
             ("waypoint.slip_radius_m", self.waypoint.slip_radius_m),
@@ -101,6 +104,10 @@ impl HelmConfig {
             ("control.plant.x_u", self.control.plant.x_u),
             ("control.plant.x_uu", self.control.plant.x_uu),
             ("avoid.clear_ttc_s", self.avoid.clear_ttc_s - self.avoid.allowable_ttc_s),
+            ("persistence_weight", self.persistence_weight),
+            ("avoid.bow_m", self.avoid.bow_m),
+            ("route.margin_m", self.route.margin_m),
+            ("route.clearance_m", self.route.clearance_m),
         ];
         for (field, value) in non_negative {
             if !(value.is_finite() && value >= 0.0) {

@@ -61,6 +61,12 @@ pub struct HelmConfig {
     pub command_timeout_s: f64,
     /// No obstacle list for this long while avoiding, and the boat stops, s.
     pub obstacles_timeout_s: f64,
+    /// The route around obstacles for the waypoint behaviors.
+    pub route: crate::behavior::route::RouteParams,
+    /// Weight of the persistence function, which favours the course chosen last (100 there,
+    /// falling to 0 at 90 deg off): two near-equal ways round an obstacle do not alternate
+    /// tick by tick. 0 turns it off.
+    pub persistence_weight: f64,
 }
 
 impl Default for HelmConfig {
@@ -78,6 +84,8 @@ impl Default for HelmConfig {
             nav_timeout_s: 0.5,
             command_timeout_s: 3.0,
             obstacles_timeout_s: 1.0,
+            route: crate::behavior::route::RouteParams::default(),
+            persistence_weight: 20.0,
         }
     }
 }
@@ -143,6 +151,10 @@ pub struct Helm {
     turn: TurnTable,
     goal_grid: Grid,
     goal_weight: f32,
+    router: crate::behavior::route::Router,
+    persist_grid: Grid,
+    persist_course: Vec<f32>,
+    last_course: Option<f64>,
     combined: Grid,
     safe: Grid,
     controller: Controller,
@@ -181,6 +193,10 @@ impl Helm {
             turn: TurnTable::new(&d),
             goal_grid: Grid::new(&d),
             goal_weight: 0.0,
+            router: crate::behavior::route::Router::new(cfg.route),
+            persist_grid: Grid::new(&d),
+            persist_course: vec![0.0; d.courses],
+            last_course: None,
             combined: Grid::new(&d),
             safe: Grid::new(&d),
             controller: Controller::new(cfg.control),
@@ -224,6 +240,7 @@ impl Helm {
         }
         self.seq = Some(cmd.seq);
         self.controller.reset();
+        self.last_course = None;
         let d = self.cfg.domain;
         let from = boat.map_or([f64::NAN; 2], |b| b.position);
         let speed = |default: f64| if cmd.speed > 0.0 && cmd.speed.is_finite() { cmd.speed } else { default };
@@ -231,8 +248,13 @@ impl Helm {
         (self.goal, self.goal_name) = match cmd.goal {
             HelmGoal::Idle => (Goal::Idle, "idle"),
             HelmGoal::Waypoints => {
-                let mut w = Waypoint::new(WaypointParams { speed: speed(self.cfg.waypoint.speed), ..self.cfg.waypoint }, &d);
-                let start = if from[0].is_finite() { from } else { cmd.waypoints.iter().next().map_or([0.0; 2], |p| [p.x, p.y]) };
+                let mut w =
+                    Waypoint::new(WaypointParams { speed: speed(self.cfg.waypoint.speed), ..self.cfg.waypoint }, &d);
+                let start = if from[0].is_finite() {
+                    from
+                } else {
+                    cmd.waypoints.iter().next().map_or([0.0; 2], |p| [p.x, p.y])
+                };
                 w.start(cmd.waypoints.as_slice(), start);
                 (Goal::Waypoints(w), "waypoint")
             }
@@ -347,6 +369,27 @@ impl Helm {
         {
             g.move_gate([t.left.x, t.left.y], [t.right.x, t.right.y]);
         }
+        // A route around the obstacles when the straight line to the point is blocked.
+        let wp = match &mut self.goal {
+            Goal::Waypoints(w) => Some(w),
+            Goal::Gate(g) => Some(g.waypoint_mut()),
+            _ => None,
+        };
+        if let Some(w) = wp {
+            w.advance(b.position);
+            let detour = match (self.avoiding, w.leg()) {
+                (true, Some((_, to))) => {
+                    let near = self
+                        .slots
+                        .iter()
+                        .map(|s| &s.behavior)
+                        .filter(|o| o.signed_distance(b.position) < self.cfg.route.horizon_m);
+                    self.router.steer(b.position, to, near, self.cfg.route.clearance_m)
+                }
+                _ => None,
+            };
+            w.set_detour(detour);
+        }
         let w = match &mut self.goal {
             Goal::Waypoints(w) => w.build(&s, &mut self.goal_grid),
             Goal::Gate(g) => g.build(&s, &mut self.goal_grid),
@@ -363,7 +406,8 @@ impl Helm {
         let mut any_avoid = false;
         self.safe.fill(100.0);
         for slot in &mut self.slots {
-            slot.weight = if self.avoiding { slot.behavior.build(&avoid, &s, &mut slot.grid).unwrap_or(0.0) } else { 0.0 };
+            slot.weight =
+                if self.avoiding { slot.behavior.build(&avoid, &s, &mut slot.grid).unwrap_or(0.0) } else { 0.0 };
             if slot.weight > 0.0 {
                 slot.grid.normalise();
                 any_avoid = true;
@@ -372,7 +416,18 @@ impl Helm {
                 }
             }
         }
+        let persist = match self.last_course {
+            Some(last) if self.cfg.persistence_weight > 0.0 => {
+                crate::behavior::course_profile(&dom, last, std::f64::consts::FRAC_PI_2, &mut self.persist_course);
+                for (i, &u) in self.persist_course.iter().enumerate() {
+                    self.persist_grid.row_mut(i).fill(u);
+                }
+                self.cfg.persistence_weight as f32
+            }
+            _ => 0.0,
+        };
         let parts = std::iter::once((self.goal_weight, &self.goal_grid))
+            .chain((persist > 0.0).then_some((persist, &self.persist_grid)))
             .chain(self.slots.iter().filter(|s| s.weight > 0.0).map(|s| (s.weight, &s.grid)));
         crate::solver::sum(parts, &mut self.combined);
         // The veto: a cell some behavior scores 0 (a collision within the allowable time, or
@@ -393,7 +448,11 @@ impl Helm {
         if !safe_moving {
             // Which obstacle is nearest: the one to name (only when stopping, so a string may
             // be made here).
-            let near = self.slots.iter().filter(|s| s.weight > 0.0).min_by(|a, b| a.behavior.range_m.total_cmp(&b.behavior.range_m));
+            let near = self
+                .slots
+                .iter()
+                .filter(|s| s.weight > 0.0)
+                .min_by(|a, b| a.behavior.range_m.total_cmp(&b.behavior.range_m));
             let why = match near {
                 Some(s) => format!(
                     "no safe course: every moving course meets an obstacle within {:.0} s; nearest {} at {:.1} m",
@@ -409,6 +468,7 @@ impl Helm {
         let (course, speed) = (dom.course(c.course), dom.speed(c.speed));
         let (left, right) = self.controller.track(course, speed, b.yaw, b.yaw_rate, b.speed(), dt);
         self.choice = Some(c);
+        self.last_course = Some(course);
         let d = &mut self.decision;
         d.mode = HelmMode::Autonomy;
         d.heading = robotx_msgs::wrap_pi(course);
@@ -445,6 +505,7 @@ impl Helm {
     /// Zero thrust, in `mode`, because of `reason`.
     fn stop(&mut self, mode: HelmMode, reason: &str) -> TickOutput<'_> {
         self.controller.reset();
+        self.last_course = None;
         let d = &mut self.decision;
         d.mode = mode;
         d.speed = 0.0;
@@ -544,12 +605,8 @@ mod tests {
     fn observation_turns_in_place_and_holds() {
         let mut h = Helm::new(HelmConfig::default()).unwrap();
         let t = Stamp::from_secs_f64(1.0);
-        let cmd = HelmCommand {
-            seq: 3,
-            goal: HelmGoal::Observe,
-            point: Point2 { x: 0.0, y: 20.0 },
-            ..Default::default()
-        };
+        let cmd =
+            HelmCommand { seq: 3, goal: HelmGoal::Observe, point: Point2 { x: 0.0, y: 20.0 }, ..Default::default() };
         h.on_command(&cmd, t, Some(&boat(t)));
         let b = BoatState { velocity: [0.0, 0.0], ..boat(t) };
         let out = h.tick(t, Some(&b));

@@ -9,8 +9,10 @@ use robotx_helm::{HelmConfig, HelmNode};
 use robotx_msgs::{
     Colour, HelmCommand, HelmDecision, HelmGoal, HelmMode, NavState, Point2, SimContact, TruthObject, topic,
 };
-use robotx_sim::{BoatPose, BoatWorld, Catalogue, Course, Environment, Placed, SimNode, SimWorld, TruthFeed,
-    VehicleParams, Wind, WorldParams, DEFAULT_DT_S};
+use robotx_sim::{
+    BoatPose, BoatWorld, Catalogue, Course, DEFAULT_DT_S, Environment, Placed, SimNode, SimWorld, TruthFeed,
+    VehicleParams, Wind, WorldParams,
+};
 use std::cell::RefCell;
 use std::rc::Rc;
 use std::time::Duration;
@@ -224,7 +226,6 @@ fn field(seed: u64, n: usize, gap: f64) -> Vec<[f64; 2]> {
 }
 
 #[test]
-#[ignore = "issue 9, not met yet: 34 of 100 fields crossed without contact (target 98); run with --ignored"]
 fn fields_of_30_random_buoys_are_crossed_without_contact() {
     // 100 seeds, split over two threads; each a 3 m/s gusting wind from a different side.
     let results: Vec<(u64, usize, bool, f64)> = std::thread::scope(|sc| {
@@ -264,7 +265,6 @@ fn fields_of_30_random_buoys_are_crossed_without_contact() {
 }
 
 #[test]
-#[ignore = "issue 9, not met yet: held within 1.47 m, target 1 m; run with --ignored"]
 fn station_keeping_holds_within_a_metre_in_the_default_wind() {
     // `robotx sim`'s default weather: 3 m/s, gusts 0.9 m/s; the point 20 m off.
     let mut c = HelmCommand { seq: 1, goal: HelmGoal::StationKeep, avoid: true, ..Default::default() };
@@ -308,4 +308,87 @@ fn observation_mode_turns_in_place_to_the_hold_heading() {
     assert!(worst < 6.0, "{worst}");
     assert!(moved < 1.5, "not in place: {moved:.2} m");
     assert!(o.decisions.iter().skip(2).all(|(_, d)| d.mode == HelmMode::Observation));
+}
+
+#[test]
+#[ignore = "a tool: one field's decisions, SEED=n"]
+fn one_field_explained() {
+    let seed: u64 = std::env::var("SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(0);
+    let mut s = setting(waypoints(&[[100.0, 0.0]], 0.0));
+    s.buoys = field(seed, 30, 5.0);
+    s.wind = Wind { mean_speed_m_s: 3.0, toward_rad: seed as f64, gust_sigma_m_s: 0.9, gust_tau_s: 2.0 };
+    s.seed = seed;
+    s.seconds = 120.0;
+    s.until_x = 98.0;
+    let buoys = s.buoys.clone();
+    let o = run(s);
+    for (t, d) in o.decisions.iter().step_by(10) {
+        let p = o.track.iter().rev().find(|p| p.0 <= *t).copied().unwrap_or_default();
+        let mut near: Vec<(f64, [f64; 2])> =
+            buoys.iter().map(|b| ((b[0] - p.1).hypot(b[1] - p.2), *b)).filter(|b| b.0 < 10.0).collect();
+        near.sort_by(|a, b| a.0.total_cmp(&b.0));
+        println!(
+            "{t:.0} {:?} -> h {:.0} v {:.1} | at ({:.1},{:.1}) yaw {:.0} u {:.2} | {} | near {:?}",
+            d.mode,
+            d.heading.to_degrees(),
+            d.speed,
+            p.1,
+            p.2,
+            p.3.to_degrees(),
+            p.4,
+            d.reason.as_str(),
+            near.iter().map(|b| format!("({:.1},{:.1}) {:.1}", b.1[0], b.1[1], b.0)).collect::<Vec<_>>()
+        );
+    }
+    println!("contacts {:?}", o.contacts.iter().map(|c| (c.stamp.secs_f64(), c.position)).collect::<Vec<_>>());
+}
+
+#[test]
+#[ignore = "a tool: the field test over N seeds from SEED0, with avoid parameters from the environment"]
+fn field_sweep() {
+    let env = |k: &str, d: f64| std::env::var(k).ok().and_then(|s| s.parse().ok()).unwrap_or(d);
+    let (n, seed0) = (env("N", 20.0) as u64, env("SEED0", 0.0) as u64);
+    let results: Vec<(u64, usize, bool, f64)> = std::thread::scope(|sc| {
+        let jobs: Vec<_> = (0..2u64)
+            .map(|k| {
+                sc.spawn(move || {
+                    (0..n / 2)
+                        .map(|i| {
+                            let seed = seed0 + 2 * i + k;
+                            let mut s = setting(waypoints(&[[100.0, 0.0]], 0.0));
+                            let a = &mut s.helm.avoid;
+                            (a.outer_m, a.inner_m, a.weight) =
+                                (env("OUTER", a.outer_m), env("INNER", a.inner_m), env("W", a.weight));
+                            (a.max_clearance_m, a.allowable_ttc_s, a.clear_ttc_s) = (
+                                env("MAXC", a.max_clearance_m),
+                                env("ALLOW", a.allowable_ttc_s),
+                                env("CLEAR", a.clear_ttc_s),
+                            );
+                            s.helm.turn.rate = env("RATE", s.helm.turn.rate);
+                            s.helm.persistence_weight = env("PERSIST", s.helm.persistence_weight);
+                            s.helm.avoid.bow_m = env("BOW", s.helm.avoid.bow_m);
+                            s.helm.route.clearance_m = env("CLR", s.helm.route.clearance_m);
+                            s.buoys = field(seed, 30, 5.0);
+                            s.wind = Wind {
+                                mean_speed_m_s: 3.0,
+                                toward_rad: seed as f64,
+                                gust_sigma_m_s: 0.9,
+                                gust_tau_s: 2.0,
+                            };
+                            s.seed = seed;
+                            s.seconds = 180.0;
+                            s.until_x = 98.0;
+                            let o = run(s);
+                            let crossed = o.track.last().is_some_and(|p| p.1 > 98.0);
+                            (seed, o.contacts.len(), crossed, o.track.last().map_or(0.0, |p| p.0))
+                        })
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        jobs.into_iter().flat_map(|j| j.join().unwrap()).collect()
+    });
+    let good = results.iter().filter(|r| r.1 == 0 && r.2).count();
+    let bad: Vec<_> = results.iter().filter(|r| !(r.1 == 0 && r.2)).collect();
+    println!("SWEEP {good}/{} {bad:?}", results.len());
 }

@@ -7,7 +7,8 @@
 //!
 //! - the polygon spans `[n_min, n_max]` across the ray and `[d_min, d_max]` along it;
 //! - the ray **hits** when `n_min - b <= 0 <= n_max + b` and `d_max > 0`: it enters no nearer
-//!   than `s = max(d_min, 0)`, so the time to collision at speed `v` is at least
+//!   than `d_min`, and the bow, `bow_m` ahead of the centre, meets it after
+//!   `s = max(d_min - bow_m, 0)`: the time to collision at speed `v` is at least
 //!   `t_turn + s / v`;
 //! - otherwise the closest point of approach is at least `max(n_min, -n_max)` across (or
 //!   `-d_max` when the polygon is behind), and the clearance is that less `b`; the pass
@@ -32,6 +33,8 @@ use robotx_msgs::{FixedStr, MAX_POLYGON, Obstacle, Stamp};
 pub struct AvoidParams {
     /// Half the boat's beam and a margin: the path's half-width, m.
     pub half_beam_m: f64,
+    /// How far the bow is ahead of the centre, m: the bow meets an obstacle first.
+    pub bow_m: f64,
     /// A collision sooner than this is utility 0, s.
     pub allowable_ttc_s: f64,
     /// A collision later than this is utility 100, s.
@@ -56,13 +59,14 @@ impl Default for AvoidParams {
     fn default() -> Self {
         Self {
             half_beam_m: 1.3,
+            bow_m: 2.5,
             allowable_ttc_s: 8.0,
             clear_ttc_s: 16.0,
             max_clearance_m: 2.0,
             ttc_speed_floor: 1.0,
             inner_m: 10.0,
             outer_m: 40.0,
-            weight: 150.0,
+            weight: 60.0,
         }
     }
 }
@@ -115,6 +119,11 @@ impl AvoidObstacle {
         let c = self.centre;
         self.radius = poly.iter().map(|p| (p[0] - c[0]).hypot(p[1] - c[1])).fold(0.0, f64::max);
         self.updated = stamp;
+    }
+
+    /// The polygon's vertex centroid and the radius about it that holds the polygon.
+    pub fn bounds(&self) -> ([f64; 2], f64) {
+        (self.centre, self.radius)
     }
 
     /// The polygon.
@@ -182,6 +191,7 @@ impl AvoidObstacle {
         let range32 = range as f32;
         let (allow, clear) = (p.allowable_ttc_s as f32, p.clear_ttc_s as f32);
         let floor = p.ttc_speed_floor.max(0.05) as f32;
+        let bow = p.bow_m.max(0.0) as f32;
         // Stopping here is worth the clearance the boat has here: a stop among buoys is no
         // refuge from them.
         let stay = (100.0 * (range32 - b) / p.max_clearance_m.max(1e-3) as f32).clamp(0.0, 100.0);
@@ -200,18 +210,23 @@ impl AvoidObstacle {
                 d_min = d_min.min(a);
                 d_max = d_max.max(a);
             }
-            let hit = n_min - b <= 0.0 && n_max + b >= 0.0 && d_max > 0.0;
-            // The arc, when it is long enough to reach the polygon's circle.
+            // A ray whose corridor overlaps the polygon hits it, unless the polygon is mostly
+            // behind: already alongside, a course that opens the distance is the way out.
+            let hit = n_min - b <= 0.0 && n_max + b >= 0.0 && d_max > 0.0 && d_min + d_max > 0.0;
+            // The arc, when it is long enough to reach the polygon's circle and brings the boat
+            // nearer its centre than it is.
             let arc_hit = t.length[i] + b >= range32 && {
                 let r = self.radius as f32 + b;
-                segment_point_distance([0.0, 0.0], t.mid[i], c) < r || segment_point_distance(t.mid[i], t.end[i], c) < r
+                let nearest =
+                    segment_point_distance([0.0, 0.0], t.mid[i], c).min(segment_point_distance(t.mid[i], t.end[i], c));
+                nearest < r && nearest < c[0].hypot(c[1]) - 0.05
             };
             let row = grid.row_mut(i);
             row[0] = stay;
             if arc_hit {
                 row[1..].fill(0.0);
             } else if hit {
-                let (entry, turn) = (d_min.max(0.0), t.time[i]);
+                let (entry, turn) = ((d_min - bow).max(0.0), t.time[i]);
                 for (j, cell) in row.iter_mut().enumerate().skip(1) {
                     let ttc = turn + entry / (d.speed(j) as f32).max(floor);
                     *cell = (100.0 * (ttc - allow) / ttc_span).clamp(0.0, 100.0);
@@ -292,7 +307,7 @@ mod tests {
         let mut g = Grid::new(&d);
         let w = a.build(&AvoidParams::default(), &s, &mut g).unwrap();
         // 14 m from the polygon: relevance (40 - 14) / 30.
-        assert!((w - 150.0 * 26.0 / 30.0).abs() < 1e-3, "{w}");
+        assert!((w - 60.0 * 26.0 / 30.0).abs() < 1e-3, "{w}");
         // Straight on at 2 m/s: collision in 7 s, utility 0; stopped: 100.
         assert_eq!(g.at(0, 10), 0.0);
         assert_eq!(g.at(0, 0), 100.0, "14 m clear");
@@ -328,7 +343,7 @@ mod tests {
         // From inside: away from the centre (west), never stopped.
         let s2 = Situation { position: [-4.3, 6.9], ..s };
         let w = a.build(&AvoidParams::default(), &s2, &mut g).unwrap();
-        assert_eq!(w, 150.0);
+        assert_eq!(w, 60.0);
         assert!(a.range_m < 0.0);
         let best = (0..d.cells()).max_by(|&x, &y| g.values()[x].total_cmp(&g.values()[y])).unwrap();
         assert_eq!(best / d.speeds, 180, "west, away from the centre at (-4, 6.9)");

@@ -89,6 +89,11 @@ impl GatePass {
         &self.waypoint
     }
 
+    /// The underlying waypoint behavior, mutable (for a detour).
+    pub fn waypoint_mut(&mut self) -> &mut Waypoint {
+        &mut self.waypoint
+    }
+
     /// Builds the function; `None` once through.
     pub fn build(&mut self, s: &Situation<'_>, grid: &mut Grid) -> Option<f32> {
         self.waypoint.build(s, grid)
@@ -107,9 +112,16 @@ mod tests {
         assert_eq!(b, [5.0, 20.0]);
         assert!(gate_line([1.0, 1.0], [1.0, 1.0], &GateParams::default()).is_none());
         let d = Domain::default();
-        let mut g =
-            GatePass::new(GateParams::default(), WaypointParams::default(), 3, [0.0, 10.0], [10.0, 10.0], [5.0, -20.0], &d)
-                .unwrap();
+        let mut g = GatePass::new(
+            GateParams::default(),
+            WaypointParams::default(),
+            3,
+            [0.0, 10.0],
+            [10.0, 10.0],
+            [5.0, -20.0],
+            &d,
+        )
+        .unwrap();
         g.move_gate([0.0, 12.0], [10.0, 12.0]);
         assert_eq!(g.waypoint().leg().unwrap().1, [5.0, 2.0]);
         assert!(!g.done());

@@ -5,12 +5,14 @@
 //! - [`gate`]: through a gate's midpoint, perpendicular to it.
 //! - [`station`]: hold a point.
 //! - [`heading`]: hold a heading.
+//! - [`route`]: a route around the obstacles when the straight line to a waypoint is blocked.
 //! - [`avoid`]: one per obstacle, from the closest point of approach along each course with a
 //!   turn model of the boat ([`turn`]), and the time to collision at each speed.
 
 pub mod avoid;
 pub mod gate;
 pub mod heading;
+pub mod route;
 pub mod station;
 pub mod turn;
 pub mod waypoint;

@@ -33,7 +33,15 @@ pub struct StationParams {
 impl Default for StationParams {
     /// Tighter than MOOS-IvP's 4 m / 15 m (a 1 m hold is asked for): 0.4 m, 6 m at 0.6 m/s.
     fn default() -> Self {
-        Self { inner_m: 0.4, outer_m: 6.0, outer_speed: 0.6, min_speed: 0.2, transit_speed: 1.4, speed_width: 0.6, weight: 100.0 }
+        Self {
+            inner_m: 0.4,
+            outer_m: 6.0,
+            outer_speed: 0.6,
+            min_speed: 0.2,
+            transit_speed: 1.4,
+            speed_width: 0.6,
+            weight: 100.0,
+        }
     }
 }
 

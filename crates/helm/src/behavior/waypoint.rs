@@ -10,7 +10,7 @@
 //!
 //! The function is half course, half speed: course utility 100 at the bearing to the steering
 //! point falling to 0 at `course_base` rad off, speed utility 100 at `speed` falling to 0 at
-//! `speed_width` off.
+//! `speed_width` off; and 0 at speed 0, where no heading makes progress.
 
 use super::{Situation, course_profile, speed_profile};
 use crate::domain::Grid;
@@ -71,6 +71,7 @@ pub struct Waypoint {
     index: usize,
     leg_start: [f64; 2],
     closest: f64,
+    detour: Option<[f64; 2]>,
     course: Vec<f32>,
     speed: Vec<f32>,
 }
@@ -85,6 +86,7 @@ impl Waypoint {
             index: 0,
             leg_start: [0.0; 2],
             closest: f64::INFINITY,
+            detour: None,
             course: vec![0.0; domain.courses],
             speed: vec![0.0; domain.speeds],
         }
@@ -151,9 +153,18 @@ impl Waypoint {
         }
     }
 
-    /// The point steered at from `pos`.
+    /// A point of a route around obstacles to steer at this tick instead of the leg's
+    /// (`None`: the leg's).
+    pub fn set_detour(&mut self, p: Option<[f64; 2]>) {
+        self.detour = p.filter(|q| q[0].is_finite() && q[1].is_finite());
+    }
+
+    /// The point steered at from `pos`: the detour if one is set, else on the leg.
     pub fn steer_point(&self, pos: [f64; 2]) -> Option<[f64; 2]> {
         let (a, b) = self.leg()?;
+        if let Some(d) = self.detour {
+            return Some(d);
+        }
         let Some(lead) = self.params.lead_m else { return Some(b) };
         let (lx, ly) = (b[0] - a[0], b[1] - a[1]);
         let len = lx.hypot(ly);
@@ -173,6 +184,10 @@ impl Waypoint {
         course_profile(s.domain, bearing, self.params.course_base, &mut self.course);
         speed_profile(s.domain, self.params.speed, self.params.speed_width, &mut self.speed);
         grid.set_separable(&self.course, &self.speed, 0.5, 0.5);
+        // Stopped, the heading makes no progress: a stop is worth nothing to this goal.
+        for i in 0..s.domain.courses {
+            grid.row_mut(i)[0] = 0.0;
+        }
         Some(self.params.weight as f32)
     }
 }

@@ -1,0 +1,287 @@
+//! A route through the obstacles for the waypoint behaviors.
+//!
+//! The IvP functions see one straight ray per course: in a field of buoys 8 m apart (the 2014
+//! course's) every ray meets something, the best one changes as the boat moves, and the boat
+//! wanders at the field's edge. So when the straight line from the boat to its waypoint is
+//! blocked, a route is searched: A* on a grid of `cell_m` squares over the obstacles' buffered
+//! polygons grown by the path's half-width (8-connected, octile heuristic), and the waypoint
+//! behavior steers at the furthest point of it, within `lead_m`, that the boat can see in a
+//! straight line. The avoidance behaviors still veto and weigh every course: the route only
+//! moves the point the waypoint's function peaks at.
+//!
+//! Buffers are sized on the first search and reused: a search allocates nothing once the
+//! window has been searched once.
+
+use super::avoid::AvoidObstacle;
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+/// Parameters.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RouteParams {
+    /// Grid cell, m.
+    pub cell_m: f64,
+    /// Largest distance planned ahead (a farther waypoint is approached by its direction), m.
+    pub horizon_m: f64,
+    /// Margin of the search window around the boat and the target, m.
+    pub margin_m: f64,
+    /// Steer at most this far along the route, m.
+    pub lead_m: f64,
+    /// The route keeps this far from every buffered polygon: the half beam and room for the
+    /// bow and stern to swing in a turn, m.
+    pub clearance_m: f64,
+}
+
+impl Default for RouteParams {
+    /// Half-metre cells, 60 m ahead, 15 m around, 10 m of lead, 1.8 m clear (the half beam and
+    /// half a metre).
+    fn default() -> Self {
+        Self { cell_m: 0.5, horizon_m: 60.0, margin_m: 15.0, lead_m: 10.0, clearance_m: 1.8 }
+    }
+}
+
+/// The planner and its buffers.
+#[derive(Clone, Debug, Default)]
+pub struct Router {
+    /// Parameters.
+    pub params: RouteParams,
+    origin: [f64; 2],
+    w: usize,
+    h: usize,
+    blocked: Vec<bool>,
+    g: Vec<f32>,
+    from: Vec<u32>,
+    open: BinaryHeap<Reverse<(u32, u32)>>,
+    path: Vec<u32>,
+}
+
+/// The largest window, cells a side.
+const MAX_SIDE: usize = 400;
+
+impl Router {
+    /// A router with `params`.
+    pub fn new(params: RouteParams) -> Self {
+        Self { params, ..Self::default() }
+    }
+
+    fn cell(&self, p: [f64; 2]) -> Option<(usize, usize)> {
+        let c = self.params.cell_m;
+        let (x, y) = ((p[0] - self.origin[0]) / c, (p[1] - self.origin[1]) / c);
+        (x >= 0.0 && y >= 0.0 && (x as usize) < self.w && (y as usize) < self.h).then(|| (x as usize, y as usize))
+    }
+
+    fn centre(&self, k: u32) -> [f64; 2] {
+        let c = self.params.cell_m;
+        let (x, y) = (k as usize % self.w, k as usize / self.w);
+        [self.origin[0] + (x as f64 + 0.5) * c, self.origin[1] + (y as f64 + 0.5) * c]
+    }
+
+    /// Whether the straight segment `a b` stays on free cells (sampled at half a cell).
+    fn clear(&self, a: [f64; 2], b: [f64; 2]) -> bool {
+        let n = ((b[0] - a[0]).hypot(b[1] - a[1]) / (0.5 * self.params.cell_m)).ceil().max(1.0) as usize;
+        (0..=n).all(|k| {
+            let t = k as f64 / n as f64;
+            let p = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+            self.cell(p).is_none_or(|(x, y)| !self.blocked[y * self.w + x])
+        })
+    }
+
+    /// The point to steer at from `from` towards `to`, keeping `grow` from every obstacle's
+    /// polygon, or `None` when the straight line is clear or no route exists (the waypoint's
+    /// own point then stands).
+    pub fn steer<'a>(
+        &mut self,
+        from: [f64; 2],
+        to: [f64; 2],
+        obstacles: impl Iterator<Item = &'a AvoidObstacle> + Clone,
+        grow: f64,
+    ) -> Option<[f64; 2]> {
+        let p = self.params;
+        let (dx, dy) = (to[0] - from[0], to[1] - from[1]);
+        let d = dx.hypot(dy);
+        if !(d.is_finite() && from[0].is_finite() && from[1].is_finite()) || d < p.cell_m {
+            return None;
+        }
+        let target =
+            if d > p.horizon_m { [from[0] + dx * p.horizon_m / d, from[1] + dy * p.horizon_m / d] } else { to };
+        // Most ticks the line is clear of every obstacle's circle: no grid at all.
+        let in_the_way = |o: &AvoidObstacle| {
+            let (c, r) = o.bounds();
+            segment_distance(from, target, c) < r + grow
+        };
+        if !obstacles.clone().any(|o| in_the_way(o)) {
+            return None;
+        }
+        // The window: boat and target, with the margin, at most MAX_SIDE cells a side.
+        let side = |a: f64, b: f64| {
+            let lo = a.min(b) - p.margin_m;
+            let n = (((a.max(b) + p.margin_m - lo) / p.cell_m).ceil() as usize).clamp(1, MAX_SIDE);
+            (lo, n)
+        };
+        let ((x0, w), (y0, h)) = (side(from[0], target[0]), side(from[1], target[1]));
+        (self.origin, self.w, self.h) = ([x0, y0], w, h);
+        self.blocked.clear();
+        self.blocked.resize(w * h, false);
+        for o in obstacles {
+            let (c, r) = o.bounds();
+            let reach = r + grow + p.cell_m;
+            let (Some((ax, ay)), Some((bx, by))) =
+                (self.cell_clamped([c[0] - reach, c[1] - reach]), self.cell_clamped([c[0] + reach, c[1] + reach]))
+            else {
+                continue;
+            };
+            for y in ay..=by {
+                for x in ax..=bx {
+                    let k = y * w + x;
+                    let q = self.centre(k as u32);
+                    if !self.blocked[k] && (q[0] - c[0]).hypot(q[1] - c[1]) < r + grow && o.signed_distance(q) < grow {
+                        self.blocked[k] = true;
+                    }
+                }
+            }
+        }
+        if self.clear(from, target) {
+            return None;
+        }
+        let (Some(s), Some(t)) = (self.cell(from), self.cell(target)) else { return None };
+        let (s, t) = ((s.1 * w + s.0) as u32, (t.1 * w + t.0) as u32);
+        if !self.search(s, t) {
+            return None;
+        }
+        // The furthest route point within the lead that the boat sees in a straight line.
+        let mut best = None;
+        for &k in self.path.iter().rev() {
+            let q = self.centre(k);
+            if (q[0] - from[0]).hypot(q[1] - from[1]) > p.lead_m {
+                break;
+            }
+            if self.clear(from, q) {
+                best = Some(q);
+            }
+        }
+        best.or_else(|| self.path.iter().rev().nth(1).map(|&k| self.centre(k)))
+    }
+
+    fn cell_clamped(&self, p: [f64; 2]) -> Option<(usize, usize)> {
+        let c = self.params.cell_m;
+        let (x, y) = ((p[0] - self.origin[0]) / c, (p[1] - self.origin[1]) / c);
+        if !(x.is_finite() && y.is_finite()) || x >= self.w as f64 || y >= self.h as f64 || x < -1e9 || y < -1e9 {
+            return None;
+        }
+        Some(((x.max(0.0) as usize).min(self.w - 1), (y.max(0.0) as usize).min(self.h - 1)))
+    }
+
+    /// A* from `s` to `t`; the path (target first) in `self.path`. The start may be blocked
+    /// (the boat inside a buffer): it is left, never entered.
+    fn search(&mut self, s: u32, t: u32) -> bool {
+        let (w, n) = (self.w as i64, self.w * self.h);
+        self.g.clear();
+        self.g.resize(n, f32::INFINITY);
+        self.from.clear();
+        self.from.resize(n, u32::MAX);
+        self.open.clear();
+        self.path.clear();
+        let (tx, ty) = ((t as i64 % w) as f32, (t as i64 / w) as f32);
+        let hcost = |k: u32| {
+            let (dx, dy) = (((k as i64 % w) as f32 - tx).abs(), ((k as i64 / w) as f32 - ty).abs());
+            dx.max(dy) + (std::f32::consts::SQRT_2 - 1.0) * dx.min(dy)
+        };
+        self.g[s as usize] = 0.0;
+        self.open.push(Reverse((hcost(s).to_bits(), s)));
+        let steps: [(i64, i64, f32); 8] = [
+            (1, 0, 1.0),
+            (-1, 0, 1.0),
+            (0, 1, 1.0),
+            (0, -1, 1.0),
+            (1, 1, std::f32::consts::SQRT_2),
+            (1, -1, std::f32::consts::SQRT_2),
+            (-1, 1, std::f32::consts::SQRT_2),
+            (-1, -1, std::f32::consts::SQRT_2),
+        ];
+        while let Some(Reverse((f, k))) = self.open.pop() {
+            if k == t {
+                let mut c = t;
+                while c != u32::MAX {
+                    self.path.push(c);
+                    c = if c == s { u32::MAX } else { self.from[c as usize] };
+                }
+                return true;
+            }
+            let gk = self.g[k as usize];
+            if f32::from_bits(f) > gk + hcost(k) + 1e-3 {
+                continue;
+            }
+            let (x, y) = (k as i64 % w, k as i64 / w);
+            for &(dx, dy, c) in &steps {
+                let (nx, ny) = (x + dx, y + dy);
+                if nx < 0 || ny < 0 || nx >= w || ny >= self.h as i64 {
+                    continue;
+                }
+                let j = (ny * w + nx) as usize;
+                if self.blocked[j] && j != t as usize {
+                    continue;
+                }
+                let g = gk + c;
+                if g < self.g[j] {
+                    self.g[j] = g;
+                    self.from[j] = k;
+                    self.open.push(Reverse(((g + hcost(j as u32)).to_bits(), j as u32)));
+                }
+            }
+        }
+        false
+    }
+}
+
+/// Distance from `c` to the segment `a b`.
+fn segment_distance(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let l2 = dx * dx + dy * dy;
+    let t = if l2 > 0.0 { (((c[0] - a[0]) * dx + (c[1] - a[1]) * dy) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    (c[0] - a[0] - t * dx).hypot(c[1] - a[1] - t * dy)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_wall_with_a_gap_is_gone_through_and_a_clear_line_needs_no_route() {
+        // A wall of buoys' 1.3 m polygons at x = 20, 4 m apart, with the one at y = 0 missing:
+        // an 8 m gap, 2.8 m wide once the 1.3 m half-width is kept from both sides.
+        let discs: Vec<[f64; 2]> = (-5..=5).filter(|&k| k != 0).map(|k| [20.0, 4.0 * k as f64]).collect();
+        let obstacles: Vec<AvoidObstacle> = discs
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let mut o = robotx_msgs::Obstacle { id: i as u32 + 1, ..Default::default() };
+                for k in 0..16 {
+                    let t = (k as f64 + 0.5) * std::f64::consts::TAU / 16.0;
+                    o.polygon.push(robotx_msgs::Point2 { x: c[0] + 1.3 * t.cos(), y: c[1] + 1.3 * t.sin() }).unwrap();
+                }
+                AvoidObstacle::new(&o, robotx_msgs::Stamp::ZERO)
+            })
+            .collect();
+        let mut r = Router::new(RouteParams::default());
+        // From (0, 10) to (40, 10): the wall is in the way; the route heads down to the gap.
+        let s = r.steer([0.0, 10.0], [40.0, 10.0], obstacles.iter(), 1.3).unwrap();
+        assert!(s[1] < 10.0, "heads for the gap: {s:?}");
+        // Following the steering points a metre at a time gets through, clear of the wall.
+        let mut p = [0.0, 10.0];
+        for _ in 0..60 {
+            match r.steer(p, [40.0, 10.0], obstacles.iter(), 1.3) {
+                Some(q) => {
+                    let d = (q[0] - p[0]).hypot(q[1] - p[1]);
+                    p = [p[0] + (q[0] - p[0]) / d, p[1] + (q[1] - p[1]) / d];
+                }
+                None => break,
+            }
+            assert!(discs.iter().all(|c| (p[0] - c[0]).hypot(p[1] - c[1]) >= 2.6 - 0.3), "{p:?}");
+        }
+        assert!(p[0] > 20.0 || r.steer(p, [40.0, 10.0], obstacles.iter(), 1.3).is_none(), "{p:?}");
+        assert!(p[0] > 15.0, "got to the wall and through: {p:?}");
+        // Nothing in the way: no route.
+        assert!(r.steer([0.0, 30.0], [40.0, 30.0], obstacles.iter(), 1.3).is_none());
+    }
+}
