@@ -19,6 +19,8 @@ struct Cli {
     command: Command,
 }
 
+/// Parsed once per process: the size of the `sim` variant's options does not matter.
+#[allow(clippy::large_enum_variant)]
 #[derive(Subcommand)]
 enum Command {
     /// Run the simulated course under the deterministic LockStep executor and score it.
@@ -67,6 +69,9 @@ enum Command {
         /// course's announced pinger frequency.
         #[arg(long)]
         acoustic_config: Option<PathBuf>,
+        /// The helm's parameters (TOML); default: the embedded data/helm/helm.toml.
+        #[arg(long)]
+        helm_config: Option<PathBuf>,
     },
     /// Record every topic of a running stack to an MCAP file until Ctrl-C (or --duration).
     Record {
@@ -147,6 +152,7 @@ fn main() -> Result<()> {
             dump_interval,
             lidar_config,
             acoustic_config,
+            helm_config,
         } => {
             let sensors = match no_sensors {
                 true => None,
@@ -159,7 +165,11 @@ fn main() -> Result<()> {
                     acoustic_config,
                 }),
             };
-            let run = SimRun { course, random: random_course, duration, wind, seed, scorecard, record, sensors };
+            let helm = match &helm_config {
+                Some(p) => robotx_helm::HelmConfig::from_file(p)?,
+                None => robotx_helm::HelmConfig::from_toml_str(robotx_helm::HELM_TOML)?,
+            };
+            let run = SimRun { course, random: random_course, duration, wind, seed, scorecard, record, sensors, helm };
             sim(run)
         }
         Command::Record { out, duration } => record(&bus_config(&cli.prefix)?, &out, duration),
@@ -184,6 +194,7 @@ struct SimRun {
     scorecard: Option<PathBuf>,
     record: Option<PathBuf>,
     sensors: Option<SensorOptions>,
+    helm: robotx_helm::HelmConfig,
 }
 
 /// The simulated sensors of a `robotx sim` run.
@@ -200,7 +211,7 @@ fn sim(run: SimRun) -> Result<()> {
     use robotx_calib::Calibration;
     use robotx_sim::sensors::config::SensorConfig;
     use robotx_sim::{Catalogue, Course, Environment, SimNode, WAMV_BEAM_M, Wind};
-    let SimRun { course, random, duration, wind, seed, scorecard, record, sensors } = run;
+    let SimRun { course, random, duration, wind, seed, scorecard, record, sensors, helm } = run;
     let (course, scorecard, record) = (course.as_deref(), scorecard.as_deref(), record.as_deref());
     if !(duration.is_finite() && duration > 0.0 && duration <= 86_400.0) {
         bail!("--duration must be within 0..=86400 s, got {duration}");
@@ -329,6 +340,14 @@ fn sim(run: SimRun) -> Result<()> {
             handle
         }
     };
+    // The helm and the e-stop chain between it and the motors. Until the mission (which gives
+    // the helm its orders) exists, the helm stays idle and says so, and the chain holds the
+    // thrusters at zero.
+    ls.add(robotx_helm::HelmNode::new(helm, course.origin, Duration::from_millis(100))?)?;
+    ls.add(robotx_drivers::estop::EStopChain::new(Default::default()))?;
+    let last_decision: std::rc::Rc<std::cell::RefCell<Option<robotx_msgs::HelmDecision>>> = Default::default();
+    let seen = last_decision.clone();
+    ls.tap::<robotx_msgs::topic::HelmDecision>(move |_, d| *seen.borrow_mut() = Some(*d))?;
     let rec = match record {
         Some(p) => {
             let r = Recorder::create(p, RecorderOptions::deterministic())?;
@@ -358,6 +377,9 @@ fn sim(run: SimRun) -> Result<()> {
     let t = tracking.borrow();
     if f.0 > 0 {
         println!("tracking: {} tracks, {} obstacles, {} gates in the last lists", t.0, t.1, t.2);
+    }
+    if let Some(d) = *last_decision.borrow() {
+        println!("helm: {:?}, {}", d.mode, d.reason.as_str());
     }
     let v = vision.borrow();
     if v.0 > 0 {

@@ -86,18 +86,18 @@ impl Node for HelmNode {
         let out = self.helm.tick(now, boat.as_ref());
         ctx.publish(&p.decision, out.decision);
         ctx.publish(&p.thrust, &out.thrust);
-        if let Some((g, c)) = out.grid {
-            if d.cells() <= 360 * 21 {
-                let meta = HelmGridMeta {
-                    stamp: now,
-                    courses: d.courses as u16,
-                    speeds: d.speeds as u16,
-                    speed_max: d.speed_max as f32,
-                    best_course: c.course as u16,
-                    best_speed: c.speed as u16,
-                };
-                ctx.publish_slice(&p.grid, &meta, g.values());
-            }
+        if let Some((g, c)) = out.grid
+            && d.cells() <= 360 * 21
+        {
+            let meta = HelmGridMeta {
+                stamp: now,
+                courses: d.courses as u16,
+                speeds: d.speeds as u16,
+                speed_max: d.speed_max as f32,
+                best_course: c.course as u16,
+                best_speed: c.speed as u16,
+            };
+            ctx.publish_slice(&p.grid, &meta, g.values());
         }
         Ok(())
     }

@@ -6,9 +6,7 @@ use robotx_bus::LockStep;
 use robotx_bus::testing::Script;
 use robotx_drivers::estop::{ChainParams, EStopChain};
 use robotx_helm::{HelmConfig, HelmNode};
-use robotx_msgs::{
-    Colour, HelmCommand, HelmDecision, HelmGoal, HelmMode, NavState, Point2, SimContact, TruthObject, topic,
-};
+use robotx_msgs::{Colour, HelmCommand, HelmDecision, HelmGoal, HelmMode, Point2, SimContact, topic};
 use robotx_sim::{
     BoatPose, BoatWorld, Catalogue, Course, DEFAULT_DT_S, Environment, Placed, SimNode, SimWorld, TruthFeed,
     VehicleParams, Wind, WorldParams,
@@ -26,7 +24,7 @@ struct Setting {
     start: BoatPose,
     command: HelmCommand,
     helm: HelmConfig,
-    reveal: Option<Box<dyn FnMut(&TruthObject, &NavState) -> bool + Send>>,
+    reveal: Option<robotx_sim::truth::Reveal>,
     seconds: f64,
     /// Stop early once the boat's x passes this.
     until_x: f64,

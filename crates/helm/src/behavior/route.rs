@@ -68,7 +68,7 @@ impl Router {
     fn cell(&self, p: [f64; 2]) -> Option<(usize, usize)> {
         let c = self.params.cell_m;
         let (x, y) = ((p[0] - self.origin[0]) / c, (p[1] - self.origin[1]) / c);
-        (x >= 0.0 && y >= 0.0 && (x as usize) < self.w && (y as usize) < self.h).then(|| (x as usize, y as usize))
+        (x >= 0.0 && y >= 0.0 && (x as usize) < self.w && (y as usize) < self.h).then_some((x as usize, y as usize))
     }
 
     fn centre(&self, k: u32) -> [f64; 2] {
@@ -110,7 +110,7 @@ impl Router {
             let (c, r) = o.bounds();
             segment_distance(from, target, c) < r + grow
         };
-        if !obstacles.clone().any(|o| in_the_way(o)) {
+        if !obstacles.clone().any(in_the_way) {
             return None;
         }
         // The window: boat and target, with the margin, at most MAX_SIDE cells a side.
