@@ -223,16 +223,19 @@ fn field(seed: u64, n: usize, gap: f64) -> Vec<[f64; 2]> {
     b
 }
 
-#[test]
-fn fields_of_30_random_buoys_are_crossed_without_contact() {
-    // 100 seeds, split over two threads; each a 3 m/s gusting wind from a different side.
-    let results: Vec<(u64, usize, bool, f64)> = std::thread::scope(|sc| {
+/// Seeds `seed0..seed0 + n` of the field crossing, on two threads, each setting changed by
+/// `tune`: per seed, (seed, contacts, crossed, seconds).
+fn cross_fields(seed0: u64, n: u64, tune: impl Fn(&mut Setting) + Sync) -> Vec<(u64, usize, bool, f64)> {
+    let tune = &tune;
+    std::thread::scope(|sc| {
         let jobs: Vec<_> = (0..2u64)
             .map(|k| {
                 sc.spawn(move || {
-                    (0..50u64)
-                        .map(|i| {
-                            let seed = 2 * i + k;
+                    (0..n.div_ceil(2))
+                        .map(|i| seed0 + 2 * i + k)
+                        .filter(|&seed| seed < seed0 + n)
+                        .map(|seed| {
+                            // A 3 m/s gusting wind from a different side each time.
                             let mut s = setting(waypoints(&[[100.0, 0.0]], 0.0));
                             s.buoys = field(seed, 30, 5.0);
                             s.wind = Wind {
@@ -244,21 +247,27 @@ fn fields_of_30_random_buoys_are_crossed_without_contact() {
                             s.seed = seed;
                             s.seconds = 180.0;
                             s.until_x = 98.0;
+                            tune(&mut s);
                             let o = run(s);
                             let crossed = o.track.last().is_some_and(|p| p.1 > 98.0);
-                            let t = o.track.last().map_or(0.0, |p| p.0);
-                            (seed, o.contacts.len(), crossed, t)
+                            (seed, o.contacts.len(), crossed, o.track.last().map_or(0.0, |p| p.0))
                         })
                         .collect::<Vec<_>>()
                 })
             })
             .collect();
         jobs.into_iter().flat_map(|j| j.join().unwrap()).collect()
-    });
+    })
+}
+
+#[test]
+fn fields_of_30_random_buoys_are_crossed_without_contact() {
+    let results = cross_fields(0, 100, |_| {});
     let good = results.iter().filter(|r| r.1 == 0 && r.2).count();
     let bad: Vec<_> = results.iter().filter(|r| !(r.1 == 0 && r.2)).collect();
     let mean_t = results.iter().map(|r| r.3).sum::<f64>() / results.len() as f64;
     println!("{good} of 100 fields crossed without contact, mean {mean_t:.0} s; the rest: {bad:?}");
+    assert_eq!(results.len(), 100);
     assert!(good >= 98, "{good} of 100: {bad:?}");
 }
 
@@ -345,46 +354,15 @@ fn one_field_explained() {
 #[ignore = "a tool: the field test over N seeds from SEED0, with avoid parameters from the environment"]
 fn field_sweep() {
     let env = |k: &str, d: f64| std::env::var(k).ok().and_then(|s| s.parse().ok()).unwrap_or(d);
-    let (n, seed0) = (env("N", 20.0) as u64, env("SEED0", 0.0) as u64);
-    let results: Vec<(u64, usize, bool, f64)> = std::thread::scope(|sc| {
-        let jobs: Vec<_> = (0..2u64)
-            .map(|k| {
-                sc.spawn(move || {
-                    (0..n / 2)
-                        .map(|i| {
-                            let seed = seed0 + 2 * i + k;
-                            let mut s = setting(waypoints(&[[100.0, 0.0]], 0.0));
-                            let a = &mut s.helm.avoid;
-                            (a.outer_m, a.inner_m, a.weight) =
-                                (env("OUTER", a.outer_m), env("INNER", a.inner_m), env("W", a.weight));
-                            (a.max_clearance_m, a.allowable_ttc_s, a.clear_ttc_s) = (
-                                env("MAXC", a.max_clearance_m),
-                                env("ALLOW", a.allowable_ttc_s),
-                                env("CLEAR", a.clear_ttc_s),
-                            );
-                            s.helm.turn.rate = env("RATE", s.helm.turn.rate);
-                            s.helm.persistence_weight = env("PERSIST", s.helm.persistence_weight);
-                            s.helm.avoid.bow_m = env("BOW", s.helm.avoid.bow_m);
-                            s.helm.route.clearance_m = env("CLR", s.helm.route.clearance_m);
-                            s.buoys = field(seed, 30, 5.0);
-                            s.wind = Wind {
-                                mean_speed_m_s: 3.0,
-                                toward_rad: seed as f64,
-                                gust_sigma_m_s: 0.9,
-                                gust_tau_s: 2.0,
-                            };
-                            s.seed = seed;
-                            s.seconds = 180.0;
-                            s.until_x = 98.0;
-                            let o = run(s);
-                            let crossed = o.track.last().is_some_and(|p| p.1 > 98.0);
-                            (seed, o.contacts.len(), crossed, o.track.last().map_or(0.0, |p| p.0))
-                        })
-                        .collect::<Vec<_>>()
-                })
-            })
-            .collect();
-        jobs.into_iter().flat_map(|j| j.join().unwrap()).collect()
+    let results = cross_fields(env("SEED0", 0.0) as u64, env("N", 20.0) as u64, |s| {
+        let a = &mut s.helm.avoid;
+        (a.outer_m, a.inner_m, a.weight) = (env("OUTER", a.outer_m), env("INNER", a.inner_m), env("W", a.weight));
+        (a.max_clearance_m, a.allowable_ttc_s, a.clear_ttc_s) =
+            (env("MAXC", a.max_clearance_m), env("ALLOW", a.allowable_ttc_s), env("CLEAR", a.clear_ttc_s));
+        a.bow_m = env("BOW", a.bow_m);
+        s.helm.turn.rate = env("RATE", s.helm.turn.rate);
+        s.helm.persistence_weight = env("PERSIST", s.helm.persistence_weight);
+        s.helm.route.clearance_m = env("CLR", s.helm.route.clearance_m);
     });
     let good = results.iter().filter(|r| r.1 == 0 && r.2).count();
     let bad: Vec<_> = results.iter().filter(|r| !(r.1 == 0 && r.2)).collect();
