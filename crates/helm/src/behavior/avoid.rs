@@ -62,7 +62,7 @@ impl Default for AvoidParams {
             bow_m: 2.5,
             allowable_ttc_s: 8.0,
             clear_ttc_s: 16.0,
-            max_clearance_m: 2.0,
+            max_clearance_m: 2.5,
             ttc_speed_floor: 1.0,
             inner_m: 10.0,
             outer_m: 40.0,
