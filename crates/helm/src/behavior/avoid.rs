@@ -53,12 +53,12 @@ pub struct AvoidParams {
 }
 
 impl Default for AvoidParams {
-    /// The WAM-V's half beam (1.245 m) and 5 cm. The 2014 helm's 20 s allowable time to
+    /// The WAM-V's half beam (1.245 m) and a quarter metre for the hull's swing in a turn. The 2014 helm's 20 s allowable time to
     /// collision vetoed nearly every course in a field of buoys 8 m apart (28 m ahead at
     /// cruise); 8 s is two hard 90 deg turns.
     fn default() -> Self {
         Self {
-            half_beam_m: 1.3,
+            half_beam_m: 1.5,
             bow_m: 2.5,
             allowable_ttc_s: 8.0,
             clear_ttc_s: 16.0,
@@ -317,9 +317,10 @@ mod tests {
         assert_eq!(g.at(90, 10), 100.0);
         assert_eq!(g.at(270, 10), 100.0);
         // Ten degrees off, after the turn's arc, the ray passes 1.32 m from the square's
-        // corner: clear of the 1.3 m half-width by 2 cm, in 7.5 s, so about half the
-        // penalty of a pass now.
-        assert!(g.at(10, 10) > 40.0 && g.at(10, 10) < 55.0, "{}", g.at(10, 10));
+        // corner: inside the 1.5 m half-width, a hit in 7 s. Fifteen degrees off it clears by
+        // 0.88 m, 7.5 s from now: about two thirds of a clear course.
+        assert_eq!(g.at(10, 10), 0.0);
+        assert!(g.at(15, 10) > 55.0 && g.at(15, 10) < 75.0, "{}", g.at(15, 10));
         // Forty degrees off: clear by more than 3 m.
         assert_eq!(g.at(40, 10), 100.0);
         // Beyond 40 m: nothing.

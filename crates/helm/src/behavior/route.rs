@@ -34,10 +34,10 @@ pub struct RouteParams {
 }
 
 impl Default for RouteParams {
-    /// Half-metre cells, 60 m ahead, 15 m around, 10 m of lead, 1.8 m clear (the half beam and
-    /// half a metre).
+    /// Half-metre cells, 60 m ahead, 15 m around, 10 m of lead, 2 m clear (the half beam and
+    /// three quarters of a metre).
     fn default() -> Self {
-        Self { cell_m: 0.5, horizon_m: 60.0, margin_m: 15.0, lead_m: 10.0, clearance_m: 1.8 }
+        Self { cell_m: 0.5, horizon_m: 60.0, margin_m: 15.0, lead_m: 10.0, clearance_m: 2.0 }
     }
 }
 
