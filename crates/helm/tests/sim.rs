@@ -245,7 +245,9 @@ fn cross_fields(seed0: u64, n: u64, tune: impl Fn(&mut Setting) + Sync) -> Vec<(
                                 gust_tau_s: 2.0,
                             };
                             s.seed = seed;
-                            s.seconds = 180.0;
+                            // The 2014 obstacle task's time limit (`tasks.obstacles` in the
+                            // course file); most crossings take 70-120 s.
+                            s.seconds = 600.0;
                             s.until_x = 98.0;
                             tune(&mut s);
                             let o = run(s);
@@ -266,7 +268,10 @@ fn fields_of_30_random_buoys_are_crossed_without_contact() {
     let good = results.iter().filter(|r| r.1 == 0 && r.2).count();
     let bad: Vec<_> = results.iter().filter(|r| !(r.1 == 0 && r.2)).collect();
     let mean_t = results.iter().map(|r| r.3).sum::<f64>() / results.len() as f64;
-    println!("{good} of 100 fields crossed without contact, mean {mean_t:.0} s; the rest: {bad:?}");
+    let slowest = results.iter().filter(|r| r.2).map(|r| r.3).fold(0.0, f64::max);
+    println!(
+        "{good} of 100 fields crossed without contact, mean {mean_t:.0} s, slowest {slowest:.0} s; the rest: {bad:?}"
+    );
     assert_eq!(results.len(), 100);
     assert!(good >= 98, "{good} of 100: {bad:?}");
 }
@@ -364,6 +369,7 @@ fn field_sweep() {
         s.helm.turn.rate = env("RATE", s.helm.turn.rate);
         s.helm.persistence_weight = env("PERSIST", s.helm.persistence_weight);
         s.helm.route.clearance_m = env("CLR", s.helm.route.clearance_m);
+        s.seconds = env("SECS", s.seconds);
     });
     let good = results.iter().filter(|r| r.1 == 0 && r.2).count();
     let bad: Vec<_> = results.iter().filter(|r| !(r.1 == 0 && r.2)).collect();
