@@ -48,12 +48,22 @@ pub struct EStopChain {
     manual: Option<(Stamp, ThrustCommand)>,
     estop: EStop,
     heartbeat: Option<Stamp>,
+    /// Why the last command was chosen, logged when it changes.
+    last_reason: &'static str,
 }
 
 impl EStopChain {
     /// A chain with `params`.
     pub fn new(params: ChainParams) -> Self {
-        Self { params, ports: None, auto: None, manual: None, estop: EStop::default(), heartbeat: None }
+        Self {
+            params,
+            ports: None,
+            auto: None,
+            manual: None,
+            estop: EStop::default(),
+            heartbeat: None,
+            last_reason: "start",
+        }
     }
 
     /// The command for the motors at `now`, and why.
@@ -113,7 +123,11 @@ impl Node for EStopChain {
         if ctx.latest(&p.heartbeat).is_some() {
             self.heartbeat = Some(now);
         }
-        let (cmd, _) = self.choose(now);
+        let (cmd, why) = self.choose(now);
+        if why != self.last_reason {
+            tracing::info!(from = self.last_reason, to = why, "motors' command source");
+            self.last_reason = why;
+        }
         ctx.publish(&p.out, &cmd);
         Ok(())
     }

@@ -369,7 +369,8 @@ impl Helm {
         {
             g.move_gate([t.left.x, t.left.y], [t.right.x, t.right.y]);
         }
-        // A route around the obstacles when the straight line to the point is blocked.
+        // Progress along the list, once a tick; then a route around the obstacles when the
+        // straight line to the point is blocked.
         let wp = match &mut self.goal {
             Goal::Waypoints(w) => Some(w),
             Goal::Gate(g) => Some(g.waypoint_mut()),

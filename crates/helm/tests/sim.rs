@@ -323,39 +323,6 @@ fn observation_mode_turns_in_place_to_the_hold_heading() {
 }
 
 #[test]
-#[ignore = "a tool: one field's decisions, SEED=n"]
-fn one_field_explained() {
-    let seed: u64 = std::env::var("SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(0);
-    let mut s = setting(waypoints(&[[100.0, 0.0]], 0.0));
-    s.buoys = field(seed, 30, 5.0);
-    s.wind = Wind { mean_speed_m_s: 3.0, toward_rad: seed as f64, gust_sigma_m_s: 0.9, gust_tau_s: 2.0 };
-    s.seed = seed;
-    s.seconds = 120.0;
-    s.until_x = 98.0;
-    let buoys = s.buoys.clone();
-    let o = run(s);
-    for (t, d) in o.decisions.iter().step_by(10) {
-        let p = o.track.iter().rev().find(|p| p.0 <= *t).copied().unwrap_or_default();
-        let mut near: Vec<(f64, [f64; 2])> =
-            buoys.iter().map(|b| ((b[0] - p.1).hypot(b[1] - p.2), *b)).filter(|b| b.0 < 10.0).collect();
-        near.sort_by(|a, b| a.0.total_cmp(&b.0));
-        println!(
-            "{t:.0} {:?} -> h {:.0} v {:.1} | at ({:.1},{:.1}) yaw {:.0} u {:.2} | {} | near {:?}",
-            d.mode,
-            d.heading.to_degrees(),
-            d.speed,
-            p.1,
-            p.2,
-            p.3.to_degrees(),
-            p.4,
-            d.reason.as_str(),
-            near.iter().map(|b| format!("({:.1},{:.1}) {:.1}", b.1[0], b.1[1], b.0)).collect::<Vec<_>>()
-        );
-    }
-    println!("contacts {:?}", o.contacts.iter().map(|c| (c.stamp.secs_f64(), c.position)).collect::<Vec<_>>());
-}
-
-#[test]
 #[ignore = "a tool: the field test over N seeds from SEED0, with avoid parameters from the environment"]
 fn field_sweep() {
     let env = |k: &str, d: f64| std::env::var(k).ok().and_then(|s| s.parse().ok()).unwrap_or(d);

@@ -94,7 +94,7 @@ impl GatePass {
         &mut self.waypoint
     }
 
-    /// Builds the function; `None` once through.
+    /// Builds the function (advance the waypoint first); `None` once through.
     pub fn build(&mut self, s: &Situation<'_>, grid: &mut Grid) -> Option<f32> {
         self.waypoint.build(s, grid)
     }

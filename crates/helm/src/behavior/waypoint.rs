@@ -176,9 +176,10 @@ impl Waypoint {
         Some([a[0] + lx * s / len, a[1] + ly * s / len])
     }
 
-    /// Advances, then builds the function into `grid`; the weight, or `None` when done.
+    /// Builds the function into `grid` for the current leg; the weight, or `None` when done.
+    /// The caller advances first ([`Waypoint::advance`]): the helm does, once a tick, before
+    /// it looks for a route to the current point.
     pub fn build(&mut self, s: &Situation<'_>, grid: &mut Grid) -> Option<f32> {
-        self.advance(s.position);
         let t = self.steer_point(s.position)?;
         let bearing = (t[1] - s.position[1]).atan2(t[0] - s.position[0]);
         course_profile(s.domain, bearing, self.params.course_base, &mut self.course);
