@@ -284,6 +284,7 @@ impl Helm {
                 let tolerance = if cmd.hold_tolerance > 0.0 { cmd.hold_tolerance } else { self.cfg.hold_tolerance };
                 (Goal::Observe { point: finite(cmd.point), heading: cmd.heading, tolerance }, "observe")
             }
+            HelmGoal::Dock | HelmGoal::Undock => (Goal::Idle, "idle"),
         };
     }
 

@@ -20,6 +20,9 @@ pub enum HelmMode {
     Observation,
     /// Every option was unsafe or an input was stale: all stop, see `reason`.
     AllStop,
+    /// Inside a dock's bay: the optimisation is bypassed for a slow, straight line along the
+    /// bay's axis, a hold at the berth, or backing out.
+    Docking,
 }
 
 /// What the mission asks of the helm.
@@ -41,6 +44,12 @@ pub enum HelmGoal {
     /// Observation mode (paper 5.2): turn in place to face `point` (or hold `heading` when
     /// `point` is not finite), within `hold_tolerance`, bypassing the optimisation.
     Observe,
+    /// Enter a dock's bay and hold there: the waypoints (avoiding every obstacle outside
+    /// `exempt`) to the bay's mouth, then along the bay's axis `heading` to the berth `point`,
+    /// slowly, and hold it with the bow on the axis.
+    Dock,
+    /// Back out of a bay: astern along `heading` (the bay's axis, pointing in) to `point`.
+    Undock,
 }
 
 /// The mission's order to the helm, on `helm/command`. A new `seq` restarts the behaviors (the
@@ -73,6 +82,12 @@ pub struct HelmCommand {
     pub gate_right: crate::geo::Point2,
     /// Avoid the obstacle manager's obstacles (true in every normal use).
     pub avoid: bool,
+    /// Obstacles whose polygon's centre lies in this region are not avoided (a dock the boat
+    /// is to enter); empty: none exempt.
+    pub exempt: crate::geo::Region,
+    /// `GatePass`: pass the gate from the side the boat is on when the order comes, whatever
+    /// the tracker's passing direction (a gate of two buoys of one colour has none).
+    pub gate_any_side: bool,
 }
 
 /// One behavior's part in a decision.
@@ -93,6 +108,11 @@ pub struct BehaviorState {
 pub struct HelmDecision {
     /// Time, ns.
     pub stamp: Stamp,
+    /// The `seq` of the command this decision serves (0 before any).
+    pub seq: u32,
+    /// True once that command's goal is reached: the last waypoint captured, the gate passed,
+    /// the station or berth within its tolerance, the observation heading held, backed out.
+    pub goal_reached: bool,
     /// Mode.
     pub mode: HelmMode,
     /// Desired ENU yaw, rad.

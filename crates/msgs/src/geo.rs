@@ -77,6 +77,86 @@ pub struct Point2 {
     pub y: f64,
 }
 
+/// Most corners of a [`Region`].
+pub const MAX_REGION: usize = 8;
+
+/// A region of the course: a convex polygon, counter-clockwise, ENU m. The judges' map gives
+/// each task's area as one; the helm takes one as the place whose obstacles it may enter (a
+/// dock's bays). An empty region contains nothing.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub struct Region {
+    /// The corners, counter-clockwise.
+    pub corners: crate::fixed::FixedVec<Point2, MAX_REGION>,
+}
+
+impl Region {
+    /// A region of these corners (at most [`MAX_REGION`]; more are dropped).
+    pub fn from_corners(corners: &[[f64; 2]]) -> Self {
+        let mut r = Region::default();
+        for c in corners.iter().take(MAX_REGION) {
+            let _ = r.corners.push(Point2 { x: c[0], y: c[1] });
+        }
+        r
+    }
+
+    /// True with no corners.
+    pub fn is_empty(&self) -> bool {
+        self.corners.len() < 3
+    }
+
+    /// True when `p` is inside or on the edge (a convex, counter-clockwise polygon: left of
+    /// every edge).
+    pub fn contains(&self, p: [f64; 2]) -> bool {
+        if self.is_empty() || !(p[0].is_finite() && p[1].is_finite()) {
+            return false;
+        }
+        let c = self.corners.as_slice();
+        (0..c.len()).all(|i| {
+            let (a, b) = (c[i], c[(i + 1) % c.len()]);
+            (b.x - a.x) * (p[1] - a.y) - (b.y - a.y) * (p[0] - a.x) >= -1e-9
+        })
+    }
+
+    /// The area-weighted centroid, m (the mean of the corners for a degenerate polygon).
+    pub fn centroid(&self) -> [f64; 2] {
+        let c = self.corners.as_slice();
+        if c.is_empty() {
+            return [0.0; 2];
+        }
+        let (mut a, mut cx, mut cy) = (0.0, 0.0, 0.0);
+        for i in 0..c.len() {
+            let (p, q) = (c[i], c[(i + 1) % c.len()]);
+            let w = p.x * q.y - q.x * p.y;
+            a += w;
+            cx += (p.x + q.x) * w;
+            cy += (p.y + q.y) * w;
+        }
+        if a.abs() < 1e-9 {
+            let n = c.len() as f64;
+            return [c.iter().map(|p| p.x).sum::<f64>() / n, c.iter().map(|p| p.y).sum::<f64>() / n];
+        }
+        [cx / (3.0 * a), cy / (3.0 * a)]
+    }
+
+    /// Distance from `p` to the region, m: 0 inside.
+    pub fn distance(&self, p: [f64; 2]) -> f64 {
+        if self.contains(p) {
+            return 0.0;
+        }
+        let c = self.corners.as_slice();
+        (0..c.len())
+            .map(|i| {
+                let (a, b) = (c[i], c[(i + 1) % c.len()]);
+                let (dx, dy) = (b.x - a.x, b.y - a.y);
+                let l2 = dx * dx + dy * dy;
+                let t = if l2 > 0.0 { (((p[0] - a.x) * dx + (p[1] - a.y) * dy) / l2).clamp(0.0, 1.0) } else { 0.0 };
+                (p[0] - a.x - t * dx).hypot(p[1] - a.y - t * dy)
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
 /// Wraps an angle to (-pi, pi].
 pub fn wrap_pi(a: f64) -> f64 {
     let t = core::f64::consts::TAU;
@@ -108,6 +188,17 @@ mod tests {
         // One arc-minute of latitude is about 1848 m at this latitude.
         let (_, n1) = o.to_enu(o.lat_deg + 1.0 / 60.0, o.lon_deg);
         assert!((n1 - 1848.0).abs() < 3.0, "{n1}");
+    }
+
+    #[test]
+    fn a_region_contains_its_inside_and_knows_its_centre() {
+        let r = Region::from_corners(&[[0.0, 0.0], [10.0, 0.0], [10.0, 4.0], [0.0, 4.0]]);
+        assert!(r.contains([5.0, 2.0]) && r.contains([0.0, 0.0]));
+        assert!(!r.contains([11.0, 2.0]) && !r.contains([f64::NAN, 1.0]));
+        assert_eq!(r.centroid(), [5.0, 2.0]);
+        assert!((r.distance([13.0, 8.0]) - 5.0).abs() < 1e-12);
+        assert_eq!(r.distance([1.0, 1.0]), 0.0);
+        assert!(!Region::default().contains([0.0, 0.0]));
     }
 
     #[test]

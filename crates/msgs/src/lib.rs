@@ -31,7 +31,7 @@ pub mod topic;
 
 pub use control::*;
 pub use fixed::{CapacityError, FixedStr, FixedVec};
-pub use geo::{GeoOrigin, Point2, Pose2, compass_deg_from_yaw, wrap_pi, yaw_from_compass_deg};
+pub use geo::{GeoOrigin, MAX_REGION, Point2, Pose2, Region, compass_deg_from_yaw, wrap_pi, yaw_from_compass_deg};
 pub use mission::*;
 pub use nav::*;
 pub use perception::*;

@@ -267,3 +267,27 @@ pub struct PingerEstimate {
     /// Least-squares cross-check position, ENU m.
     pub cross_check: Point2,
 }
+
+/// The dock as the lidar fits it, on `perception/dock`: the pose of the dock's own frame (its
+/// origin at the bays' mouth on the middle bay's axis, +x into the bays), and each bay's
+/// centre and placard, numbered from the right as the boat enters.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub struct DockEstimate {
+    /// Time of the scan it was fitted to, ns.
+    pub stamp: Stamp,
+    /// False until a fit passes its checks.
+    pub valid: bool,
+    /// The dock frame in ENU: position of its origin, yaw of its +x (into the bays).
+    pub pose: Pose2,
+    /// Each bay's centre, ENU m (bay 0 on the right when entering).
+    pub bays: FixedVec<Point2, 4>,
+    /// Each bay's placard centre, ENU m, and its height above the water.
+    pub placards: FixedVec<Point2, 4>,
+    /// Placard centre height, m.
+    pub placard_z_m: f32,
+    /// Root-mean-square distance of the fitted points to the dock's outline, m.
+    pub rms_m: f32,
+    /// Points the fit used.
+    pub points: u32,
+}

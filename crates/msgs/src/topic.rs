@@ -125,6 +125,12 @@ fixed_topics! {
     TaskStatus: crate::TaskStatus = "mission/status";
     /// Task reports.
     TaskReport: crate::TaskReport = "mission/report";
+    /// The course announcement.
+    Briefing: crate::Briefing = "mission/briefing";
+    /// The light buoy to watch.
+    LightTarget: crate::LightTarget = "mission/light_target";
+    /// The dock as the lidar fits it.
+    Dock: crate::DockEstimate = "perception/dock";
     /// Heartbeats.
     Heartbeat: crate::Heartbeat = "system/heartbeat";
     /// E-stop state.
@@ -177,6 +183,9 @@ macro_rules! for_each_topic {
         $m!(fixed Thrust);
         $m!(fixed TaskStatus);
         $m!(fixed TaskReport);
+        $m!(fixed Briefing);
+        $m!(fixed LightTarget);
+        $m!(fixed Dock);
         $m!(fixed Heartbeat);
         $m!(fixed EStop);
         $m!(fixed Health);
