@@ -19,59 +19,103 @@ struct Cli {
     command: Command,
 }
 
-/// Parsed once per process: the size of the `sim` variant's options does not matter.
-#[allow(clippy::large_enum_variant)]
+/// `robotx sim`'s options.
+#[derive(clap::Args)]
+struct SimArgs {
+    /// Course file (TOML); default: the embedded robotx2014 course.
+    #[arg(long, conflicts_with = "random_course")]
+    course: Option<PathBuf>,
+    /// A valid random course from this seed instead.
+    #[arg(long)]
+    random_course: Option<u64>,
+    /// Simulated seconds to run at most; default: the course's run time. The run ends sooner
+    /// once the mission is through.
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Run the whole duration even once the mission is through.
+    #[arg(long)]
+    full_duration: bool,
+    /// Mean wind speed, m/s (gusts 30 % of it).
+    #[arg(long, default_value_t = 3.0)]
+    wind: f64,
+    /// Seed of the weather and the sensors' noise.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// The mission file (TOML); default: the embedded data/missions/default.toml.
+    #[arg(long)]
+    mission: Option<PathBuf>,
+    /// Write the scorecard as JSON here.
+    #[arg(long)]
+    scorecard: Option<PathBuf>,
+    /// Draw the run (course, track by task, detections, gates, pinger, dock) as a PNG here.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Record every topic to this MCAP file (byte-identical for identical runs).
+    #[arg(long)]
+    record: Option<PathBuf>,
+    /// Physics and judge only: no simulated sensors (and so no stack).
+    #[arg(long)]
+    no_sensors: bool,
+    /// Sensor model parameters (TOML); default: the embedded data/sensors/robotx.toml.
+    #[arg(long)]
+    sensors: Option<PathBuf>,
+    /// Sensor calibration (TOML); default: the embedded data/calib/wamv.toml.
+    #[arg(long)]
+    calib: Option<PathBuf>,
+    /// Write camera frames as PNG files into this directory.
+    #[arg(long)]
+    dump_frames: Option<PathBuf>,
+    /// Seconds between dumped frames.
+    #[arg(long, default_value_t = 1.0, requires = "dump_frames")]
+    dump_interval: f64,
+    /// Algorithm 1's parameters (TOML); default: data/lidar/algorithm1.toml with the
+    /// course's boundary.
+    #[arg(long)]
+    lidar_config: Option<PathBuf>,
+    /// The acoustic nodes' parameters (TOML); default: data/acoustic/acoustic.toml with the
+    /// course's announced pinger frequency.
+    #[arg(long)]
+    acoustic_config: Option<PathBuf>,
+    /// The helm's parameters (TOML); default: the embedded data/helm/helm.toml.
+    #[arg(long)]
+    helm_config: Option<PathBuf>,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run the simulated course under the deterministic LockStep executor and score it.
-    Sim {
+    Sim(Box<SimArgs>),
+    /// Validate a mission file, then dry-run it in the simulator and print the scorecard.
+    CheckMission {
+        /// The mission file (TOML).
+        file: PathBuf,
         /// Course file (TOML); default: the embedded robotx2014 course.
         #[arg(long, conflicts_with = "random_course")]
         course: Option<PathBuf>,
-        /// A valid random course from this seed instead.
+        /// A random course from this seed instead.
         #[arg(long)]
         random_course: Option<u64>,
-        /// Simulated seconds to run.
-        #[arg(long, default_value_t = 600.0)]
-        duration: f64,
-        /// Mean wind speed, m/s (gusts 30 % of it).
+        /// Only validate, against the course's announcement: no dry run.
+        #[arg(long)]
+        no_run: bool,
+    },
+    /// Run the whole course on many random courses across the cores; a table per task, and CSV.
+    Campaign {
+        /// Seeds of the random courses, `A..B` (B excluded).
+        #[arg(long, default_value = "0..100")]
+        seeds: String,
+        /// Courses run at once (default: the machine's cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Write one line per course here.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        /// Mean wind speed, m/s.
         #[arg(long, default_value_t = 3.0)]
         wind: f64,
-        /// Seed of the weather.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Write the scorecard as JSON here.
+        /// The mission file; default: the embedded data/missions/default.toml.
         #[arg(long)]
-        scorecard: Option<PathBuf>,
-        /// Record every topic to this MCAP file (byte-identical for identical runs).
-        #[arg(long)]
-        record: Option<PathBuf>,
-        /// Physics and judge only: no simulated sensors.
-        #[arg(long)]
-        no_sensors: bool,
-        /// Sensor model parameters (TOML); default: the embedded data/sensors/robotx.toml.
-        #[arg(long)]
-        sensors: Option<PathBuf>,
-        /// Sensor calibration (TOML); default: the embedded data/calib/wamv.toml.
-        #[arg(long)]
-        calib: Option<PathBuf>,
-        /// Write camera frames as PNG files into this directory.
-        #[arg(long)]
-        dump_frames: Option<PathBuf>,
-        /// Seconds between dumped frames.
-        #[arg(long, default_value_t = 1.0, requires = "dump_frames")]
-        dump_interval: f64,
-        /// Algorithm 1's parameters (TOML); default: data/lidar/algorithm1.toml with the
-        /// course's boundary.
-        #[arg(long)]
-        lidar_config: Option<PathBuf>,
-        /// The acoustic nodes' parameters (TOML); default: data/acoustic/acoustic.toml with the
-        /// course's announced pinger frequency.
-        #[arg(long)]
-        acoustic_config: Option<PathBuf>,
-        /// The helm's parameters (TOML); default: the embedded data/helm/helm.toml.
-        #[arg(long)]
-        helm_config: Option<PathBuf>,
+        mission: Option<PathBuf>,
     },
     /// Record every topic of a running stack to an MCAP file until Ctrl-C (or --duration).
     Record {
@@ -137,41 +181,9 @@ fn main() -> Result<()> {
         .init();
     let cli = Cli::parse();
     match cli.command {
-        Command::Sim {
-            course,
-            random_course,
-            duration,
-            wind,
-            seed,
-            scorecard,
-            record,
-            no_sensors,
-            sensors,
-            calib,
-            dump_frames,
-            dump_interval,
-            lidar_config,
-            acoustic_config,
-            helm_config,
-        } => {
-            let sensors = match no_sensors {
-                true => None,
-                false => Some(SensorOptions {
-                    config: sensors,
-                    calib,
-                    dump_frames,
-                    dump_interval,
-                    lidar_config,
-                    acoustic_config,
-                }),
-            };
-            let helm = match &helm_config {
-                Some(p) => robotx_helm::HelmConfig::from_file(p)?,
-                None => robotx_helm::HelmConfig::from_toml_str(robotx_helm::HELM_TOML)?,
-            };
-            let run = SimRun { course, random: random_course, duration, wind, seed, scorecard, record, sensors, helm };
-            sim(run)
-        }
+        Command::Sim(a) => sim(*a),
+        Command::CheckMission { file, course, random_course, no_run } => check_mission(&file, course, random_course, no_run),
+        Command::Campaign { seeds, jobs, csv, wind, mission } => campaign(&seeds, jobs, csv, wind, mission),
         Command::Record { out, duration } => record(&bus_config(&cli.prefix)?, &out, duration),
         Command::Replay { file, rate, fast, topics } => {
             if !(rate.is_finite() && rate > 0.0) {
@@ -184,256 +196,214 @@ fn main() -> Result<()> {
     }
 }
 
-/// What `robotx sim` runs.
-struct SimRun {
-    course: Option<PathBuf>,
-    random: Option<u64>,
-    duration: f64,
-    wind: f64,
-    seed: u64,
-    scorecard: Option<PathBuf>,
-    record: Option<PathBuf>,
-    sensors: Option<SensorOptions>,
-    helm: robotx_helm::HelmConfig,
-}
-
-/// The simulated sensors of a `robotx sim` run.
-struct SensorOptions {
-    config: Option<PathBuf>,
-    calib: Option<PathBuf>,
-    dump_frames: Option<PathBuf>,
-    dump_interval: f64,
-    lidar_config: Option<PathBuf>,
-    acoustic_config: Option<PathBuf>,
-}
-
-fn sim(run: SimRun) -> Result<()> {
-    use robotx_calib::Calibration;
-    use robotx_sim::sensors::config::SensorConfig;
-    use robotx_sim::{Catalogue, Course, Environment, SimNode, WAMV_BEAM_M, Wind};
-    let SimRun { course, random, duration, wind, seed, scorecard, record, sensors, helm } = run;
-    let (course, scorecard, record) = (course.as_deref(), scorecard.as_deref(), record.as_deref());
-    if !(duration.is_finite() && duration > 0.0 && duration <= 86_400.0) {
-        bail!("--duration must be within 0..=86400 s, got {duration}");
-    }
-    if !(wind.is_finite() && (0.0..=30.0).contains(&wind)) {
-        bail!("--wind must be within 0..=30 m/s, got {wind}");
-    }
-    let course = match (course, random) {
+fn load_course(course: Option<&Path>, random: Option<u64>) -> Result<robotx_sim::Course> {
+    use robotx_sim::{Catalogue, Course, WAMV_BEAM_M};
+    Ok(match (course, random) {
         (Some(p), _) => Course::from_file(p, &Catalogue::robotx()?, WAMV_BEAM_M)?,
         (None, Some(s)) => Course::random(s),
         (None, None) => Course::robotx2014()?,
-    };
-    let env = Environment {
-        wind: Wind { mean_speed_m_s: wind, toward_rad: 0.6, gust_sigma_m_s: 0.3 * wind, gust_tau_s: 2.0 },
-        current_m_s: [0.0, 0.0],
-        seed,
-    };
-    let mut ls = robotx_bus::LockStep::new();
-    // Colour votes, and the light sequence last reported.
-    let vision: std::rc::Rc<std::cell::RefCell<(u64, Option<robotx_msgs::LightSequence>)>> = Default::default();
-    // Tracks, obstacles and gates in the last lists.
-    let tracking: std::rc::Rc<std::cell::RefCell<(usize, usize, usize)>> = Default::default();
-    // Bearings heard, and the last pinger estimate.
-    let acoustic: std::rc::Rc<std::cell::RefCell<(u64, Option<robotx_msgs::PingerEstimate>)>> = Default::default();
-    // Placard messages, and the frames each symbol (circle, triangle, cross) was read in.
-    let placards: std::rc::Rc<std::cell::RefCell<(u64, [u64; 3])>> = Default::default();
-    // Lidar feature lists seen, distinct feature ids, features in the last list.
-    let features: std::rc::Rc<std::cell::RefCell<(u64, std::collections::BTreeSet<u32>, usize)>> = Default::default();
-    let handle = match &sensors {
-        None => {
-            let (node, handle) = SimNode::new(&course, env)?;
-            ls.add(node)?;
-            handle
-        }
-        Some(o) => {
-            let config = match &o.config {
-                Some(p) => SensorConfig::from_file(p)?,
-                None => SensorConfig::robotx()?,
-            };
-            let calib = match &o.calib {
-                Some(p) => Calibration::from_file(p)?,
-                None => Calibration::wamv()?,
-            };
-            let lidar_on = config.enabled.lidar;
-            let camera_on = config.enabled.camera;
-            let hydrophones_on = config.enabled.hydrophones;
-            let (node, handle) = SimNode::with_sensors(&course, env, config, &calib, seed)?;
-            ls.add(node)?;
-            if lidar_on {
-                let mut lidar = match &o.lidar_config {
-                    Some(p) => robotx_lidar::LidarConfig::from_file(p)?,
-                    None => robotx_lidar::LidarConfig::default(),
-                };
-                if lidar.boundary_enu_m.is_empty() {
-                    lidar.boundary_enu_m = course.boundary_m.clone();
-                }
-                ls.add(robotx_lidar::LidarNode::new(lidar, course.origin)?)?;
-                ls.add(robotx_tracking::TrackingNode::new(Default::default(), Default::default(), Default::default()))?;
-                let seen = tracking.clone();
-                ls.tap::<robotx_msgs::topic::Tracks>(move |_, m| seen.borrow_mut().0 = m.features.len())?;
-                let seen = tracking.clone();
-                ls.tap::<robotx_msgs::topic::Obstacles>(move |_, m| seen.borrow_mut().1 = m.obstacles.len())?;
-                let seen = tracking.clone();
-                ls.tap::<robotx_msgs::topic::Gates>(move |_, m| seen.borrow_mut().2 = m.gates.len())?;
-                let count = features.clone();
-                ls.tap::<robotx_msgs::topic::LidarFeatures>(move |_, m| {
-                    let mut c = count.borrow_mut();
-                    c.0 += 1;
-                    c.1.extend(m.features.iter().map(|f| f.id));
-                    c.2 = m.features.len();
-                })?;
-            }
-            if camera_on {
-                let camera = calib.camera("front")?.clone();
-                if lidar_on {
-                    ls.add(robotx_vision::ColourNode::new(camera.clone(), course.origin))?;
-                    let count = vision.clone();
-                    ls.tap::<robotx_msgs::topic::Colours>(move |_, m| count.borrow_mut().0 += m.votes.len() as u64)?;
-                }
-                ls.add(robotx_vision::PlacardNode::new(camera.clone(), robotx_vision::PlacardParams::default(), 2.0))?;
-                let reads = placards.clone();
-                ls.tap::<robotx_msgs::topic::Placards>(move |_, m| {
-                    let mut r = reads.borrow_mut();
-                    r.0 += 1;
-                    use robotx_msgs::Shape;
-                    for (k, shape) in [Shape::Circle, Shape::Triangle, Shape::Cross].into_iter().enumerate() {
-                        r.1[k] += m.detections.iter().any(|d| d.shape == shape) as u64;
-                    }
-                })?;
-                let catalogue = Catalogue::robotx()?;
-                let light = &course.tasks.light_buoy;
-                if let Some(g) = catalogue.get(&light.buoy.kind).and_then(|k| k.light.as_ref()) {
-                    let panel = robotx_vision::PanelGeometry {
-                        centre: light.buoy.position_m,
-                        z_m: g.panel_z_m,
-                        size_m: g.panel_size_m,
-                    };
-                    ls.add(robotx_vision::LightNode::new(camera, course.origin, panel))?;
-                    let last = vision.clone();
-                    ls.tap::<robotx_msgs::topic::LightSequence>(move |_, m| last.borrow_mut().1 = Some(*m))?;
-                }
-            }
-            if hydrophones_on {
-                let array = calib.hydrophone_array("t_array")?;
-                let mut cfg = match &o.acoustic_config {
-                    Some(p) => robotx_acoustic::AcousticConfig::from_file(p)?,
-                    None => robotx_acoustic::AcousticConfig::default(),
-                };
-                // The task announces the pinger's frequency, as RobotX's did, unless the file
-                // names one; without any the detector searches 25-40 kHz (ten times the cost).
-                if cfg.bearing.detector.frequency_hz.is_none() && o.acoustic_config.is_none() {
-                    cfg.bearing.detector.frequency_hz = Some(course.tasks.acoustic.pinger.frequency_hz as f64);
-                }
-                let bearing = robotx_acoustic::BearingNode::new(array, cfg.bearing.clone(), course.origin)
-                    .map_err(anyhow::Error::msg)?;
-                ls.add(bearing)?;
-                ls.add(robotx_acoustic::PingerNode::new(cfg.fusion, &course.boundary_m, cfg.min_quality)?)?;
-                let seen = acoustic.clone();
-                ls.tap::<robotx_msgs::topic::Bearing>(move |_, _| seen.borrow_mut().0 += 1)?;
-                let seen = acoustic.clone();
-                ls.tap::<robotx_msgs::topic::Pinger>(move |_, m| seen.borrow_mut().1 = Some(*m))?;
-            }
-            if let Some(dir) = &o.dump_frames {
-                dump_frames(&mut ls, dir, o.dump_interval)?;
-            }
-            handle
-        }
-    };
-    // The helm and the e-stop chain between it and the motors. Until the mission (which gives
-    // the helm its orders) exists, the helm stays idle and says so, and the chain holds the
-    // thrusters at zero.
-    ls.add(robotx_helm::HelmNode::new(helm, course.origin, Duration::from_millis(100))?)?;
-    ls.add(robotx_drivers::estop::EStopChain::new(Default::default()))?;
-    let last_decision: std::rc::Rc<std::cell::RefCell<Option<robotx_msgs::HelmDecision>>> = Default::default();
-    let seen = last_decision.clone();
-    ls.tap::<robotx_msgs::topic::HelmDecision>(move |_, d| *seen.borrow_mut() = Some(*d))?;
-    let rec = match record {
-        Some(p) => {
-            let r = Recorder::create(p, RecorderOptions::deterministic())?;
-            robotx_bus::log::record_lockstep(&mut ls, &r.sink())?;
-            Some(r)
-        }
-        None => None,
-    };
-    let t0 = std::time::Instant::now();
-    ls.run_for(Duration::from_secs_f64(duration));
-    let wall = t0.elapsed().as_secs_f64();
-    drop(ls);
-    if let Some(r) = rec {
-        let s = r.finish()?;
-        eprintln!("recorded {} messages", s.written);
-    }
-    let card = handle.scorecard();
-    println!(
-        "course {}: {duration:.0} s simulated in {wall:.2} s ({:.0}x real time)",
-        course.name,
-        duration / wall.max(1e-9)
-    );
-    let f = features.borrow();
-    if f.0 > 0 {
-        println!("lidar: {} feature lists, {} distinct features, {} in the last", f.0, f.1.len(), f.2);
-    }
-    let t = tracking.borrow();
-    if f.0 > 0 {
-        println!("tracking: {} tracks, {} obstacles, {} gates in the last lists", t.0, t.1, t.2);
-    }
-    if let Some(d) = *last_decision.borrow() {
-        println!("helm: {:?}, {}", d.mode, d.reason.as_str());
-    }
-    let v = vision.borrow();
-    if v.0 > 0 {
-        println!("vision: {} colour votes", v.0);
-    }
-    let p = placards.borrow();
-    if p.0 > 0 {
-        println!("placards: in {} frames, circle read in {}, triangle in {}, cross in {}", p.0, p.1[0], p.1[1], p.1[2]);
-    }
-    let a = acoustic.borrow();
-    if a.0 > 0 {
-        match a.1 {
-            Some(p) => println!(
-                "acoustics: {} bearings; pinger at ({:.1}, {:.1}) m from {} of them, 95 % ellipse semi-major {:.1} m{}",
-                a.0,
-                p.position.x,
-                p.position.y,
-                p.bearings,
-                robotx_acoustic::fusion::ellipse::semi_major_95(p.covariance),
-                if p.converged { ", converged" } else { "" }
-            ),
-            None => println!("acoustics: {} bearings, none fused", a.0),
-        }
-    }
-    if let Some(l) = v.1 {
-        println!("light sequence: {:?} (confidence {:.2})", l.colours, l.confidence);
-    }
-    println!("{card}");
-    if let Some(p) = scorecard {
-        std::fs::write(p, card.to_json()?).with_context(|| format!("writing {}", p.display()))?;
+    })
+}
+
+fn load_plan(mission: Option<&Path>) -> Result<robotx_mission::MissionPlan> {
+    Ok(match mission {
+        Some(p) => robotx_mission::MissionPlan::from_file(p)?,
+        None => robotx_mission::MissionPlan::from_toml_str(robotx_mission::DEFAULT_TOML)?,
+    })
+}
+
+fn check_wind(wind: f64) -> Result<()> {
+    if !(wind.is_finite() && (0.0..=30.0).contains(&wind)) {
+        bail!("--wind must be within 0..=30 m/s, got {wind}");
     }
     Ok(())
 }
 
-/// Writes every `interval` seconds' camera frame to `dir` as `<camera>_<seconds>.png`.
-fn dump_frames(ls: &mut robotx_bus::LockStep, dir: &Path, interval: f64) -> Result<()> {
-    use robotx_msgs::{PixelFormat, topic};
-    if !(interval.is_finite() && interval >= 0.0) {
-        bail!("--dump-interval must be a number of seconds >= 0, got {interval}");
+fn sim(a: SimArgs) -> Result<()> {
+    use robotx_sim::sensors::config::SensorConfig;
+    check_wind(a.wind)?;
+    if let Some(d) = a.duration
+        && !(d.is_finite() && d > 0.0 && d <= 86_400.0)
+    {
+        bail!("--duration must be within 0..=86400 s, got {d}");
     }
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let dir = dir.to_path_buf();
-    let mut next = 0.0f64;
-    ls.tap_slice::<topic::CameraFrame>(move |_, meta, pixels| {
-        let t = meta.stamp.secs_f64();
-        if t + 1e-9 < next || meta.format != PixelFormat::Rgb8 {
-            return;
-        }
-        next = t + interval;
-        let path = dir.join(format!("{}_{t:08.3}.png", meta.camera.as_str()));
-        if let Err(e) = robotx_sim::sensors::camera::write_png(&path, meta.width, meta.height, pixels) {
-            tracing::warn!(file = %path.display(), error = %e, "could not write a frame");
+    let course = load_course(a.course.as_deref(), a.random_course)?;
+    let mut stack = robotx::stack::StackConfig::embedded()?;
+    stack.plan = load_plan(a.mission.as_deref())?;
+    if let Some(p) = &a.calib {
+        stack.calib = robotx_calib::Calibration::from_file(p)?;
+    }
+    if let Some(p) = &a.lidar_config {
+        stack.lidar = robotx_lidar::LidarConfig::from_file(p)?;
+    }
+    if let Some(p) = &a.acoustic_config {
+        stack.acoustic = robotx_acoustic::AcousticConfig::from_file(p)?;
+        stack.acoustic_from_file = true;
+    }
+    if let Some(p) = &a.helm_config {
+        stack.helm = robotx_helm::HelmConfig::from_file(p)?;
+    }
+    let sensors = match (a.no_sensors, &a.sensors) {
+        (true, _) => None,
+        (false, Some(p)) => Some(SensorConfig::from_file(p)?),
+        (false, None) => Some(SensorConfig::robotx()?),
+    };
+    for p in stack.plan.check_against(&course.briefing(robotx_sim::JudgeConfig::default().dock_dwell_s)) {
+        tracing::warn!("mission plan: {p}");
+    }
+    let opts = robotx::run::RunOptions {
+        course,
+        duration_s: a.duration,
+        wind_m_s: a.wind,
+        seed: a.seed,
+        sensors,
+        stack,
+        faults: Vec::new(),
+        stop_when_done: !a.full_duration,
+        dump_frames: a.dump_frames.clone().map(|d| (d, a.dump_interval)),
+        record: a.record.clone(),
+    };
+    println!("course {}: {} tasks, run time {:.0} s", opts.course.name, 5, opts.course.announcement.run_time_s);
+    let report = robotx::run::run(&opts, |e| {
+        let word = match e.state {
+            robotx_msgs::TaskState::Active => "started".to_owned(),
+            s => format!("{s:?}").to_lowercase(),
+        };
+        let key = robotx_mission::plan::task_key(e.task);
+        if e.detail.is_empty() || e.state == robotx_msgs::TaskState::Active {
+            println!("[{:7.1} s] {key}: {word}", e.time_s);
+        } else {
+            println!("[{:7.1} s] {key}: {word}: {}", e.time_s, e.detail);
         }
     })?;
+    print_summary(&report);
+    if let Some(p) = &a.scorecard {
+        std::fs::write(p, report.scorecard.to_json()?).with_context(|| format!("writing {}", p.display()))?;
+    }
+    if let Some(p) = &a.plot {
+        robotx::plot::draw(&opts.course, &report, p)?;
+        println!("plot written to {}", p.display());
+    }
+    Ok(())
+}
+
+fn print_summary(r: &robotx::run::RunReport) {
+    println!(
+        "course {}: {:.0} s simulated in {:.2} s ({:.1}x real time){}",
+        r.course,
+        r.simulated_s,
+        r.wall_s,
+        r.simulated_s / r.wall_s.max(1e-9),
+        if r.mission_done { ", mission through" } else { "" }
+    );
+    if let Some(n) = r.recorded {
+        println!("recorded {n} messages");
+    }
+    let c = r.counts;
+    if c.feature_lists > 0 {
+        println!("lidar: {} feature lists; tracking: {} tracks, {} gates seen", c.feature_lists, r.features.len(), r.gates.len());
+    }
+    if c.colour_votes > 0 || c.placard_reads > 0 {
+        println!("vision: {} colour votes, placards read in {} frames, {} light sequences", c.colour_votes, c.placard_reads, c.light_sequences);
+    }
+    if let Some(d) = r.dock {
+        println!("dock: fitted at ({:.1}, {:.1}) m, yaw {:.1} deg, rms {:.2} m", d.pose.x, d.pose.y, d.pose.yaw.to_degrees(), d.rms_m);
+    }
+    match r.pinger {
+        Some(p) => println!(
+            "acoustics: {} bearings; pinger at ({:.1}, {:.1}) m from {} of them, 95 % ellipse semi-major {:.1} m{}",
+            c.bearings,
+            p.position.x,
+            p.position.y,
+            p.bearings,
+            robotx_acoustic::fusion::ellipse::semi_major_95(p.covariance),
+            if p.converged { ", converged" } else { "" }
+        ),
+        None if c.bearings > 0 => println!("acoustics: {} bearings, none fused", c.bearings),
+        None => {}
+    }
+    for rep in &r.reports {
+        let key = robotx_mission::plan::task_key(rep.task);
+        println!("report {key}: {}{}", rep.text.as_str(), if rep.confidence == 0.0 { " (a guess)" } else { "" });
+    }
+    if !r.contacts.is_empty() {
+        for c in &r.contacts {
+            println!("contact with {} at {:.1} s", c.kind.as_str(), c.stamp.secs_f64());
+        }
+    }
+    println!("{}", r.scorecard);
+}
+
+fn check_mission(file: &Path, course: Option<PathBuf>, random: Option<u64>, no_run: bool) -> Result<()> {
+    let plan = load_plan(Some(file))?;
+    let course = load_course(course.as_deref(), random)?;
+    let brief = course.briefing(robotx_sim::JudgeConfig::default().dock_dwell_s);
+    let problems = plan.check_against(&brief);
+    println!("{}: valid; order {:?}", file.display(), plan.order.iter().map(|t| robotx_mission::plan::task_key(*t)).collect::<Vec<_>>());
+    for p in &problems {
+        println!("problem on course {}: {p}", course.name);
+    }
+    if !problems.is_empty() {
+        bail!("{} problem(s) with {} on course {}", problems.len(), file.display(), course.name);
+    }
+    if no_run {
+        return Ok(());
+    }
+    let mut stack = robotx::stack::StackConfig::embedded()?;
+    stack.plan = plan;
+    let opts = robotx::run::RunOptions {
+        course,
+        duration_s: None,
+        wind_m_s: 3.0,
+        seed: 1,
+        sensors: Some(robotx_sim::sensors::config::SensorConfig::robotx()?),
+        stack,
+        faults: Vec::new(),
+        stop_when_done: true,
+        dump_frames: None,
+        record: None,
+    };
+    let report = robotx::run::run(&opts, |e| println!("[{:7.1} s] {}: {:?} {}", e.time_s, robotx_mission::plan::task_key(e.task), e.state, e.detail))?;
+    print_summary(&report);
+    Ok(())
+}
+
+fn campaign(seeds: &str, jobs: Option<usize>, csv: Option<PathBuf>, wind: f64, mission: Option<PathBuf>) -> Result<()> {
+    check_wind(wind)?;
+    let Some((a, b)) = seeds.split_once("..") else { bail!("--seeds must be A..B, got {seeds:?}") };
+    let (a, b): (u64, u64) = (a.trim().parse().context("--seeds A")?, b.trim().parse().context("--seeds B")?);
+    if b <= a {
+        bail!("--seeds {a}..{b} is empty");
+    }
+    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
+    let mut stack = robotx::stack::StackConfig::embedded()?;
+    stack.plan = load_plan(mission.as_deref())?;
+    let o = robotx::campaign::CampaignOptions {
+        seeds: a..b,
+        jobs,
+        wind_m_s: wind,
+        sensors: robotx_sim::sensors::config::SensorConfig::robotx()?,
+        stack,
+    };
+    let bar = indicatif::ProgressBar::new(b - a);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} courses, eta {eta} {msg}")
+            .map_err(|e| anyhow::anyhow!("{e}"))?,
+    );
+    let t0 = std::time::Instant::now();
+    let results = robotx::campaign::run_campaign(&o, |_, _, r| {
+        bar.inc(1);
+        if !r.full() {
+            bar.println(format!("course {}: short of full points: {}", r.seed, r.error.clone().unwrap_or_else(|| r.notes.join(" | "))));
+        }
+    });
+    bar.finish_and_clear();
+    println!("{} random courses (seeds {a}..{b}) in {:.0} s on {jobs} jobs", results.len(), t0.elapsed().as_secs_f64());
+    print!("{}", robotx::campaign::table(&results));
+    if let Some(p) = &csv {
+        robotx::campaign::write_csv(&results, p)?;
+        println!("one line per course in {}", p.display());
+    }
     Ok(())
 }
 

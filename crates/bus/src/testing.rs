@@ -182,3 +182,48 @@ impl<T: Topic> crate::Node for Script<T> {
         Ok(())
     }
 }
+
+/// A Python interpreter with the PyPI packages `packages` for tests that check our files with
+/// an independent reader (`mcap`): `ROBOTX_PYTHON` when set (CI makes one), else a venv made
+/// once under `dir` (a test's `CARGO_TARGET_TMPDIR`) with `python3 -m venv` and `pip install`,
+/// shared by every test and test process (the first to come makes it; the others wait).
+pub fn python_with(dir: &std::path::Path, packages: &[&str]) -> Result<std::path::PathBuf, String> {
+    use std::process::Command;
+    if let Ok(p) = std::env::var("ROBOTX_PYTHON") {
+        return Ok(p.into());
+    }
+    let venv = dir.join(format!("py-{}", packages.join("-")));
+    let python = venv.join("bin/python");
+    let ready = venv.join(".ready");
+    let lock = dir.join(format!("py-{}.lock", packages.join("-")));
+    std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(600);
+    loop {
+        if ready.exists() {
+            return Ok(python);
+        }
+        match std::fs::OpenOptions::new().write(true).create_new(true).open(&lock) {
+            Ok(_) => break,
+            Err(_) if std::time::Instant::now() < deadline => std::thread::sleep(std::time::Duration::from_millis(200)),
+            Err(e) => return Err(format!("waiting for another test to make the venv ({}): {e}", lock.display())),
+        }
+    }
+    // This process makes it.
+    let made = (|| {
+        let run = |c: &mut Command| -> Result<(), String> {
+            let out = c.output().map_err(|e| format!("{c:?}: {e}"))?;
+            if out.status.success() {
+                Ok(())
+            } else {
+                Err(format!("{c:?} failed:\n{}", String::from_utf8_lossy(&out.stderr)))
+            }
+        };
+        if !python.exists() {
+            run(Command::new("python3").args(["-m", "venv"]).arg(&venv))?;
+        }
+        run(Command::new(&python).args(["-m", "pip", "install", "-q", "--disable-pip-version-check"]).args(packages))?;
+        std::fs::write(&ready, b"").map_err(|e| format!("{}: {e}", ready.display()))
+    })();
+    let _ = std::fs::remove_file(&lock);
+    made.map(|_| python)
+}

@@ -7,20 +7,17 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Duration;
 
-/// The Python with the `mcap` package: `ROBOTX_PYTHON`, else the workspace's `.venv`, else python3.
+/// The Python with the `mcap` package: `ROBOTX_PYTHON`, else a venv the tests make once under
+/// the target directory.
 fn python() -> PathBuf {
-    if let Ok(p) = std::env::var("ROBOTX_PYTHON") {
-        return p.into();
-    }
-    let venv = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../.venv/bin/python");
-    if venv.exists() { venv } else { "python3".into() }
+    robotx_bus::testing::python_with(Path::new(env!("CARGO_TARGET_TMPDIR")), &["mcap"]).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn run_python(script: &str, file: &Path) -> String {
     let out = Command::new(python()).arg("-c").arg(script).arg(file).output().expect("run python");
     assert!(
         out.status.success(),
-        "python failed (is the PyPI `mcap` package installed? `pip install mcap`, or set ROBOTX_PYTHON):\n{}",
+        "python failed:\n{}",
         String::from_utf8_lossy(&out.stderr)
     );
     String::from_utf8_lossy(&out.stdout).into_owned()

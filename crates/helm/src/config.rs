@@ -51,7 +51,7 @@ impl HelmConfig {
 
     /// Every value within its range.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let positive: [(&'static str, f64); 26] = [
+        let positive: &[(&'static str, f64)] = &[
             ("domain.speed_max", self.domain.speed_max),
             ("turn.rate", self.turn.rate),
             ("waypoint.speed", self.waypoint.speed),
@@ -78,13 +78,25 @@ impl HelmConfig {
             ("control.plant.arm_m", self.control.plant.arm_m),
             ("control.heading.out_limit", self.control.heading.out_limit),
             ("control.speed.out_limit", self.control.speed.out_limit),
+            ("dock.enter_speed", self.dock.enter_speed),
+            ("dock.min_speed", self.dock.min_speed),
+            ("dock.speed_gain", self.dock.speed_gain),
+            ("dock.lookahead_m", self.dock.lookahead_m),
+            ("dock.hold_lookahead_m", self.dock.hold_lookahead_m),
+            ("dock.max_correction", self.dock.max_correction),
+            ("dock.hold_m", self.dock.hold_m),
+            ("dock.hold_kp", self.dock.hold_kp),
+            ("dock.hold_force_n", self.dock.hold_force_n),
+            ("dock.tolerance_m", self.dock.tolerance_m),
+            ("dock.heading_tolerance", self.dock.heading_tolerance),
+            ("dock.astern_speed", self.dock.astern_speed),
         ];
-        for (field, value) in positive {
+        for &(field, value) in positive {
             if !(value.is_finite() && value > 0.0) {
                 return Err(ConfigError::Invalid { field, value, allowed: "a positive number" });
             }
         }
-        let non_negative: [(&'static str, f64); 23] = [
+        let non_negative: &[(&'static str, f64)] = &[
             ("waypoint.turn_radius_m", self.waypoint.turn_radius_m),
             ("waypoint.capture_radius_m", self.waypoint.capture_radius_m),
             ("waypoint.slip_radius_m", self.waypoint.slip_radius_m),
@@ -108,8 +120,9 @@ impl HelmConfig {
             ("avoid.bow_m", self.avoid.bow_m),
             ("route.margin_m", self.route.margin_m),
             ("route.clearance_m", self.route.clearance_m),
+            ("dock.hold_kd", self.dock.hold_kd),
         ];
-        for (field, value) in non_negative {
+        for &(field, value) in non_negative {
             if !(value.is_finite() && value >= 0.0) {
                 let allowed = if field == "avoid.clear_ttc_s" { "at least avoid.allowable_ttc_s" } else { "0 or more" };
                 return Err(ConfigError::Invalid { field, value, allowed });

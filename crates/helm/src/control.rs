@@ -184,6 +184,14 @@ impl Controller {
         self.params.plant.mix(x, n)
     }
 
+    /// Holding heading `psi_d` with a surge force `x` (N) chosen by the caller (the docking
+    /// hold's position loop), `dt` s after the last call.
+    pub fn hold(&mut self, psi_d: f64, x: f64, psi: f64, r: f64, dt: f64) -> (f32, f32) {
+        self.speed.reset();
+        let n = self.heading.step(wrap_pi(psi_d - psi), r, 0.0, dt);
+        self.params.plant.mix(x, n)
+    }
+
     /// Turning in place (observation mode, fig. 13): opposed thrust of equal force towards
     /// `psi_d` while the error exceeds `tolerance`, none within it. Returns the commands and
     /// whether the heading is held.

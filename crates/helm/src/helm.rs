@@ -20,6 +20,7 @@
 
 use crate::behavior::Situation;
 use crate::behavior::avoid::{AvoidObstacle, AvoidParams};
+use crate::behavior::dock::{DockManoeuvre, DockParams, DockPhase};
 use crate::behavior::gate::{GateParams, GatePass};
 use crate::behavior::heading::{ConstantHeading, HeadingParams};
 use crate::behavior::station::{StationKeep, StationParams};
@@ -29,7 +30,7 @@ use crate::control::{ControlParams, Controller};
 use crate::domain::{Domain, Grid};
 use crate::solver::Choice;
 use robotx_msgs::{
-    BehaviorState, FixedStr, GateList, HelmCommand, HelmDecision, HelmGoal, HelmMode, ObstacleList, Stamp,
+    BehaviorState, FixedStr, GateList, HelmCommand, HelmDecision, HelmGoal, HelmMode, ObstacleList, Region, Stamp,
     ThrustCommand, ThrustSource,
 };
 
@@ -49,6 +50,8 @@ pub struct HelmConfig {
     pub station: StationParams,
     /// Constant heading.
     pub heading: HeadingParams,
+    /// Docking: into a bay, the hold at the berth, backing out.
+    pub dock: DockParams,
     /// Obstacle avoidance.
     pub avoid: AvoidParams,
     /// The inner loop.
@@ -78,6 +81,7 @@ impl Default for HelmConfig {
             gate: GateParams::default(),
             station: StationParams::default(),
             heading: HeadingParams::default(),
+            dock: DockParams::default(),
             avoid: AvoidParams::default(),
             control: ControlParams::default(),
             hold_tolerance: 5f64.to_radians(),
@@ -89,6 +93,9 @@ impl Default for HelmConfig {
         }
     }
 }
+
+/// A station is reached within this distance, m.
+const STATION_REACHED_M: f64 = 1.5;
 
 /// The boat's state as the helm uses it.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -122,6 +129,12 @@ enum Goal {
     Station(StationKeep),
     Heading(ConstantHeading),
     Observe { point: Option<[f64; 2]>, heading: f64, tolerance: f64 },
+    /// A pass through a tracker's gate not in the last gate list yet: made when it appears.
+    GateWanted { id: u32, speed: f64, any_side: bool },
+    /// To the bay's mouth by the waypoints (`approach`, while not `inside`), then the
+    /// manoeuvre.
+    Dock { approach: Box<Waypoint>, manoeuvre: DockManoeuvre, inside: bool },
+    Undock(DockManoeuvre),
 }
 
 /// One avoidance behavior and its grid.
@@ -131,6 +144,9 @@ struct Slot {
     grid: Grid,
     weight: f32,
     seen: u64,
+    /// A buoy of the gate being passed: it vetoes collisions but adds no preference (the
+    /// pass goes between its buoys, and their near-pass penalties would turn it away).
+    veto_only: bool,
 }
 
 /// The helm.
@@ -142,6 +158,8 @@ pub struct Helm {
     seq: Option<u32>,
     command_at: Option<Stamp>,
     avoiding: bool,
+    /// Obstacles centred in here are not avoided (the dock being entered).
+    exempt: Region,
     /// Sorted by obstacle id.
     slots: Vec<Slot>,
     spare: Vec<Grid>,
@@ -185,6 +203,7 @@ impl Helm {
             seq: None,
             command_at: None,
             avoiding: true,
+            exempt: Region::default(),
             slots: Vec::with_capacity(robotx_msgs::MAX_OBSTACLES),
             spare: Vec::with_capacity(robotx_msgs::MAX_OBSTACLES),
             generation: 0,
@@ -226,16 +245,15 @@ impl Helm {
     }
 
     /// A command from the mission, received at `now`, with the boat at `boat` (where a new
-    /// waypoint list starts from).
+    /// waypoint list starts from). The same `seq` again refreshes the order in place: a new
+    /// speed, a moved station, observation point, berth or gate; progress is kept.
     pub fn on_command(&mut self, cmd: &HelmCommand, now: Stamp, boat: Option<&BoatState>) {
         self.command_at = Some(now);
         self.avoiding = cmd.avoid;
+        self.exempt = cmd.exempt;
+        let finite = |p: robotx_msgs::Point2| (p.x.is_finite() && p.y.is_finite()).then_some([p.x, p.y]);
         if self.seq == Some(cmd.seq) {
-            if let Goal::Waypoints(w) = &mut self.goal
-                && cmd.speed > 0.0
-            {
-                w.params.speed = cmd.speed;
-            }
+            self.refresh(cmd);
             return;
         }
         self.seq = Some(cmd.seq);
@@ -244,32 +262,30 @@ impl Helm {
         let d = self.cfg.domain;
         let from = boat.map_or([f64::NAN; 2], |b| b.position);
         let speed = |default: f64| if cmd.speed > 0.0 && cmd.speed.is_finite() { cmd.speed } else { default };
-        let finite = |p: robotx_msgs::Point2| (p.x.is_finite() && p.y.is_finite()).then_some([p.x, p.y]);
+        let waypoints = |w: &mut Waypoint| {
+            let start =
+                if from[0].is_finite() { from } else { cmd.waypoints.iter().next().map_or([0.0; 2], |p| [p.x, p.y]) };
+            w.start(cmd.waypoints.as_slice(), start);
+        };
         (self.goal, self.goal_name) = match cmd.goal {
             HelmGoal::Idle => (Goal::Idle, "idle"),
             HelmGoal::Waypoints => {
                 let mut w =
                     Waypoint::new(WaypointParams { speed: speed(self.cfg.waypoint.speed), ..self.cfg.waypoint }, &d);
-                let start = if from[0].is_finite() {
-                    from
-                } else {
-                    cmd.waypoints.iter().next().map_or([0.0; 2], |p| [p.x, p.y])
-                };
-                w.start(cmd.waypoints.as_slice(), start);
+                waypoints(&mut w);
                 (Goal::Waypoints(w), "waypoint")
             }
             HelmGoal::GatePass => {
-                let (mut l, mut r) = (finite(cmd.gate_left), finite(cmd.gate_right));
-                if let Some(g) = self.gates.gates.iter().find(|g| cmd.gate_id != 0 && g.id == cmd.gate_id) {
-                    (l, r) = (Some([g.left.x, g.left.y]), Some([g.right.x, g.right.y]));
-                }
-                let wp = WaypointParams { speed: speed(self.cfg.waypoint.speed), ..self.cfg.waypoint };
-                match (l, r) {
-                    (Some(l), Some(r)) => match GatePass::new(self.cfg.gate, wp, cmd.gate_id, l, r, from, &d) {
-                        Some(g) => (Goal::Gate(g), "gate"),
-                        None => (Goal::Idle, "idle"),
-                    },
-                    _ => (Goal::Idle, "idle"),
+                let wanted = Goal::GateWanted { id: cmd.gate_id, speed: speed(self.cfg.waypoint.speed), any_side: cmd.gate_any_side };
+                if cmd.gate_id != 0 {
+                    // Made from the tracker's gate, now or when it appears in a gate list:
+                    // whichever of the command and the gates is read first.
+                    (wanted, "gate")
+                } else {
+                    match (finite(cmd.gate_left), finite(cmd.gate_right)) {
+                        (Some(l), Some(r)) => self.gate_pass(0, l, r, from, cmd.gate_any_side, speed(self.cfg.waypoint.speed)),
+                        _ => (Goal::Idle, "idle"),
+                    }
                 }
             }
             HelmGoal::StationKeep => match finite(cmd.point) {
@@ -284,8 +300,74 @@ impl Helm {
                 let tolerance = if cmd.hold_tolerance > 0.0 { cmd.hold_tolerance } else { self.cfg.hold_tolerance };
                 (Goal::Observe { point: finite(cmd.point), heading: cmd.heading, tolerance }, "observe")
             }
-            HelmGoal::Dock | HelmGoal::Undock => (Goal::Idle, "idle"),
+            HelmGoal::Dock => match finite(cmd.point).filter(|_| cmd.heading.is_finite()) {
+                Some(berth) => {
+                    let mut w = Waypoint::new(
+                        WaypointParams { speed: speed(self.cfg.waypoint.speed), ..self.cfg.waypoint },
+                        &d,
+                    );
+                    waypoints(&mut w);
+                    let manoeuvre = DockManoeuvre::enter(self.cfg.dock, berth, cmd.heading);
+                    (Goal::Dock { approach: Box::new(w), manoeuvre, inside: cmd.waypoints.is_empty() }, "dock")
+                }
+                None => (Goal::Idle, "idle"),
+            },
+            HelmGoal::Undock => match finite(cmd.point).filter(|_| cmd.heading.is_finite()) {
+                Some(p) => (Goal::Undock(DockManoeuvre::astern(self.cfg.dock, p, cmd.heading)), "undock"),
+                None => (Goal::Idle, "idle"),
+            },
         };
+    }
+
+    /// The same order again: move its targets, keep its progress.
+    fn refresh(&mut self, cmd: &HelmCommand) {
+        let finite = |p: robotx_msgs::Point2| (p.x.is_finite() && p.y.is_finite()).then_some([p.x, p.y]);
+        let speed = (cmd.speed > 0.0 && cmd.speed.is_finite()).then_some(cmd.speed);
+        match &mut self.goal {
+            Goal::Waypoints(w) => {
+                if let Some(v) = speed {
+                    w.params.speed = v;
+                }
+            }
+            Goal::Station(k) => {
+                if let Some(p) = finite(cmd.point) {
+                    k.point = p;
+                }
+            }
+            Goal::Observe { point, heading, .. } => {
+                *point = finite(cmd.point);
+                *heading = cmd.heading;
+            }
+            Goal::Gate(g) if g.gate_id == 0 => {
+                if let (Some(l), Some(r)) = (finite(cmd.gate_left), finite(cmd.gate_right)) {
+                    g.move_gate(l, r);
+                }
+            }
+            Goal::Dock { manoeuvre, .. } | Goal::Undock(manoeuvre) => {
+                if let Some(p) = finite(cmd.point).filter(|_| cmd.heading.is_finite()) {
+                    manoeuvre.point = p;
+                    manoeuvre.axis = cmd.heading;
+                }
+            }
+            _ => {}
+        }
+    }
+
+    /// A gate pass, or idle when the buoys make no gate.
+    fn gate_pass(
+        &self,
+        id: u32,
+        l: [f64; 2],
+        r: [f64; 2],
+        from: [f64; 2],
+        any_side: bool,
+        speed: f64,
+    ) -> (Goal, &'static str) {
+        let wp = WaypointParams { speed, ..self.cfg.waypoint };
+        match GatePass::new(self.cfg.gate, wp, id, l, r, from, any_side, &self.cfg.domain) {
+            Some(g) => (Goal::Gate(g), "gate"),
+            None => (Goal::Idle, "idle"),
+        }
     }
 
     /// The obstacle manager's list at `now`: behaviors spawn, update and retire at once.
@@ -294,7 +376,7 @@ impl Helm {
         self.generation += 1;
         let g = self.generation;
         for o in list.obstacles.iter() {
-            if list.resolved.iter().any(|&r| r == o.id) {
+            if list.resolved.iter().any(|&r| r == o.id) || self.exempted(o) {
                 continue;
             }
             match self.slots.binary_search_by_key(&o.id, |s| s.behavior.id) {
@@ -304,7 +386,7 @@ impl Helm {
                 }
                 Err(k) => {
                     let grid = self.spare.pop().unwrap_or_else(|| Grid::new(&self.cfg.domain));
-                    let slot = Slot { behavior: AvoidObstacle::new(o, now), grid, weight: 0.0, seen: g };
+                    let slot = Slot { behavior: AvoidObstacle::new(o, now), grid, weight: 0.0, seen: g, veto_only: false };
                     self.slots.insert(k, slot);
                 }
             }
@@ -321,6 +403,16 @@ impl Helm {
         }
     }
 
+    /// True when `o`'s polygon is centred in the exempt region.
+    fn exempted(&self, o: &robotx_msgs::Obstacle) -> bool {
+        if self.exempt.is_empty() || o.polygon.is_empty() {
+            return false;
+        }
+        let n = o.polygon.len() as f64;
+        let c = [o.polygon.iter().map(|p| p.x).sum::<f64>() / n, o.polygon.iter().map(|p| p.y).sum::<f64>() / n];
+        self.exempt.contains(c)
+    }
+
     /// The tracker's gates (a gate pass follows its gate's buoys).
     pub fn on_gates(&mut self, list: &GateList) {
         *self.gates = *list;
@@ -333,6 +425,8 @@ impl Helm {
         self.choice = None;
         let d = &mut self.decision;
         d.stamp = now;
+        d.seq = self.seq.unwrap_or(0);
+        d.goal_reached = false;
         d.behaviors.clear();
         d.utility = 0.0;
         d.speed = 0.0;
@@ -350,7 +444,45 @@ impl Helm {
             let d = &mut self.decision;
             d.mode = HelmMode::Observation;
             d.heading = hold;
+            d.goal_reached = held;
             d.reason = FixedStr::truncated(if held { "holding the observation heading" } else { "turning in place" });
+            let thrust = ThrustCommand { stamp: now, left, right, source: ThrustSource::Auto };
+            return TickOutput { decision: &self.decision, thrust, grid: None };
+        }
+        if let Goal::GateWanted { id, speed, any_side } = self.goal {
+            let Some(g) = self.gates.gates.iter().find(|g| g.id == id).copied() else {
+                return self.stop(HelmMode::Idle, "waiting for the commanded gate in the tracker's gate list");
+            };
+            (self.goal, self.goal_name) =
+                self.gate_pass(id, [g.left.x, g.left.y], [g.right.x, g.right.y], b.position, any_side, speed);
+        }
+        // Docking: past the approach's last point the manoeuvre flies the bay.
+        if let Goal::Dock { approach, inside, .. } = &mut self.goal
+            && !*inside
+        {
+            approach.advance(b.position);
+            *inside = approach.done();
+        }
+        let manoeuvre = match &mut self.goal {
+            Goal::Dock { manoeuvre, inside: true, .. } | Goal::Undock(manoeuvre) => Some(manoeuvre),
+            _ => None,
+        };
+        if let Some(m) = manoeuvre {
+            let st = m.step(&mut self.controller, b.position, b.yaw, b.yaw_rate, b.velocity, dt);
+            self.last_course = None;
+            let d = &mut self.decision;
+            d.mode = HelmMode::Docking;
+            d.heading = robotx_msgs::wrap_pi(st.heading);
+            d.speed = st.speed;
+            d.goal_reached = st.reached;
+            d.reason = FixedStr::truncated(match (st.phase, st.reached) {
+                (DockPhase::Enter, _) => "entering the bay along its axis",
+                (DockPhase::Hold, true) => "holding the berth",
+                (DockPhase::Hold, false) => "settling on the berth",
+                (DockPhase::Astern, false) => "backing out of the bay",
+                (DockPhase::Astern, true) => "backed out",
+            });
+            let (left, right) = st.thrust;
             let thrust = ThrustCommand { stamp: now, left, right, source: ThrustSource::Auto };
             return TickOutput { decision: &self.decision, thrust, grid: None };
         }
@@ -372,42 +504,66 @@ impl Helm {
         }
         // Progress along the list, once a tick; then a route around the obstacles when the
         // straight line to the point is blocked.
+        // A gate's own buoys are what the pass goes between, not round: the route leaves
+        // them out (their avoidance behaviors still veto a collision).
+        let gate_buoys = match &self.goal {
+            Goal::Gate(g) => Some(g.buoys()),
+            _ => None,
+        };
         let wp = match &mut self.goal {
             Goal::Waypoints(w) => Some(w),
             Goal::Gate(g) => Some(g.waypoint_mut()),
+            Goal::Dock { approach, .. } => Some(approach.as_mut()),
             _ => None,
         };
         if let Some(w) = wp {
             w.advance(b.position);
             let detour = match (self.avoiding, w.leg()) {
                 (true, Some((_, to))) => {
+                    let own = |o: &AvoidObstacle| {
+                        let (c, r) = o.bounds();
+                        gate_buoys.is_some_and(|g| g.iter().any(|q| (q[0] - c[0]).hypot(q[1] - c[1]) < r + 0.5))
+                    };
                     let near = self
                         .slots
                         .iter()
                         .map(|s| &s.behavior)
-                        .filter(|o| o.signed_distance(b.position) < self.cfg.route.horizon_m);
+                        .filter(|o| o.signed_distance(b.position) < self.cfg.route.horizon_m && !own(o));
                     self.router.steer(b.position, to, near, self.cfg.route.clearance_m)
                 }
                 _ => None,
             };
             w.set_detour(detour);
+            tracing::trace!(index = w.index(), leg = ?w.leg(), ?detour, "waypoint leg");
         }
         let w = match &mut self.goal {
             Goal::Waypoints(w) => w.build(&s, &mut self.goal_grid),
             Goal::Gate(g) => g.build(&s, &mut self.goal_grid),
             Goal::Station(k) => k.build(&s, &mut self.goal_grid),
             Goal::Heading(h) => h.build(&s, &mut self.goal_grid),
-            Goal::Idle | Goal::Observe { .. } => None,
+            Goal::Dock { approach, .. } => approach.build(&s, &mut self.goal_grid),
+            Goal::Idle | Goal::Observe { .. } | Goal::GateWanted { .. } | Goal::Undock(_) => None,
         };
         let Some(w) = w else {
-            return self.stop(HelmMode::Idle, "goal complete: the last point is reached");
+            self.stop(HelmMode::Idle, "goal complete: the last point is reached");
+            self.decision.goal_reached = true;
+            let thrust = ThrustCommand::zero(now, ThrustSource::Auto);
+            return TickOutput { decision: &self.decision, thrust, grid: None };
         };
+        if let Goal::Station(k) = &self.goal {
+            self.decision.goal_reached =
+                (k.point[0] - b.position[0]).hypot(k.point[1] - b.position[1]) <= STATION_REACHED_M;
+        }
         self.goal_grid.normalise();
         self.goal_weight = w;
         let avoid = self.cfg.avoid;
         let mut any_avoid = false;
         self.safe.fill(100.0);
         for slot in &mut self.slots {
+            slot.veto_only = gate_buoys.is_some_and(|g| {
+                let (c, r) = slot.behavior.bounds();
+                g.iter().any(|q| (q[0] - c[0]).hypot(q[1] - c[1]) < r + 0.5)
+            });
             slot.weight =
                 if self.avoiding { slot.behavior.build(&avoid, &s, &mut slot.grid).unwrap_or(0.0) } else { 0.0 };
             if slot.weight > 0.0 {
@@ -430,7 +586,7 @@ impl Helm {
         };
         let parts = std::iter::once((self.goal_weight, &self.goal_grid))
             .chain((persist > 0.0).then_some((persist, &self.persist_grid)))
-            .chain(self.slots.iter().filter(|s| s.weight > 0.0).map(|s| (s.weight, &s.grid)));
+            .chain(self.slots.iter().filter(|s| s.weight > 0.0 && !s.veto_only).map(|s| (s.weight, &s.grid)));
         crate::solver::sum(parts, &mut self.combined);
         // The veto: a cell some behavior scores 0 (a collision within the allowable time, or
         // a sweep of the turn) is not a choice while any other moving cell is safe.
@@ -601,6 +757,46 @@ mod tests {
         let late = Stamp::from_secs_f64(14.0);
         let out = h.tick(late, Some(&boat(late)));
         assert_eq!(out.decision.mode, HelmMode::Idle);
+    }
+
+    #[test]
+    fn a_gate_order_read_before_the_gate_list_is_made_when_the_gate_comes() {
+        let mut h = Helm::new(HelmConfig::default()).unwrap();
+        let t = Stamp::from_secs_f64(1.0);
+        let cmd = HelmCommand { seq: 7, goal: HelmGoal::GatePass, gate_id: 4, avoid: true, ..Default::default() };
+        h.on_command(&cmd, t, Some(&boat(t)));
+        h.on_obstacles(&ObstacleList::default(), t);
+        let out = h.tick(t, Some(&boat(t)));
+        assert_eq!((out.decision.mode, out.decision.seq, out.decision.goal_reached), (HelmMode::Idle, 7, false));
+        // The gate 20 m ahead across the boat's way east: green to the north (port).
+        let mut gates = GateList::default();
+        gates
+            .gates
+            .push(robotx_msgs::Gate {
+                id: 4,
+                left: Point2 { x: 20.0, y: 5.0 },
+                right: Point2 { x: 20.0, y: -5.0 },
+                ..Default::default()
+            })
+            .unwrap();
+        h.on_gates(&gates);
+        let out = h.tick(t, Some(&boat(t)));
+        assert_eq!(out.decision.mode, HelmMode::Autonomy);
+        assert!(out.decision.heading.abs() < 0.3, "{}", out.decision.heading);
+    }
+
+    #[test]
+    fn obstacles_in_the_exempt_region_are_not_avoided() {
+        let mut h = Helm::new(HelmConfig::default()).unwrap();
+        let t = Stamp::from_secs_f64(1.0);
+        let mut cmd = to_east();
+        cmd.exempt = Region::from_corners(&[[8.0, -4.0], [16.0, -4.0], [16.0, 4.0], [8.0, 4.0]]);
+        h.on_command(&cmd, t, Some(&boat(t)));
+        let mut list = ObstacleList::default();
+        list.obstacles.push(ring(1, [12.0, 0.0], 1.3)).unwrap();
+        list.obstacles.push(ring(2, [30.0, 0.0], 1.3)).unwrap();
+        h.on_obstacles(&list, t);
+        assert_eq!(h.avoiding().map(|a| a.id).collect::<Vec<_>>(), vec![2]);
     }
 
     #[test]

@@ -57,16 +57,34 @@ impl NavPose {
 /// ground, accurate to centimetres a second), then move a fraction `alpha = 1 - exp(-dt / tau)`
 /// of the way to the new fix. White noise of `s` per fix is cut to about `s sqrt(alpha / 2)`
 /// while slow errors and real motion are followed within `tau`.
+///
+/// A fix more than [`JUMP_M`] from the prediction is a jump (multipath, a bad fix): it is left
+/// out and the position is carried on the velocity alone, for up to [`JUMP_ACCEPT_S`]; fixes
+/// that stay that far off for longer are believed (the boat really is there) and the smoother
+/// restarts at them.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct FixSmoother {
     tau_s: f64,
     state: Option<(Stamp, [f64; 2])>,
+    /// Since when fixes have been jumps.
+    jumping_since: Option<Stamp>,
+    jumps: u64,
 }
+
+/// A fix this far from the prediction is a jump, m (the V102's wander is under 2 m).
+pub const JUMP_M: f64 = 5.0;
+/// Jumps that last this long are believed, s.
+pub const JUMP_ACCEPT_S: f64 = 10.0;
 
 impl FixSmoother {
     /// A smoother with time constant `tau_s` (> 0).
     pub fn new(tau_s: f64) -> Self {
-        Self { tau_s, state: None }
+        Self { tau_s, ..Self::default() }
+    }
+
+    /// Fixes left out as jumps so far.
+    pub fn jumps(&self) -> u64 {
+        self.jumps
     }
 
     /// Takes the fix at `stamp`, position `z` (ENU m), velocity `v` (m/s); returns the smoothed
@@ -76,9 +94,22 @@ impl FixSmoother {
             Some((t, p)) if stamp.0 == t.0 => p,
             Some((t, p)) if stamp.0 > t.0 && stamp.secs_since(t) < 5.0 * self.tau_s => {
                 let dt = stamp.secs_since(t);
-                let alpha = 1.0 - (-dt / self.tau_s).exp();
                 let q = [p[0] + v[0] * dt, p[1] + v[1] * dt];
-                [q[0] + alpha * (z[0] - q[0]), q[1] + alpha * (z[1] - q[1])]
+                let off = (z[0] - q[0]).hypot(z[1] - q[1]);
+                let since = if off > JUMP_M { *self.jumping_since.get_or_insert(stamp) } else { stamp };
+                if off <= JUMP_M {
+                    self.jumping_since = None;
+                }
+                if off > JUMP_M && stamp.secs_since(since) < JUMP_ACCEPT_S {
+                    self.jumps += 1;
+                    q
+                } else if off > JUMP_M {
+                    self.jumping_since = None;
+                    z
+                } else {
+                    let alpha = 1.0 - (-dt / self.tau_s).exp();
+                    [q[0] + alpha * (z[0] - q[0]), q[1] + alpha * (z[1] - q[1])]
+                }
             }
             _ => z,
         };
@@ -163,6 +194,28 @@ mod tests {
         // A fix after a long gap is taken as it is.
         let p = s.update(Stamp::from_secs_f64(100.0), [5.0, 5.0], [0.0, 0.0]);
         assert_eq!(p, [5.0, 5.0]);
+    }
+
+    #[test]
+    fn a_jump_is_ridden_out_on_the_velocity_and_a_lasting_one_believed() {
+        let mut s = FixSmoother::new(2.0);
+        let at = |k: u32| Stamp::from_secs_f64(f64::from(k) * 0.05);
+        // 1 m/s east; from 10 s on the fixes jump 30 m north for 5 s.
+        let mut worst: f64 = 0.0;
+        for k in 0..600 {
+            let t = f64::from(k) * 0.05;
+            let jump = if (10.0..15.0).contains(&t) { 30.0 } else { 0.0 };
+            let p = s.update(at(k), [t, jump], [1.0, 0.0]);
+            worst = worst.max((p[0] - t).abs()).max(p[1].abs());
+        }
+        assert!(worst < 0.05, "{worst}");
+        assert_eq!(s.jumps(), 100);
+        // Now a move that lasts: after JUMP_ACCEPT_S it is where the fixes say.
+        let mut last = [0.0; 2];
+        for k in 600..1000 {
+            last = s.update(at(k), [f64::from(k) * 0.05, 50.0], [1.0, 0.0]);
+        }
+        assert!((last[1] - 50.0).abs() < 0.5, "{last:?}");
     }
 
     #[test]

@@ -344,6 +344,53 @@ pub struct ObstacleTask {
     pub buoys: Vec<Placed>,
 }
 
+/// A region of the judges' map: a convex polygon, counter-clockwise, ENU m.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Area {
+    /// Corners, counter-clockwise (3 to 8).
+    pub area: Vec<[f64; 2]>,
+}
+
+/// Task 5's areas: the field, and the parts of it holding the entry and the exit gates.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FieldAreas {
+    /// The whole field, corners counter-clockwise.
+    pub area: Vec<[f64; 2]>,
+    /// Where the entry gates are.
+    pub entry_area: Vec<[f64; 2]>,
+    /// Where the exit gates are.
+    pub exit_area: Vec<[f64; 2]>,
+}
+
+/// What the judges announce before a run (`[announcement]`): the run's time and each task's
+/// area on the map, tens of metres across. With the answers-free parts of `[tasks]` (time
+/// limits, gate colours, the pinger's frequency, the docking symbol) it is all a team is told:
+/// [`Course::briefing`]. Validation checks the map is true: every object of a task inside its
+/// area, [`AREA_CLEARANCE_M`] from its edge.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Announcement {
+    /// The whole run's time, s.
+    pub run_time_s: f64,
+    /// Task 1's area.
+    pub navigation: Area,
+    /// Task 2's area.
+    pub acoustic: Area,
+    /// Task 3's area.
+    pub docking: Area,
+    /// Task 4's area.
+    pub light_buoy: Area,
+    /// Task 5's areas.
+    pub obstacles: FieldAreas,
+}
+
+/// Least distance from a task's object to its area's edge, m.
+pub const AREA_CLEARANCE_M: f64 = 3.0;
+/// Least width of an area, m: the judges' map is coarse.
+pub const AREA_MIN_WIDTH_M: f64 = 15.0;
+
 /// Allowed obstacle count in task 5.
 pub const OBSTACLES: std::ops::RangeInclusive<usize> = 15..=30;
 
@@ -398,6 +445,8 @@ pub struct Course {
     /// Objects of no task.
     #[serde(default)]
     pub objects: Vec<Placed>,
+    /// What the judges tell the teams.
+    pub announcement: Announcement,
     /// The five tasks.
     pub tasks: Tasks,
     /// Sensor faults to inject (reliability tests), in simulated time.
@@ -435,6 +484,44 @@ impl Course {
         let text =
             std::fs::read_to_string(path).map_err(|source| CourseError::Io { path: path.to_path_buf(), source })?;
         Self::from_toml_str(&text, catalogue, beam_m)
+    }
+
+    /// The announcement as the teams receive it (`mission/briefing`): the boundary, the run's
+    /// time, each task's area and time limit, the gate colours, the pinger's frequency, the
+    /// docking symbol and the judge's dwell `dock_dwell_s`, the obstacle field's colours and
+    /// gate areas. Nothing in it is an object's position or an answer.
+    pub fn briefing(&self, dock_dwell_s: f64) -> robotx_msgs::Briefing {
+        use robotx_msgs::{Briefing, FixedStr, Point2, Region, TaskBrief, TaskId};
+        let a = &self.announcement;
+        let t = &self.tasks;
+        let mut b = Briefing {
+            course: FixedStr::truncated(&self.name),
+            origin: self.origin,
+            run_time_s: a.run_time_s,
+            gate_left: Colour::Green,
+            gate_right: Colour::Red,
+            pinger_hz: f64::from(t.acoustic.pinger.frequency_hz),
+            dock_symbol: t.docking.target,
+            dock_dwell_s,
+            entry_colour: t.obstacles.entry_colour,
+            exit_colour: t.obstacles.exit_colour,
+            entry_area: Region::from_corners(&a.obstacles.entry_area),
+            exit_area: Region::from_corners(&a.obstacles.exit_area),
+            ..Default::default()
+        };
+        for p in self.boundary_m.iter() {
+            let _ = b.boundary.push(Point2 { x: p[0], y: p[1] });
+        }
+        for (task, area, limit) in [
+            (TaskId::Navigation, &a.navigation.area, t.navigation.time_limit_s),
+            (TaskId::Acoustic, &a.acoustic.area, t.acoustic.time_limit_s),
+            (TaskId::Docking, &a.docking.area, t.docking.time_limit_s),
+            (TaskId::LightBuoy, &a.light_buoy.area, t.light_buoy.time_limit_s),
+            (TaskId::Obstacles, &a.obstacles.area, t.obstacles.time_limit_s),
+        ] {
+            let _ = b.tasks.push(TaskBrief { task, area: Region::from_corners(area), time_limit_s: limit });
+        }
+        b
     }
 
     /// Every object on the course with its field path: free objects, gate buoys, acoustic buoys,

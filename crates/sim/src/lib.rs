@@ -40,7 +40,7 @@ pub mod helmsman;
 pub mod judge;
 pub mod node;
 pub mod sensors;
-mod spans;
+use robotx_config as spans;
 pub mod truth;
 pub mod vehicle;
 pub mod world;

@@ -15,7 +15,7 @@ use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, Slice
 use robotx_calib::Calibration;
 use robotx_msgs::{
     CameraFrameMeta, FixedStr, GpsFix, Heading, HydrophoneBlockMeta, LidarHits, LidarPoint, LidarScanMeta, NavState,
-    Point2, Pose2, SimContact, Stamp, TaskId, TaskState, ThrustSource, TruthObject, TruthObjects, topic, wrap_pi,
+    Point2, Pose2, SimContact, Stamp, TaskId, ThrustSource, TruthObject, TruthObjects, topic, wrap_pi,
 };
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -60,6 +60,7 @@ struct Ports {
     truth: Output<topic::TruthNav>,
     objects: Output<topic::TruthObjects>,
     contacts: Output<topic::Contacts>,
+    briefing: Output<topic::Briefing>,
     sensors: Option<SensorPorts>,
 }
 
@@ -107,6 +108,7 @@ pub struct SimNode {
     ticks: u64,
     objects_every: u64,
     sensors: Option<SensorSuite>,
+    briefing: robotx_msgs::Briefing,
 }
 
 /// Which task an object belongs to, from its field path in the course.
@@ -129,8 +131,17 @@ impl SimNode {
         let world = SimWorld::robotx(course, env)?;
         let judge = Arc::new(Mutex::new(Judge::new(course, JudgeConfig::default())?));
         let task_of = world.objects().iter().map(|o| task_of_path(&o.path)).collect();
-        let node =
-            Self { world, judge: judge.clone(), task_of, ports: None, ticks: 0, objects_every: 10, sensors: None };
+        let briefing = course.briefing(JudgeConfig::default().dock_dwell_s);
+        let node = Self {
+            world,
+            judge: judge.clone(),
+            task_of,
+            ports: None,
+            ticks: 0,
+            objects_every: 10,
+            sensors: None,
+            briefing,
+        };
         Ok((node, SimHandle { judge }))
     }
 
@@ -139,8 +150,17 @@ impl SimNode {
     pub fn from_world(world: SimWorld, course: &Course) -> Result<(Self, SimHandle), SimNodeError> {
         let judge = Arc::new(Mutex::new(Judge::new(course, JudgeConfig::default())?));
         let task_of = world.objects().iter().map(|o| task_of_path(&o.path)).collect();
-        let node =
-            Self { world, judge: judge.clone(), task_of, ports: None, ticks: 0, objects_every: 10, sensors: None };
+        let briefing = course.briefing(JudgeConfig::default().dock_dwell_s);
+        let node = Self {
+            world,
+            judge: judge.clone(),
+            task_of,
+            ports: None,
+            ticks: 0,
+            objects_every: 10,
+            sensors: None,
+            briefing,
+        };
         Ok((node, SimHandle { judge }))
     }
 
@@ -223,6 +243,7 @@ impl Node for SimNode {
             truth: s.publish::<topic::TruthNav>()?,
             objects: s.publish::<topic::TruthObjects>()?,
             contacts: s.publish::<topic::Contacts>()?,
+            briefing: s.publish::<topic::Briefing>()?,
             sensors: match self.sensors {
                 Some(_) => Some(SensorPorts {
                     fix: s.publish::<topic::Fix>()?,
@@ -242,7 +263,7 @@ impl Node for SimNode {
     fn tick(&mut self, ctx: &mut Context<'_>) -> Result<(), NodeError> {
         let Some(ports) = self.ports.as_ref() else { return Err("sim node not set up".into()) };
         let (thrust, reports, status) = (ports.thrust, ports.reports, ports.status);
-        let (truth, objects, contacts) = (ports.truth, ports.objects, ports.contacts);
+        let (truth, objects, contacts, briefing) = (ports.truth, ports.objects, ports.contacts, ports.briefing);
         let sensor_ports = ports.sensors;
         let now = ctx.now();
         // Commands: the newest wins; an e-stop command is zero thrust. No command for the
@@ -261,11 +282,7 @@ impl Node for SimNode {
             Ok(j) => j,
             Err(p) => p.into_inner(),
         };
-        ctx.read(&status, |s| {
-            if s.state == TaskState::Active {
-                judge.start_task(s.task, s.stamp.secs_f64());
-            }
-        });
+        ctx.read(&status, |s| judge.status(s.task, s.state, s.stamp.secs_f64()));
         ctx.read(&reports, |r| judge.report(t, r));
         let touched = self.world.drain_contacts();
         let events: Vec<ContactEvent> = touched
@@ -286,6 +303,12 @@ impl Node for SimNode {
                 position: Point2 { x: c.position[0], y: c.position[1] },
             };
             ctx.publish(&contacts, &msg);
+        }
+        // The judges' announcement, at the start and every second after (a retained message).
+        let every = (1.0 / self.world.boat().dt()).round().max(1.0) as u64;
+        if self.ticks % every == 1 {
+            self.briefing.stamp = now;
+            ctx.publish(&briefing, &self.briefing);
         }
         let nav = self.truth_nav(now);
         ctx.publish(&truth, &nav);

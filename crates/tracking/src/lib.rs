@@ -9,7 +9,7 @@ pub mod node;
 pub mod obstacle;
 pub mod track;
 
-pub use gate::{GateFinder, GateParams};
+pub use gate::{GateFinder, GateParams, GateRule};
 pub use node::TrackingNode;
 pub use obstacle::{ObstacleManager, ObstacleParams};
 pub use track::{Track, Tracker, TrackerParams};

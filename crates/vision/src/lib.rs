@@ -20,6 +20,6 @@ pub mod window;
 pub use camera::{CameraModel, VehiclePose};
 pub use colour::{ColourParams, ColourVote, Locator, RgbImage, classify, locate};
 pub use light::{LedThresholds, LightSequence, SequenceParams, SequenceReport, led_colour};
-pub use node::{ColourNode, LightNode, PanelGeometry, PlacardNode};
+pub use node::{ColourNode, LightNode, PanelDesign, PlacardNode};
 pub use placard::{Placard, PlacardDetector, PlacardParams};
 pub use window::{Margin, ObjectExtent, Window, feature_window};

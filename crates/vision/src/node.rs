@@ -157,41 +157,70 @@ impl Node for ColourNode {
     }
 }
 
-/// Where the light buoy's LED panels are, and how large.
+/// The light buoy's LED panels as the design gives them: how high and how large. Where the
+/// buoy is comes at run time, on `mission/light_target`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PanelGeometry {
-    /// The light buoy's position, ENU m.
-    pub centre: [f64; 2],
+pub struct PanelDesign {
     /// Height of the panels' centre above the water, m.
     pub z_m: f64,
     /// A panel's width and height, m.
     pub size_m: [f64; 2],
 }
 
-/// The light buoy's sequence: the panel's colour each frame, Algorithm 2 over the frames.
-pub struct LightNode {
-    cam: CameraModel,
-    panel: PanelGeometry,
-    nav: NavSource,
-    algo: LightSequence,
-    ports: Option<(SliceInput<topic::CameraFrame>, NavPorts, Output<topic::LightSequence>)>,
+impl Default for PanelDesign {
+    /// The RobotX (VRX) light buoy: 0.19 x 0.39 m panels centred 1.3 m above the water.
+    fn default() -> Self {
+        Self { z_m: 1.3, size_m: [0.19, 0.39] }
+    }
 }
 
+/// The light buoy's sequence: the panel's colour each frame, Algorithm 2 over the frames. It
+/// watches the buoy the mission names on `mission/light_target` and idles while there is none;
+/// a target moved by more than `retarget_m` (another buoy) starts Algorithm 2 afresh.
+pub struct LightNode {
+    cam: CameraModel,
+    design: PanelDesign,
+    target: Option<[f64; 2]>,
+    nav: NavSource,
+    algo: LightSequence,
+    ports: Option<LightPorts>,
+    frames: u64,
+}
+
+#[derive(Clone, Copy)]
+struct LightPorts {
+    frames: SliceInput<topic::CameraFrame>,
+    nav: NavPorts,
+    target: Input<topic::LightTarget>,
+    out: Output<topic::LightSequence>,
+}
+
+/// A target this far from the last starts the sequence again, m.
+const RETARGET_M: f64 = 3.0;
+
 impl LightNode {
-    /// A node watching the panels `panel` with the camera `calib`.
-    pub fn new(calib: CameraCalib, origin: GeoOrigin, panel: PanelGeometry) -> Self {
+    /// A node watching panels of `design` with the camera `calib`; `origin` makes `nav/fix`
+    /// local.
+    pub fn new(calib: CameraCalib, origin: GeoOrigin, design: PanelDesign) -> Self {
         Self {
             cam: CameraModel::new(calib),
-            panel,
+            design,
+            target: None,
             nav: NavSource::new(origin),
             algo: LightSequence::new(SequenceParams::default(), LedThresholds::default()),
             ports: None,
+            frames: 0,
         }
     }
 
     /// Algorithm 2's state.
     pub fn sequence(&self) -> &LightSequence {
         &self.algo
+    }
+
+    /// Frames looked at (a target known, a pose, an RGB frame of the calibrated size).
+    pub fn frames(&self) -> u64 {
+        self.frames
     }
 }
 
@@ -201,27 +230,48 @@ impl Node for LightNode {
     }
 
     fn setup(&mut self, s: &mut Setup<'_>) -> Result<(), BusError> {
-        self.ports = Some((
-            s.subscribe_slice::<topic::CameraFrame>(Trigger::Wake)?,
-            NavPorts::setup(s)?,
-            s.publish::<topic::LightSequence>()?,
-        ));
+        self.ports = Some(LightPorts {
+            frames: s.subscribe_slice::<topic::CameraFrame>(Trigger::Wake)?,
+            nav: NavPorts::setup(s)?,
+            target: s.subscribe::<topic::LightTarget>(Trigger::Poll)?,
+            out: s.publish::<topic::LightSequence>()?,
+        });
         Ok(())
     }
 
     fn tick(&mut self, ctx: &mut Context<'_>) -> Result<(), NodeError> {
-        let Some((frames, nav, out)) = self.ports else { return Err("vision light node not set up".into()) };
+        let Some(LightPorts { frames, nav, target, out }) = self.ports else {
+            return Err("vision light node not set up".into());
+        };
         nav.read(ctx, &mut self.nav);
+        if let Some(t) = ctx.latest(&target) {
+            let p = [t.position.x, t.position.y];
+            let valid = t.valid && p.iter().all(|v| v.is_finite());
+            match (self.target, valid) {
+                (_, false) => self.target = None,
+                (Some(old), true) if (old[0] - p[0]).hypot(old[1] - p[1]) <= RETARGET_M => self.target = Some(p),
+                (_, true) => {
+                    self.algo = LightSequence::new(SequenceParams::default(), LedThresholds::default());
+                    self.target = Some(p);
+                }
+            }
+        }
+        let Some(centre) = self.target else {
+            // Nothing to watch: the frames are let go unread.
+            ctx.read_slice(&frames, |_, _| {});
+            return Ok(());
+        };
         let mut reports = Vec::new();
-        let (cam, panel, nav_source, algo) = (&self.cam, &self.panel, &mut self.nav, &mut self.algo);
+        let (cam, design, nav_source, algo, looked) =
+            (&self.cam, self.design, &mut self.nav, &mut self.algo, &mut self.frames);
         ctx.read_slice(&frames, |meta, pixels| {
             let Some(pose) = frame_pose(nav_source, meta).filter(|_| usable(meta, pixels, cam.calib())) else { return };
             let t = cam.world_from_optical(&pose);
-            let [w, h] = panel.size_m;
+            let [w, h] = design.size_m;
             let e = ObjectExtent {
-                centre: panel.centre,
-                base_m: panel.z_m - 0.5 * h,
-                height_m: panel.z_m + 0.5 * h,
+                centre,
+                base_m: design.z_m - 0.5 * h,
+                height_m: design.z_m + 0.5 * h,
                 width_m: 0.6,
             };
             let (Some(window), Some(face)) = (
@@ -230,6 +280,7 @@ impl Node for LightNode {
             ) else {
                 return;
             };
+            *looked += 1;
             let img = RgbImage { width: meta.width, height: meta.height, data: pixels };
             let (colour, _) = led_colour(&img, &window, face.area() as f64, algo.thresholds());
             if let Some(r) = algo.observe(meta.stamp, colour) {

@@ -9,7 +9,7 @@ use robotx_msgs::{Colour, ColourVotes, LightSequence, PlacardDetections, Shape, 
 use robotx_sim::course::Pose;
 use robotx_sim::sensors::config::SensorConfig;
 use robotx_sim::{Catalogue, Course, Environment, Helmsman, SimNode};
-use robotx_vision::{ColourNode, LightNode, PanelGeometry, PlacardNode, PlacardParams};
+use robotx_vision::{ColourNode, LightNode, PanelDesign, PlacardNode, PlacardParams};
 use std::cell::RefCell;
 use std::rc::Rc;
 use std::time::Duration;
@@ -30,20 +30,21 @@ fn run(course: &Course, seconds: f64, thrust: (f32, f32)) -> Seen {
     let mut sensors = SensorConfig::robotx().unwrap();
     sensors.enabled.hydrophones = false;
     let (sim, _) = SimNode::with_sensors(course, Environment::CALM, sensors, &calib, 3).unwrap();
-    let catalogue = Catalogue::robotx().unwrap();
-    let light = catalogue.get("light_buoy").and_then(|k| k.light.clone()).unwrap();
-    let panel = PanelGeometry {
-        centre: course.tasks.light_buoy.buoy.position_m,
-        z_m: light.panel_z_m,
-        size_m: light.panel_size_m,
-    };
+    // What the mission would say once it has found the buoy among the tracks: here, from the
+    // course (this test is about the vision node, not the search).
+    let [x, y] = course.tasks.light_buoy.buoy.position_m;
+    let target = robotx_msgs::LightTarget { valid: true, position: robotx_msgs::Point2 { x, y }, ..Default::default() };
     let mut ls = LockStep::new();
+    ls.add(robotx_bus::testing::Script::<topic::LightTarget>::new("mission", Duration::from_millis(500), move |_| {
+        Some(target)
+    }))
+    .unwrap();
     ls.add(sim).unwrap();
     ls.add(Helmsman::constant(thrust.0, thrust.1)).unwrap();
     let lidar = LidarConfig { boundary_enu_m: course.boundary_m.clone(), ..Default::default() };
     ls.add(LidarNode::new(lidar, course.origin).unwrap()).unwrap();
     ls.add(ColourNode::new(camera.clone(), course.origin)).unwrap();
-    ls.add(LightNode::new(camera.clone(), course.origin, panel)).unwrap();
+    ls.add(LightNode::new(camera.clone(), course.origin, PanelDesign::default())).unwrap();
     ls.add(PlacardNode::new(camera, PlacardParams::default(), 5.0)).unwrap();
     let seen: Rc<RefCell<Seen>> = Rc::default();
     let s = seen.clone();
@@ -164,4 +165,12 @@ fn the_placard_node_reads_each_bays_symbol_at_its_bearing() {
     let looked = seen.placards.len() as f64;
     eprintln!("{looked} frames looked at: each bay read in {read:?} of them");
     assert!(read.iter().all(|&n| n as f64 >= 0.9 * looked), "{read:?} of {looked}");
+}
+
+#[test]
+fn the_light_panel_design_is_the_catalogue_light_buoys() {
+    // The detector knows the buoy's design, as a team does; the simulator draws the catalogue's.
+    let light = Catalogue::robotx().unwrap().get("light_buoy").and_then(|k| k.light.clone()).unwrap();
+    let d = PanelDesign::default();
+    assert_eq!((d.z_m, d.size_m), (light.panel_z_m, light.panel_size_m));
 }

@@ -34,6 +34,10 @@ pub struct GatePass {
     pub params: GateParams,
     /// The gate's id in `tracking/gates`, 0 for a fixed gate.
     pub gate_id: u32,
+    /// Passed the other way from the tracker's direction (the boat came from that side).
+    flipped: bool,
+    /// The buoys, as passed: to port, to starboard.
+    buoys: [[f64; 2]; 2],
     waypoint: Waypoint,
 }
 
@@ -54,7 +58,9 @@ pub fn gate_line(left: [f64; 2], right: [f64; 2], p: &GateParams) -> Option<[[f6
 
 impl GatePass {
     /// A pass through the gate `left`, `right` (`None` when the buoys are not two distinct
-    /// finite points), from `from`.
+    /// finite points), from `from`. With `any_side` it is passed from the side `from` is on
+    /// (the buoys swap when `from` is beyond the gate).
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         params: GateParams,
         wp: WaypointParams,
@@ -62,19 +68,32 @@ impl GatePass {
         left: [f64; 2],
         right: [f64; 2],
         from: [f64; 2],
+        any_side: bool,
         domain: &Domain,
     ) -> Option<Self> {
+        let v = [right[0] - left[0], right[1] - left[1]];
+        let mid = [0.5 * (left[0] + right[0]), 0.5 * (left[1] + right[1])];
+        // Beyond the gate: (from - mid) along the direction (-v_y, v_x) is positive.
+        let flipped = any_side && ((from[0] - mid[0]) * -v[1] + (from[1] - mid[1]) * v[0]) > 0.0;
+        let (left, right) = if flipped { (right, left) } else { (left, right) };
         let line = gate_line(left, right, &params)?;
         // Captured by the line only: the boat must go through, not near.
         let mut waypoint = Waypoint::new(WaypointParams { capture_radius_m: 1.0, slip_radius_m: 0.0, ..wp }, domain);
         let pts = line.map(|p| Point2 { x: p[0], y: p[1] });
         waypoint.start(&pts, from);
-        Some(Self { params, gate_id, waypoint })
+        Some(Self { params, gate_id, flipped, buoys: [left, right], waypoint })
     }
 
-    /// The gate's buoys moved.
+    /// The buoys, to port and to starboard as passed.
+    pub fn buoys(&self) -> [[f64; 2]; 2] {
+        self.buoys
+    }
+
+    /// The gate's buoys moved (given as the tracker orders them).
     pub fn move_gate(&mut self, left: [f64; 2], right: [f64; 2]) {
+        let (left, right) = if self.flipped { (right, left) } else { (left, right) };
         if let Some(line) = gate_line(left, right, &self.params) {
+            self.buoys = [left, right];
             self.waypoint.move_points(&line);
         }
     }
@@ -119,11 +138,29 @@ mod tests {
             [0.0, 10.0],
             [10.0, 10.0],
             [5.0, -20.0],
+            false,
             &d,
         )
         .unwrap();
         g.move_gate([0.0, 12.0], [10.0, 12.0]);
         assert_eq!(g.waypoint().leg().unwrap().1, [5.0, 2.0]);
         assert!(!g.done());
+    }
+
+    #[test]
+    fn any_side_passes_from_where_the_boat_is() {
+        let d = Domain::default();
+        let make = |from, any| {
+            GatePass::new(GateParams::default(), WaypointParams::default(), 3, [0.0, 10.0], [10.0, 10.0], from, any, &d)
+                .unwrap()
+        };
+        // North of the gate: any side passes it southward, the tracker's way northward.
+        assert_eq!(make([5.0, 40.0], true).waypoint().leg().unwrap().1, [5.0, 20.0]);
+        assert_eq!(make([5.0, 40.0], false).waypoint().leg().unwrap().1, [5.0, 0.0]);
+        assert_eq!(make([5.0, -40.0], true).waypoint().leg().unwrap().1, [5.0, 0.0]);
+        // Moving the flipped gate keeps it flipped.
+        let mut g = make([5.0, 40.0], true);
+        g.move_gate([0.0, 12.0], [10.0, 12.0]);
+        assert_eq!(g.waypoint().leg().unwrap().1, [5.0, 22.0]);
     }
 }

@@ -4,12 +4,15 @@
 //! - [`waypoint`]: a list of points, with capture radius, slip radius, capture line and lead.
 //! - [`gate`]: through a gate's midpoint, perpendicular to it.
 //! - [`station`]: hold a point.
+//! - [`dock`]: into a bay along its axis, hold at the berth, back out (bypassing the
+//!   optimisation, as observation does).
 //! - [`heading`]: hold a heading.
 //! - [`route`]: a route around the obstacles when the straight line to a waypoint is blocked.
 //! - [`avoid`]: one per obstacle, from the closest point of approach along each course with a
 //!   turn model of the boat ([`turn`]), and the time to collision at each speed.
 
 pub mod avoid;
+pub mod dock;
 pub mod gate;
 pub mod heading;
 pub mod route;

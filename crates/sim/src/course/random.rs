@@ -3,8 +3,8 @@
 //! seed names a course. Candidates are validated; a rejected one is redrawn from the same stream.
 
 use super::{
-    AcousticTask, BayPlacard, ColourGate, Course, DockingTask, LightTask, LightTiming, NavGate, NavigationTask,
-    ObstacleTask, Pinger, Placed, Pose, Tasks, WAMV_BEAM_M, dist,
+    AcousticTask, Announcement, Area, BayPlacard, ColourGate, Course, DockingTask, FieldAreas, LightTask, LightTiming,
+    NavGate, NavigationTask, ObstacleTask, Pinger, Placed, Pose, Tasks, WAMV_BEAM_M, WorldFlat, dist,
 };
 use crate::catalogue::Catalogue;
 use rand::seq::SliceRandom;
@@ -22,7 +22,7 @@ impl Course {
         let Ok(cat) = Catalogue::robotx() else { return fallback() };
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         for _ in 0..TRIES {
-            let c = candidate(&mut rng, seed);
+            let c = candidate(&mut rng, seed, &cat);
             if c.validate(&cat, WAMV_BEAM_M).is_ok() {
                 return c;
             }
@@ -44,6 +44,14 @@ fn unreachable_course() -> Course {
         start: Pose::default(),
         boundary_m: Vec::new(),
         objects: Vec::new(),
+        announcement: Announcement {
+            run_time_s: 0.0,
+            navigation: Area { area: Vec::new() },
+            acoustic: Area { area: Vec::new() },
+            docking: Area { area: Vec::new() },
+            light_buoy: Area { area: Vec::new() },
+            obstacles: FieldAreas { area: Vec::new(), entry_area: Vec::new(), exit_area: Vec::new() },
+        },
         tasks: Tasks {
             navigation: NavigationTask { time_limit_s: 0.0, gates: Vec::new() },
             acoustic: AcousticTask {
@@ -84,12 +92,30 @@ fn along(p: [f64; 2], heading: f64, fwd: f64, left: f64) -> [f64; 2] {
     [p[0] + c * fwd - s * left, p[1] + s * fwd + c * left]
 }
 
-fn candidate(rng: &mut ChaCha8Rng, seed: u64) -> Course {
+/// The judges' map of a set of points: their bounding box grown by 5-12 m on each side (drawn
+/// per side, so the box's centre tells nothing), kept 1 m inside the course's boundary box.
+fn area_around(rng: &mut ChaCha8Rng, pts: &[[f64; 2]], grow: [f64; 2], bounds: ([f64; 2], [f64; 2])) -> Area {
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in pts {
+        for k in 0..2 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    for k in 0..2 {
+        lo[k] = (lo[k] - rng.random_range(grow[0]..=grow[1])).max(bounds.0[k] + 1.0);
+        hi[k] = (hi[k] + rng.random_range(grow[0]..=grow[1])).min(bounds.1[k] - 1.0);
+    }
+    let r = |v: f64| (v * 2.0).round() / 2.0;
+    Area { area: vec![[r(lo[0]), r(lo[1])], [r(hi[0]), r(lo[1])], [r(hi[0]), r(hi[1])], [r(lo[0]), r(hi[1])]] }
+}
+
+fn candidate(rng: &mut ChaCha8Rng, seed: u64, cat: &Catalogue) -> Course {
     // Task 1: two gates 10-20 m wide, 30 m apart, red to starboard.
     let heading = rng.random_range(-0.3..=0.3);
     let c1 = jitter(rng, [25.0, 0.0], 3.0);
     let c2 = along(c1, heading, 30.0, rng.random_range(-4.0..=4.0));
-    let gates = [c1, c2]
+    let gates: Vec<NavGate> = [c1, c2]
         .iter()
         .map(|&c| {
             let half = rng.random_range(5.0..=10.0);
@@ -105,7 +131,7 @@ fn candidate(rng: &mut ChaCha8Rng, seed: u64) -> Course {
     let mut colours = [Colour::Red, Colour::Green, Colour::White, Colour::Black];
     colours.shuffle(rng);
     let a0 = rng.random_range(0.0..std::f64::consts::TAU);
-    let buoys = colours
+    let buoys: Vec<Placed> = colours
         .iter()
         .enumerate()
         .map(|(i, &c)| {
@@ -186,7 +212,35 @@ fn candidate(rng: &mut ChaCha8Rng, seed: u64) -> Course {
         }
     }
 
+    let bounds = ([-20.0, -80.0], [190.0, 70.0]);
+    let positions = |v: &[&Placed]| v.iter().map(|p| p.position_m).collect::<Vec<_>>();
+    let nav_pts: Vec<[f64; 2]> = gates.iter().flat_map(|g| [g.red.position_m, g.green.position_m]).collect();
+    let mut acoustic_pts = positions(&buoys.iter().collect::<Vec<_>>());
+    acoustic_pts.push(pinger.position_m);
+    let mut dock_pts = vec![dock.position_m];
+    if let Some(k) = cat.get(&dock.kind) {
+        dock_pts.extend(k.footprint.iter().flat_map(|f| WorldFlat::place(f, &dock).corners()));
+    }
+    let entry_pts: Vec<[f64; 2]> = entry_gates.iter().flat_map(|g| [g.left.position_m, g.right.position_m]).collect();
+    let exit_pts: Vec<[f64; 2]> = exit_gates.iter().flat_map(|g| [g.left.position_m, g.right.position_m]).collect();
+    let mut field_pts = positions(&obstacles.iter().collect::<Vec<_>>());
+    field_pts.extend(&entry_pts);
+    field_pts.extend(&exit_pts);
+    let announcement = Announcement {
+        run_time_s: 1800.0,
+        navigation: area_around(rng, &nav_pts, [5.0, 12.0], bounds),
+        acoustic: area_around(rng, &acoustic_pts, [5.0, 12.0], bounds),
+        docking: area_around(rng, &dock_pts, [5.0, 12.0], bounds),
+        light_buoy: area_around(rng, &[light.buoy.position_m], [8.0, 15.0], bounds),
+        obstacles: FieldAreas {
+            area: area_around(rng, &field_pts, [5.0, 10.0], bounds).area,
+            // The gate rows are 50 m apart: 7.5-10 m either side of a row keeps the other out.
+            entry_area: area_around(rng, &entry_pts, [7.5, 10.0], bounds).area,
+            exit_area: area_around(rng, &exit_pts, [7.5, 10.0], bounds).area,
+        },
+    };
     Course {
+        announcement,
         faults: Vec::new(),
         name: format!("random-{seed}"),
         origin: GeoOrigin { lat_deg: -33.724223, lon_deg: 150.679736, alt_m: 0.0 },

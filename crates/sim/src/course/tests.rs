@@ -143,3 +143,70 @@ fn a_blocked_field_is_refused() {
     let m = c.validate(&cat(), WAMV_BEAM_M).unwrap_err().to_string();
     assert!(m.contains("tasks.obstacles.buoys") && m.contains("passable"), "{m}");
 }
+
+#[test]
+fn a_false_map_is_refused_naming_the_area_and_line() {
+    // The light buoy outside its area.
+    let s = "light_buoy = { area = [[95.0, -25.0], [125.0, -25.0], [125.0, 5.0], [95.0, 5.0]] }";
+    let m = refused(s, "light_buoy = { area = [[95.0, -5.0], [125.0, -5.0], [125.0, 5.0], [95.0, 25.0]] }");
+    assert!(m.contains("announcement.light_buoy.area") && m.contains(&line_of(s)), "{m}");
+    // An object 1 m from the edge is too close: the map must not be a tight box.
+    let m = refused(s, "light_buoy = { area = [[95.0, -25.0], [125.0, -25.0], [125.0, -9.0], [95.0, -9.0]] }");
+    assert!(m.contains("announcement.light_buoy.area") && m.contains("to spare"), "{m}");
+    // Clockwise corners; too narrow.
+    let m = refused(s, "light_buoy = { area = [[95.0, -25.0], [95.0, 5.0], [125.0, 5.0], [125.0, -25.0]] }");
+    assert!(m.contains("convex polygon, counter-clockwise"), "{m}");
+    let m = refused(s, "light_buoy = { area = [[105.0, -25.0], [115.0, -25.0], [115.0, 5.0], [105.0, 5.0]] }");
+    assert!(m.contains("wide"), "{m}");
+    // The dock's far corners count, not only its origin.
+    let s = "docking = { area = [[140.0, -20.0], [186.0, -20.0], [186.0, 22.0], [140.0, 22.0]] }";
+    let m = refused(s, "docking = { area = [[140.0, -20.0], [168.0, -20.0], [168.0, 22.0], [140.0, 22.0]] }");
+    assert!(m.contains("announcement.docking.area"), "{m}");
+    // An entry area that reaches the exit gates would leave the two rows apart by colour alone.
+    let s = "entry_area = [[30.0, -74.0], [47.0, -74.0], [47.0, -26.0], [30.0, -26.0]]";
+    let m = refused(s, "entry_area = [[30.0, -74.0], [95.0, -74.0], [95.0, -26.0], [30.0, -26.0]]");
+    assert!(m.contains("announcement.obstacles.entry_area") && m.contains("other side"), "{m}");
+    // A run shorter than a task's limit; no announcement at all.
+    let m = refused("run_time_s = 1800.0", "run_time_s = 100.0");
+    assert!(m.contains("announcement.run_time_s") && m.contains(&line_of("run_time_s = 1800.0")), "{m}");
+    let i = ROBOTX2014_TOML.find("[announcement]").unwrap();
+    let j = ROBOTX2014_TOML.find("# Objects that belong to no task.").unwrap();
+    let text = format!("{}{}", &ROBOTX2014_TOML[..i], &ROBOTX2014_TOML[j..]);
+    let m = Course::from_toml_str(&text, &cat(), WAMV_BEAM_M).unwrap_err().to_string();
+    assert!(m.contains("announcement"), "{m}");
+}
+
+#[test]
+fn the_briefing_tells_the_areas_and_the_rules_and_nothing_of_the_objects() {
+    use robotx_msgs::TaskId;
+    let c = Course::robotx2014().unwrap();
+    let b = c.briefing(10.0);
+    assert_eq!(b.tasks.len(), 5);
+    assert_eq!(b.pinger_hz, 37_000.0);
+    assert_eq!((b.dock_symbol, b.dock_dwell_s), (Shape::Circle, 10.0));
+    assert_eq!((b.entry_colour, b.exit_colour), (Colour::Green, Colour::Red));
+    assert_eq!(b.boundary.len(), 4);
+    let nav = b.task(TaskId::Navigation).unwrap();
+    assert!(nav.area.contains([25.0, 0.0]) && nav.time_limit_s == 300.0);
+    assert!(b.task(TaskId::Docking).unwrap().area.contains([160.0, 0.0]));
+    // Move every object (not the areas) and the briefing is the same.
+    let mut moved = c.clone();
+    moved.tasks.acoustic.pinger.position_m[0] += 4.0;
+    moved.tasks.docking.dock.position_m[1] += 2.0;
+    moved.tasks.light_buoy.buoy.position_m[0] -= 3.0;
+    for g in &mut moved.tasks.navigation.gates {
+        g.red.position_m[0] += 1.0;
+    }
+    assert_eq!(moved.briefing(10.0), b);
+    // Random courses announce areas that validate, and they are not centred on the objects.
+    for seed in 0..20 {
+        let r = Course::random(seed);
+        let b = r.briefing(10.0);
+        let a = b.task(TaskId::LightBuoy).unwrap().area.centroid();
+        let p = r.tasks.light_buoy.buoy.position_m;
+        assert!(b.task(TaskId::LightBuoy).unwrap().area.contains(p));
+        if seed < 3 {
+            assert!((a[0] - p[0]).hypot(a[1] - p[1]) > 0.1, "seed {seed}: area centred on the buoy");
+        }
+    }
+}

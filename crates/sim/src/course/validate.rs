@@ -1,6 +1,9 @@
 //! [`Course::validate`]: every check a course must pass before a run.
 
-use super::{Course, CourseError, OBSTACLES, PINGER_HZ, PINGER_STEP_HZ, Placed, WorldFlat, dist, sub};
+use super::{
+    AREA_CLEARANCE_M, AREA_MIN_WIDTH_M, Course, CourseError, OBSTACLES, PINGER_HZ, PINGER_STEP_HZ, Placed, WorldFlat,
+    dist, sub,
+};
 use crate::catalogue::{Catalogue, Class, ObjectKind, names::colour_name};
 use robotx_msgs::Colour;
 
@@ -91,13 +94,101 @@ impl Course {
         self.check_acoustic()?;
         self.check_docking(catalogue, beam_m)?;
         self.check_light(catalogue)?;
-        self.check_obstacles(catalogue, beam_m)
+        self.check_obstacles(catalogue, beam_m)?;
+        self.check_announcement(catalogue)
+    }
+
+    /// The map is true: each area a convex counter-clockwise polygon inside the boundary, at
+    /// least [`AREA_MIN_WIDTH_M`] wide, holding every object of its task [`AREA_CLEARANCE_M`]
+    /// from its edge; the field's entry area holds no exit gate and the other way round.
+    fn check_announcement(&self, catalogue: &Catalogue) -> Result<(), CourseError> {
+        let a = &self.announcement;
+        let t = &self.tasks;
+        let limits = [
+            t.navigation.time_limit_s,
+            t.acoustic.time_limit_s,
+            t.docking.time_limit_s,
+            t.light_buoy.time_limit_s,
+            t.obstacles.time_limit_s,
+        ];
+        let longest = limits.iter().copied().fold(0.0, f64::max);
+        if !(a.run_time_s.is_finite() && a.run_time_s >= longest && a.run_time_s <= 86_400.0) {
+            return Err(bad(
+                "announcement.run_time_s",
+                format!("is {}, allowed: at least the longest task limit ({longest} s), at most 86400 s", a.run_time_s),
+            ));
+        }
+        let pts = |v: Vec<&Placed>| v.into_iter().map(|p| p.position_m).collect::<Vec<_>>();
+        let nav = pts(t.navigation.gates.iter().flat_map(|g| [&g.red, &g.green]).collect());
+        let mut acoustic = pts(t.acoustic.buoys.iter().collect());
+        acoustic.push(t.acoustic.pinger.position_m);
+        let o = &t.obstacles;
+        let entry = pts(o.entry_gates.iter().flat_map(|g| [&g.left, &g.right]).collect());
+        let exit = pts(o.exit_gates.iter().flat_map(|g| [&g.left, &g.right]).collect());
+        let mut field = pts(o.buoys.iter().collect());
+        field.extend(&entry);
+        field.extend(&exit);
+        for (field_name, area, inside) in [
+            ("announcement.navigation.area", &a.navigation.area, nav),
+            ("announcement.acoustic.area", &a.acoustic.area, acoustic),
+            ("announcement.docking.area", &a.docking.area, footprint_corners(catalogue, &t.docking.dock)),
+            ("announcement.light_buoy.area", &a.light_buoy.area, vec![t.light_buoy.buoy.position_m]),
+            ("announcement.obstacles.area", &a.obstacles.area, field),
+            ("announcement.obstacles.entry_area", &a.obstacles.entry_area, entry.clone()),
+            ("announcement.obstacles.exit_area", &a.obstacles.exit_area, exit.clone()),
+        ] {
+            self.check_area(field_name, area)?;
+            if let Some(p) = inside.iter().find(|p| area_margin(area, **p) < AREA_CLEARANCE_M) {
+                return Err(bad(
+                    field_name,
+                    format!("does not hold its task's object at {p:?} with {AREA_CLEARANCE_M} m to spare"),
+                ));
+            }
+        }
+        for (other, area, name) in [
+            (&exit, &a.obstacles.entry_area, "announcement.obstacles.entry_area"),
+            (&entry, &a.obstacles.exit_area, "announcement.obstacles.exit_area"),
+        ] {
+            if let Some(p) = other.iter().find(|p| area_margin(area, **p) >= 0.0) {
+                return Err(bad(name, format!("holds a gate of the other side, at {p:?}")));
+            }
+        }
+        Ok(())
+    }
+
+    fn check_area(&self, field: &str, area: &[[f64; 2]]) -> Result<(), CourseError> {
+        if !(3..=robotx_msgs::MAX_REGION).contains(&area.len()) || !area.iter().flatten().all(|v| v.is_finite()) {
+            return Err(bad(field, format!("needs 3 to {} finite [x, y] corners", robotx_msgs::MAX_REGION)));
+        }
+        let n = area.len();
+        for i in 0..n {
+            let (a, b, c) = (area[i], area[(i + 1) % n], area[(i + 2) % n]);
+            if cross(sub(b, a), sub(c, b)) <= 0.0 {
+                return Err(bad(field, "corners must make a convex polygon, counter-clockwise"));
+            }
+        }
+        if let Some(c) = area.iter().find(|c| !self.inside(**c, 0.0)) {
+            return Err(bad(field, format!("corner {c:?} is outside the boundary")));
+        }
+        // Width: the least extent over the edge normals.
+        let width = (0..n)
+            .map(|i| {
+                let (a, b) = (area[i], area[(i + 1) % n]);
+                let e = sub(b, a);
+                let l = e[0].hypot(e[1]);
+                area.iter().map(|p| cross(e, sub(*p, a)) / l).fold(0.0, f64::max)
+            })
+            .fold(f64::INFINITY, f64::min);
+        if width < AREA_MIN_WIDTH_M {
+            return Err(bad(field, format!("is {width:.1} m wide, allowed: at least {AREA_MIN_WIDTH_M} m")));
+        }
+        Ok(())
     }
 
     fn check_boundary(&self) -> Result<(), CourseError> {
         let b = &self.boundary_m;
-        if b.len() < 3 || !b.iter().flatten().all(|v| v.is_finite()) {
-            return Err(bad("boundary_m", "needs at least 3 finite [x, y] vertices"));
+        if !(3..=16).contains(&b.len()) || !b.iter().flatten().all(|v| v.is_finite()) {
+            return Err(bad("boundary_m", "needs 3 to 16 finite [x, y] vertices"));
         }
         let area2: f64 = (0..b.len()).map(|i| cross(b[i], b[(i + 1) % b.len()])).sum();
         if area2 <= 0.0 {
@@ -384,6 +475,27 @@ fn check_gate_width(cat: &Catalogue, f: &str, a: &Placed, b: &Placed, beam_m: f6
         ));
     }
     Ok(())
+}
+
+/// The object's position and the corners of its footprint's parts, ENU m.
+fn footprint_corners(cat: &Catalogue, p: &Placed) -> Vec<[f64; 2]> {
+    let mut v = vec![p.position_m];
+    if let Some(k) = cat.get(&p.kind) {
+        v.extend(k.footprint.iter().flat_map(|f| WorldFlat::place(f, p).corners()));
+    }
+    v
+}
+
+/// Signed distance of `p` inside the convex counter-clockwise polygon `area` (negative outside).
+fn area_margin(area: &[[f64; 2]], p: [f64; 2]) -> f64 {
+    let n = area.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (area[i], area[(i + 1) % n]);
+            let e = sub(b, a);
+            cross(e, sub(p, a)) / e[0].hypot(e[1])
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
 fn cross(a: [f64; 2], b: [f64; 2]) -> f64 {

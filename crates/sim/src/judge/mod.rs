@@ -3,8 +3,10 @@
 //! the RobotX rules and VRX's scoring plugins, are written out in `crates/sim/README.md`
 //! ("Judge rules"); in short:
 //!
-//! - Every task's clock starts at time 0 (the run's start) unless [`Judge::start_task`] restarts
-//!   it; events (steps, contacts, reports) outside `[start, start + time_limit]` are ignored.
+//! - Every task's clock starts at time 0 (the run's start) unless the boat enters the task: its
+//!   status turning `Active` ([`Judge::status`], only the change counts, not the 1 Hz repeats)
+//!   or [`Judge::start_task`] restarts it; events (steps, contacts, reports) outside
+//!   `[start, start + time_limit]` are ignored.
 //! - Every contact attributed to a task costs [`JudgeConfig::contact_penalty`]; no task scores
 //!   below 0.
 //! - Navigation: +10 per gate passed in order and direction (red to starboard), +1 for all.
@@ -15,7 +17,7 @@
 //! - Light buoy: +10 when the first report's sequence is the one shown.
 //! - Obstacles: +10 in through the gate of the entry colour, +10 out through the exit colour's.
 
-use robotx_msgs::{TaskId, TaskReport};
+use robotx_msgs::{TaskId, TaskReport, TaskState};
 
 use crate::boat::BoatPose;
 use crate::catalogue::{Catalogue, CatalogueError};
@@ -86,6 +88,8 @@ pub struct Judge {
     docking: Docking,
     light: Light,
     obstacles: Obstacles,
+    /// The last state each task's status said, by `TaskId` index.
+    states: [Option<TaskState>; 6],
 }
 
 impl Judge {
@@ -138,7 +142,20 @@ impl Judge {
                 (o.entry_colour, colour_gates(&o.entry_gates)),
                 (o.exit_colour, colour_gates(&o.exit_gates)),
             ),
+            states: [None; 6],
         })
+    }
+
+    /// A task status at `time_s`: the change to `Active` enters the task and starts its clock
+    /// ([`Judge::start_task`]); a repeat of the same state changes nothing, so the status sent
+    /// every second never restarts a window.
+    pub fn status(&mut self, task: TaskId, state: TaskState, time_s: f64) {
+        let k = task as usize;
+        let Some(last) = self.states.get_mut(k) else { return };
+        let was = last.replace(state);
+        if state == TaskState::Active && was != Some(TaskState::Active) {
+            self.start_task(task, time_s);
+        }
     }
 
     /// Starts (or restarts) `task`'s clock at `time_s`: its window becomes `[time_s, time_s +

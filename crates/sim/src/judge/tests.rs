@@ -275,3 +275,40 @@ fn scorecard_json_has_exactly_the_documented_keys() {
     let table = card.to_string();
     assert!(table.contains("navigation gates") && table.contains("total"), "{table}");
 }
+
+#[test]
+fn only_the_change_to_active_starts_a_task_not_the_status_repeated_every_second() {
+    use robotx_msgs::TaskState;
+    let mut j = judge();
+    // Entered at 400 s and the status repeated every second after: the window stays
+    // [400, 700] and a report at 650 s counts, one at 720 s does not.
+    for t in 400..=720 {
+        j.status(TaskId::Acoustic, TaskState::Active, t as f64);
+        if t == 650 {
+            j.report(650.0, &pinger_report(100.5, 45.0, Colour::Green));
+        }
+    }
+    // The acoustic limit is 600 s: 650 is inside [400, 1000].
+    assert_eq!(score(&j, TaskId::Acoustic).score, 30.0);
+    let mut j = judge();
+    for t in 0..=400 {
+        j.status(TaskId::LightBuoy, TaskState::Active, t as f64);
+    }
+    // The light buoy's 300 s run out at 300 s whatever the repeats say.
+    j.report(350.0, &TaskReport {
+        task: TaskId::LightBuoy,
+        sequence: [Colour::Red, Colour::Green, Colour::Blue],
+        ..Default::default()
+    });
+    let s = score(&j, TaskId::LightBuoy);
+    assert_eq!(s.score, 0.0, "{:?}", s.notes);
+    // Leaving and entering again restarts it.
+    j.status(TaskId::LightBuoy, TaskState::Pending, 400.0);
+    j.status(TaskId::LightBuoy, TaskState::Active, 410.0);
+    j.report(420.0, &TaskReport {
+        task: TaskId::LightBuoy,
+        sequence: [Colour::Red, Colour::Green, Colour::Blue],
+        ..Default::default()
+    });
+    assert_eq!(score(&j, TaskId::LightBuoy).score, 10.0);
+}

@@ -1,5 +1,6 @@
-//! Where things are in a TOML file: byte offsets to line numbers, and the line of every key, so
-//! both parse errors and errors found after parsing can say `line N` and name the field.
+//! Where things are in a TOML file, for every configuration file the stack reads: byte offsets
+//! to line numbers, and the line of every key, so both parse errors and errors found after
+//! parsing can say `line N` and name the field.
 //!
 //! Parse errors come from `toml::de::Error`, which carries a byte span; the field is the key
 //! written before that span on its line (or the key at the span, for an unknown key). Semantic

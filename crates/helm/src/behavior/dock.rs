@@ -1,0 +1,224 @@
+//! Docking: into a bay along its axis, a hold at the berth, and backing out.
+//!
+//! A bay is 4 m of water between two fingers for a 2.49 m beam, so the last metres are flown
+//! by a line-of-sight law on the bay's axis rather than by the optimisation (which would weigh
+//! the fingers as obstacles). With `u` the axis (pointing into the bay), `n` its left normal,
+//! the berth `B` and the boat at `p`: the along-track offset `s = (p - B) . u` (negative short
+//! of the berth) and the cross-track offset `e = (p - B) . n`.
+//!
+//! - **Enter**: steer at a point `lookahead_m` ahead on the axis, `psi_d = psi_u - atan(e / L)`,
+//!   at a speed that falls with the distance left, `v_d = clamp(k (-s), v_min, v_enter)`.
+//! - **Hold**: within `hold_m` of the berth the surge force is a PD on the along-track offset,
+//!   `X = -k_p s - k_d v_u` (it backs as readily as it pushes), and the heading holds the axis
+//!   with a small correction toward it, `psi_d = psi_u - clamp(atan(e / L_h), +-max_correction)`.
+//! - **Back out**: astern along the axis to the given point at `v_astern`: the stern leads, so
+//!   the correction turns the other way, `psi_d = psi_u + atan(e / L)`.
+
+use crate::control::Controller;
+use robotx_msgs::wrap_pi;
+
+/// Parameters.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DockParams {
+    /// Entering speed, m/s.
+    pub enter_speed: f64,
+    /// Least entering speed short of the hold zone, m/s.
+    pub min_speed: f64,
+    /// Speed per metre left to the berth, 1/s.
+    pub speed_gain: f64,
+    /// The line-of-sight lookahead while moving, m.
+    pub lookahead_m: f64,
+    /// The lookahead of the hold's heading correction, m.
+    pub hold_lookahead_m: f64,
+    /// Largest heading correction while holding, rad.
+    pub max_correction: f64,
+    /// The hold takes over this close to the berth along the axis, m.
+    pub hold_m: f64,
+    /// Hold: surge force per metre off the berth, N/m.
+    pub hold_kp: f64,
+    /// Hold: surge force per m/s along the axis, N s/m.
+    pub hold_kd: f64,
+    /// Hold: largest surge force, N.
+    pub hold_force_n: f64,
+    /// Reached: within this along and across the axis, m.
+    pub tolerance_m: f64,
+    /// Reached: within this of the axis's heading, rad.
+    pub heading_tolerance: f64,
+    /// Backing speed, m/s.
+    pub astern_speed: f64,
+}
+
+impl Default for DockParams {
+    /// A slow entry (0.4 m/s, the length of the bay in 15 s) that the hull's own drag stops in
+    /// under half a metre, and a hold tight enough for the judge's inner zone (0.55 m either
+    /// side of the WAM-V's beam).
+    fn default() -> Self {
+        Self {
+            enter_speed: 0.4,
+            min_speed: 0.12,
+            speed_gain: 0.25,
+            lookahead_m: 3.0,
+            hold_lookahead_m: 4.0,
+            max_correction: 6f64.to_radians(),
+            hold_m: 0.6,
+            hold_kp: 120.0,
+            hold_kd: 250.0,
+            hold_force_n: 120.0,
+            tolerance_m: 0.3,
+            heading_tolerance: 4f64.to_radians(),
+            astern_speed: 0.35,
+        }
+    }
+}
+
+/// Where a docking manoeuvre stands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DockPhase {
+    /// On the way along the axis to the berth.
+    Enter,
+    /// At the berth.
+    Hold,
+    /// Backing out.
+    Astern,
+}
+
+/// One tick's output of the manoeuvre.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DockStep {
+    /// Left and right thrust commands.
+    pub thrust: (f32, f32),
+    /// The heading it steers, rad.
+    pub heading: f64,
+    /// The speed it asks for, m/s (negative astern).
+    pub speed: f64,
+    /// At the berth within the tolerances, or backed out to the point.
+    pub reached: bool,
+    /// What it is doing.
+    pub phase: DockPhase,
+}
+
+/// The manoeuvre: a berth (or, backing out, a point to back to) and the bay's axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DockManoeuvre {
+    /// Parameters.
+    pub params: DockParams,
+    /// The berth (entering) or the point to back to, ENU m.
+    pub point: [f64; 2],
+    /// The bay's axis, pointing into the bay, ENU yaw rad.
+    pub axis: f64,
+    phase: DockPhase,
+}
+
+impl DockManoeuvre {
+    /// Entering to `berth` along `axis`.
+    pub fn enter(params: DockParams, berth: [f64; 2], axis: f64) -> Self {
+        Self { params, point: berth, axis, phase: DockPhase::Enter }
+    }
+
+    /// Backing out along `axis` to `point`.
+    pub fn astern(params: DockParams, point: [f64; 2], axis: f64) -> Self {
+        Self { params, point, axis, phase: DockPhase::Astern }
+    }
+
+    /// The phase now.
+    pub fn phase(&self) -> DockPhase {
+        self.phase
+    }
+
+    /// Along-track and cross-track offsets of `p` from the point, m.
+    pub fn offsets(&self, p: [f64; 2]) -> (f64, f64) {
+        let (s, c) = self.axis.sin_cos();
+        let d = [p[0] - self.point[0], p[1] - self.point[1]];
+        (d[0] * c + d[1] * s, -d[0] * s + d[1] * c)
+    }
+
+    /// One tick with the boat at `p`, yaw `psi`, yaw rate `r` and velocity `v` (ENU m/s), `dt`
+    /// s after the last.
+    pub fn step(&mut self, c: &mut Controller, p: [f64; 2], psi: f64, r: f64, v: [f64; 2], dt: f64) -> DockStep {
+        let k = self.params;
+        let (s, e) = self.offsets(p);
+        let (sn, cs) = self.axis.sin_cos();
+        let v_along = v[0] * cs + v[1] * sn;
+        let v_body = v[0] * psi.cos() + v[1] * psi.sin();
+        match self.phase {
+            DockPhase::Enter if s < -k.hold_m => {
+                let heading = wrap_pi(self.axis - (e / k.lookahead_m).atan());
+                let speed = (k.speed_gain * -s).clamp(k.min_speed, k.enter_speed);
+                let thrust = c.track(heading, speed, psi, r, v_body, dt);
+                DockStep { thrust, heading, speed, reached: false, phase: DockPhase::Enter }
+            }
+            DockPhase::Enter | DockPhase::Hold => {
+                if self.phase == DockPhase::Enter {
+                    c.reset();
+                    self.phase = DockPhase::Hold;
+                }
+                let corr = (e / k.hold_lookahead_m).atan().clamp(-k.max_correction, k.max_correction);
+                // The correction only helps while the boat moves ahead; astern it would push the
+                // stern the wrong way, so it follows the sign of the motion.
+                let heading = wrap_pi(self.axis - corr * v_along.signum());
+                let x = (-k.hold_kp * s - k.hold_kd * v_along).clamp(-k.hold_force_n, k.hold_force_n);
+                let thrust = c.hold(heading, x, psi, r, dt);
+                let reached = s.abs() <= k.tolerance_m
+                    && e.abs() <= k.tolerance_m
+                    && wrap_pi(self.axis - psi).abs() <= k.heading_tolerance;
+                DockStep { thrust, heading, speed: v_along, reached, phase: DockPhase::Hold }
+            }
+            DockPhase::Astern => {
+                // Backed out once the boat is at or behind the point.
+                if s <= k.tolerance_m {
+                    let thrust = c.hold(self.axis, (-k.hold_kd * v_along).clamp(-k.hold_force_n, k.hold_force_n), psi, r, dt);
+                    return DockStep { thrust, heading: self.axis, speed: 0.0, reached: true, phase: DockPhase::Astern };
+                }
+                let heading = wrap_pi(self.axis + (e / k.lookahead_m).atan());
+                let thrust = c.track(heading, -k.astern_speed, psi, r, v_body, dt);
+                DockStep { thrust, heading, speed: -k.astern_speed, reached: false, phase: DockPhase::Astern }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::ControlParams;
+
+    #[test]
+    fn offsets_are_along_and_across_the_axis() {
+        let m = DockManoeuvre::enter(DockParams::default(), [10.0, 5.0], std::f64::consts::FRAC_PI_2);
+        // The axis points north: 2 m short of the berth and 0.5 m to its west (left).
+        let (s, e) = m.offsets([9.5, 3.0]);
+        assert!((s + 2.0).abs() < 1e-12 && (e - 0.5).abs() < 1e-12, "{s} {e}");
+    }
+
+    #[test]
+    fn entering_steers_back_to_the_axis_and_slows_then_holds() {
+        let mut c = Controller::new(ControlParams::default());
+        let mut m = DockManoeuvre::enter(DockParams::default(), [0.0, 0.0], 0.0);
+        // 6 m short, 0.5 m left of the axis: it steers right of the axis and moves ahead.
+        let st = m.step(&mut c, [-6.0, 0.5], 0.0, 0.0, [0.2, 0.0], 0.1);
+        assert_eq!(st.phase, DockPhase::Enter);
+        assert!(st.heading < 0.0 && st.speed > 0.3, "{st:?}");
+        // Nearer the berth it slows; at it the hold takes over and says reached.
+        let far = st.speed;
+        let st = m.step(&mut c, [-1.0, 0.0], 0.0, 0.0, [0.2, 0.0], 0.1);
+        assert!(st.speed < far && st.speed >= DockParams::default().min_speed, "{st:?}");
+        let st = m.step(&mut c, [0.1, 0.05], 0.0, 0.0, [0.0, 0.0], 0.1);
+        assert_eq!(st.phase, DockPhase::Hold);
+        assert!(st.reached);
+        // Past the berth and still moving on: it backs (both thrusters astern).
+        let st = m.step(&mut c, [0.5, 0.0], 0.0, 0.0, [0.2, 0.0], 0.1);
+        assert!(st.thrust.0 < 0.0 && st.thrust.1 < 0.0, "{st:?}");
+        assert!(!st.reached || st.thrust.0 < 0.0);
+    }
+
+    #[test]
+    fn backing_out_reverses_until_the_point() {
+        let mut c = Controller::new(ControlParams::default());
+        let mut m = DockManoeuvre::astern(DockParams::default(), [-8.0, 0.0], 0.0);
+        let st = m.step(&mut c, [3.0, 0.0], 0.0, 0.0, [0.0, 0.0], 0.1);
+        assert!(st.thrust.0 < 0.0 && st.thrust.1 < 0.0 && !st.reached, "{st:?}");
+        let st = m.step(&mut c, [-8.1, 0.0], 0.0, 0.0, [-0.3, 0.0], 0.1);
+        assert!(st.reached, "{st:?}");
+    }
+}

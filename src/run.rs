@@ -1,0 +1,327 @@
+//! One simulated run: the simulator (the judges' side: world, sensors, judge) and the onboard
+//! stack under LockStep, until the mission is through or the course's run time is up.
+//!
+//! This is the test harness's side of the line: it reads the simulator's truth (the boat's
+//! true track for the picture, the contacts) to report on the run. The stack's nodes do not:
+//! `stack::nodes` is given the announcement only, and a test checks no node but the
+//! simulator subscribes to a `sim/*` topic.
+
+use crate::stack::{self, StackConfig};
+use anyhow::{Result, bail};
+use robotx_bus::LockStep;
+use robotx_msgs::{
+    DockEstimate, Feature, Gate, PingerEstimate, SimContact, TaskId, TaskReport, TaskState, TaskStatus, topic,
+};
+use robotx_sim::sensors::config::SensorConfig;
+use robotx_sim::sensors::faults::Fault;
+use robotx_sim::{Course, Environment, Scorecard, SimNode, Wind};
+use std::cell::RefCell;
+use std::rc::Rc;
+use std::time::{Duration, Instant};
+
+/// What a run is.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// The course.
+    pub course: Course,
+    /// Simulated seconds at most (default: the course's run time).
+    pub duration_s: Option<f64>,
+    /// Mean wind, m/s (gusts 30 % of it).
+    pub wind_m_s: f64,
+    /// Seed of the weather and the sensors' noise.
+    pub seed: u64,
+    /// The simulator's sensors (`None`: physics and judge only, and no stack).
+    pub sensors: Option<SensorConfig>,
+    /// The stack.
+    pub stack: StackConfig,
+    /// Faults to inject besides the course's.
+    pub faults: Vec<Fault>,
+    /// Stop once the mission says it is through (plus a few seconds for its last report).
+    pub stop_when_done: bool,
+    /// Write camera frames as PNG into this directory, one every so many seconds.
+    pub dump_frames: Option<(std::path::PathBuf, f64)>,
+    /// Record every topic to this MCAP file (byte-identical for identical runs).
+    pub record: Option<std::path::PathBuf>,
+}
+
+/// A line of the run's progress: when, and what.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Event {
+    /// Simulated time, s.
+    pub time_s: f64,
+    /// The task.
+    pub task: TaskId,
+    /// Its new state.
+    pub state: TaskState,
+    /// Why.
+    pub detail: String,
+}
+
+/// One sample of the boat's true track.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackPoint {
+    /// Simulated time, s.
+    pub time_s: f64,
+    /// True position, ENU m.
+    pub position: [f64; 2],
+    /// The task the mission was in.
+    pub task: TaskId,
+}
+
+/// Everything a run produced.
+#[derive(Clone, Debug)]
+pub struct RunReport {
+    /// The course's name.
+    pub course: String,
+    /// The judge's scores.
+    pub scorecard: Scorecard,
+    /// Simulated seconds run.
+    pub simulated_s: f64,
+    /// Wall seconds taken.
+    pub wall_s: f64,
+    /// Tasks entered and ended, in order.
+    pub events: Vec<Event>,
+    /// Every contact, whatever the task.
+    pub contacts: Vec<SimContact>,
+    /// The boat's true track, 2 Hz.
+    pub track: Vec<TrackPoint>,
+    /// The tracker's last features.
+    pub features: Vec<Feature>,
+    /// Every gate the tracker found, by id (last seen).
+    pub gates: Vec<Gate>,
+    /// The last pinger estimate.
+    pub pinger: Option<PingerEstimate>,
+    /// The last valid dock fit.
+    pub dock: Option<DockEstimate>,
+    /// Reports sent.
+    pub reports: Vec<TaskReport>,
+    /// Counts: lidar feature lists, colour votes, placard frames, bearings, light sequences.
+    pub counts: Counts,
+    /// True when the mission said it was through.
+    pub mission_done: bool,
+    /// Messages written to the log, when recording.
+    pub recorded: Option<u64>,
+}
+
+/// How much each part produced.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Counts {
+    /// Lidar feature lists.
+    pub feature_lists: u64,
+    /// Colour votes.
+    pub colour_votes: u64,
+    /// Placard frames with a reading.
+    pub placard_reads: u64,
+    /// Acoustic bearings.
+    pub bearings: u64,
+    /// Complete light sequences.
+    pub light_sequences: u64,
+}
+
+#[derive(Default)]
+struct Seen {
+    events: Vec<Event>,
+    states: Vec<(TaskId, TaskState)>,
+    contacts: Vec<SimContact>,
+    track: Vec<TrackPoint>,
+    task: TaskId,
+    features: Vec<Feature>,
+    gates: Vec<Gate>,
+    pinger: Option<PingerEstimate>,
+    dock: Option<DockEstimate>,
+    reports: Vec<TaskReport>,
+    counts: Counts,
+    done_at: Option<f64>,
+}
+
+impl Seen {
+    fn status(&mut self, s: &TaskStatus) {
+        let t = s.stamp.secs_f64();
+        if s.task == TaskId::None {
+            if s.state == TaskState::Done && self.done_at.is_none() {
+                self.done_at = Some(t);
+            }
+            return;
+        }
+        let last = self.states.iter().rev().find(|(k, _)| *k == s.task).map(|x| x.1);
+        if last != Some(s.state) {
+            self.states.push((s.task, s.state));
+            self.events.push(Event { time_s: t, task: s.task, state: s.state, detail: s.detail.as_str().to_owned() });
+            self.task = if s.state == TaskState::Active { s.task } else { TaskId::None };
+        }
+    }
+}
+
+/// Builds the run on `ls`: the simulator, then the stack; the taps that feed `seen`.
+fn build(o: &RunOptions, ls: &mut LockStep, seen: &Rc<RefCell<Seen>>) -> Result<robotx_sim::SimHandle> {
+    let env = Environment {
+        wind: Wind { mean_speed_m_s: o.wind_m_s, toward_rad: 0.6, gust_sigma_m_s: 0.3 * o.wind_m_s, gust_tau_s: 2.0 },
+        current_m_s: [0.0, 0.0],
+        seed: o.seed,
+    };
+    let mut course = o.course.clone();
+    course.faults.extend(o.faults.iter().cloned());
+    let brief = course.briefing(robotx_sim::JudgeConfig::default().dock_dwell_s);
+    let handle = match &o.sensors {
+        None => {
+            let (node, handle) = SimNode::new(&course, env)?;
+            ls.add(node)?;
+            handle
+        }
+        Some(config) => {
+            let (node, handle) = SimNode::with_sensors(&course, env, config.clone(), &o.stack.calib, o.seed)?;
+            ls.add(node)?;
+            let mut cfg = o.stack.clone();
+            cfg.sensors = stack::Sensors {
+                lidar: config.enabled.lidar,
+                camera: config.enabled.camera,
+                hydrophones: config.enabled.hydrophones,
+            };
+            for n in stack::nodes(&brief, &cfg)? {
+                ls.add_boxed(n)?;
+            }
+            handle
+        }
+    };
+    if let Some((dir, interval)) = &o.dump_frames {
+        dump_frames(ls, dir, *interval)?;
+    }
+    let s = seen.clone();
+    ls.tap::<topic::TaskStatus>(move |_, m| s.borrow_mut().status(m))?;
+    let s = seen.clone();
+    ls.tap::<topic::Contacts>(move |_, m| s.borrow_mut().contacts.push(*m))?;
+    let s = seen.clone();
+    ls.tap::<topic::TruthNav>(move |t, n| {
+        let mut s = s.borrow_mut();
+        let t = t.secs_f64();
+        if s.track.last().is_none_or(|p| t - p.time_s >= 0.499) {
+            let task = s.task;
+            s.track.push(TrackPoint { time_s: t, position: [n.pose.x, n.pose.y], task });
+        }
+    })?;
+    let s = seen.clone();
+    ls.tap::<topic::Tracks>(move |_, m| s.borrow_mut().features = m.features.as_slice().to_vec())?;
+    let s = seen.clone();
+    ls.tap::<topic::Gates>(move |_, m| {
+        let mut s = s.borrow_mut();
+        for g in m.gates.iter() {
+            match s.gates.iter_mut().find(|k| k.id == g.id) {
+                Some(k) => *k = *g,
+                None => s.gates.push(*g),
+            }
+        }
+    })?;
+    let s = seen.clone();
+    ls.tap::<topic::Pinger>(move |_, m| s.borrow_mut().pinger = Some(*m))?;
+    let s = seen.clone();
+    ls.tap::<topic::Dock>(move |_, m| {
+        if m.valid {
+            s.borrow_mut().dock = Some(*m);
+        }
+    })?;
+    let s = seen.clone();
+    ls.tap::<topic::TaskReport>(move |_, m| s.borrow_mut().reports.push(*m))?;
+    let s = seen.clone();
+    ls.tap::<topic::LidarFeatures>(move |_, _| s.borrow_mut().counts.feature_lists += 1)?;
+    let s = seen.clone();
+    ls.tap::<topic::Colours>(move |_, m| s.borrow_mut().counts.colour_votes += m.votes.len() as u64)?;
+    let s = seen.clone();
+    ls.tap::<topic::Placards>(move |_, m| s.borrow_mut().counts.placard_reads += u64::from(!m.detections.is_empty()))?;
+    let s = seen.clone();
+    ls.tap::<topic::Bearing>(move |_, _| s.borrow_mut().counts.bearings += 1)?;
+    let s = seen.clone();
+    ls.tap::<topic::LightSequence>(move |_, _| s.borrow_mut().counts.light_sequences += 1)?;
+    Ok(handle)
+}
+
+/// Writes every `interval` seconds' camera frame to `dir` as `<camera>_<seconds>.png`.
+fn dump_frames(ls: &mut LockStep, dir: &std::path::Path, interval: f64) -> Result<()> {
+    use anyhow::Context as _;
+    use robotx_msgs::PixelFormat;
+    if !(interval.is_finite() && interval >= 0.0) {
+        bail!("--dump-interval must be a number of seconds >= 0, got {interval}");
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let dir = dir.to_path_buf();
+    let mut next = 0.0f64;
+    ls.tap_slice::<topic::CameraFrame>(move |_, meta, pixels| {
+        let t = meta.stamp.secs_f64();
+        if t + 1e-9 < next || meta.format != PixelFormat::Rgb8 {
+            return;
+        }
+        next = t + interval;
+        let path = dir.join(format!("{}_{t:08.3}.png", meta.camera.as_str()));
+        if let Err(e) = robotx_sim::sensors::camera::write_png(&path, meta.width, meta.height, pixels) {
+            tracing::warn!(file = %path.display(), error = %e, "could not write a frame");
+        }
+    })?;
+    Ok(())
+}
+
+/// Runs `o`, calling `progress` with each task event as it happens.
+pub fn run(o: &RunOptions, mut progress: impl FnMut(&Event)) -> Result<RunReport> {
+    let limit = o.duration_s.unwrap_or(o.course.announcement.run_time_s);
+    if !(limit.is_finite() && limit > 0.0 && limit <= 86_400.0) {
+        bail!("the run's duration must be within 0..=86400 s, got {limit}");
+    }
+    let mut ls = LockStep::new();
+    let seen: Rc<RefCell<Seen>> = Rc::default();
+    let handle = build(o, &mut ls, &seen)?;
+    let rec = match &o.record {
+        Some(p) => {
+            let r = robotx_bus::log::Recorder::create(p, robotx_bus::log::RecorderOptions::deterministic())?;
+            robotx_bus::log::record_lockstep(&mut ls, &r.sink())?;
+            Some(r)
+        }
+        None => None,
+    };
+    let t0 = Instant::now();
+    let mut t = 0.0;
+    let mut shown = 0;
+    while t < limit {
+        let step = (limit - t).min(1.0);
+        ls.run_for(Duration::from_secs_f64(step));
+        t += step;
+        let s = seen.borrow();
+        for e in &s.events[shown..] {
+            progress(e);
+        }
+        shown = s.events.len();
+        // The mission is through: a few seconds more so its last report lands.
+        if o.stop_when_done && s.done_at.is_some_and(|d| t >= d + 3.0) {
+            break;
+        }
+    }
+    let wall_s = t0.elapsed().as_secs_f64();
+    drop(ls);
+    let recorded = match rec {
+        Some(r) => Some(r.finish()?.written),
+        None => None,
+    };
+    let scorecard = handle.scorecard();
+    let s = Rc::try_unwrap(seen).map(RefCell::into_inner).unwrap_or_else(|rc| std::mem::take(&mut *rc.borrow_mut()));
+    Ok(RunReport {
+        course: o.course.name.clone(),
+        scorecard,
+        simulated_s: t,
+        wall_s,
+        mission_done: s.done_at.is_some(),
+        events: s.events,
+        contacts: s.contacts,
+        track: s.track,
+        features: s.features,
+        gates: s.gates,
+        pinger: s.pinger,
+        dock: s.dock,
+        reports: s.reports,
+        counts: s.counts,
+        recorded,
+    })
+}
+
+impl RunReport {
+    /// True when every task scored its maximum.
+    pub fn full_points(&self) -> bool {
+        self.scorecard.tasks.iter().all(|t| (t.score - t.max).abs() < 1e-9)
+    }
+}
