@@ -132,7 +132,8 @@ impl Default for LidarConfig {
     }
 }
 
-fn check(field: &'static str, v: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
+/// `v` finite and within `lo..=hi`, or an error naming `field`.
+pub(crate) fn check(field: &'static str, v: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
     if v.is_finite() && (lo..=hi).contains(&v) {
         Ok(())
     } else {
