@@ -1,0 +1,166 @@
+//! The bus node: `sensors/lidar`, the navigation and `mission/briefing` in, `perception/dock`
+//! out, one estimate per scan (valid or not).
+//!
+//! A scan goes through Algorithm 1's cull ([`crate::cull`]) and into the world with the
+//! navigation's pose at each point's firing time ([`crate::world`]), the pose the helm steers
+//! by, so the bays come out where the helm will look for them. The node idles (publishes
+//! nothing, forgets its track) without a briefing that names a docking area, or while the boat
+//! is more than `idle_range_m` from that area. It reads no `sim/*` topic and no course.
+
+use super::config::{CullConfig, DockConfig, NodeConfig};
+use super::fit::{DockFit, DockFitter};
+use super::model::DockModel;
+use crate::config::ConfigError;
+use crate::cull::{CullParams, cull_into};
+use crate::grid::Bounds;
+use crate::math::{LevelPoint, Transform};
+use crate::world::VehiclePose;
+use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, SliceInput, Trigger};
+use robotx_msgs::{DockEstimate, GeoOrigin, LidarPoint, LidarScanMeta, Point2, Region, Stamp, TaskId, topic};
+use robotx_nav::{NavPorts, NavSource};
+
+#[derive(Clone, Copy)]
+struct Ports {
+    scan: SliceInput<topic::LidarScan>,
+    nav: NavPorts,
+    briefing: Input<topic::Briefing>,
+    out: Output<topic::Dock>,
+}
+
+/// The dock fitter on the bus.
+pub struct DockNode {
+    fitter: DockFitter,
+    cull: CullParams,
+    node: NodeConfig,
+    ports: Option<Ports>,
+    nav: NavSource,
+    area: Option<Region>,
+    level: Vec<LevelPoint>,
+    world: Vec<[f64; 3]>,
+    ready: Vec<DockEstimate>,
+    last: Option<DockFit>,
+    published: u64,
+}
+
+impl DockNode {
+    /// A node running `config`; `origin` makes `nav/fix` local when no `nav/state` comes.
+    pub fn new(config: DockConfig, origin: GeoOrigin) -> Result<Self, ConfigError> {
+        config.validate()?;
+        let model = DockModel::from_config(&config.model)?;
+        Ok(Self {
+            fitter: DockFitter::new(model, config.fit)?,
+            cull: CullConfig::params(&config.cull),
+            node: config.node,
+            ports: None,
+            nav: NavSource::new(origin),
+            area: None,
+            level: Vec::new(),
+            world: Vec::new(),
+            ready: Vec::new(),
+            last: None,
+            published: 0,
+        })
+    }
+
+    /// The newest scan's fit (for tests and diagnostics).
+    pub fn last_fit(&self) -> Option<DockFit> {
+        self.last
+    }
+
+    /// Estimates published.
+    pub fn published(&self) -> u64 {
+        self.published
+    }
+
+    /// One scan: cull, world, fit; the estimate, or `None` while idle.
+    fn scan(&mut self, meta: &LidarScanMeta, points: &[LidarPoint], pose: &VehiclePose) -> Option<DockEstimate> {
+        let area = self.area.filter(|a| !a.is_empty())?;
+        if area.distance([pose.x, pose.y]) > self.node.idle_range_m {
+            self.fitter.reset();
+            return None;
+        }
+        let level = Transform::level_from_sensor(&meta.mount, pose.roll, pose.pitch);
+        if self.level.len() < points.len() {
+            self.level.resize(points.len(), LevelPoint::default());
+        }
+        let mut bounds = Bounds::EMPTY;
+        let kept = cull_into(points, &self.cull, &level, &mut self.level, &mut bounds);
+        self.world.clear();
+        for p in &self.level[..kept] {
+            let at = pose.at(Stamp(meta.stamp.0 + (p.time as f64 * 1e9) as i64));
+            let w = at.to_world(p.p);
+            self.world.push([w[0], w[1], p.p[2] as f64]);
+        }
+        let mid = Stamp(meta.stamp.0 + (meta.stamp_end.0 - meta.stamp.0) / 2);
+        let sensor = pose.at(mid).to_world([meta.mount.x, meta.mount.y, meta.mount.z]);
+        let fit = self.fitter.fit(&self.world, sensor, &area);
+        self.last = Some(fit);
+        Some(self.estimate(meta.stamp_end, &fit))
+    }
+
+    fn estimate(&self, stamp: Stamp, fit: &DockFit) -> DockEstimate {
+        let model = self.fitter.model();
+        let mut e = DockEstimate {
+            stamp,
+            valid: fit.valid,
+            pose: fit.pose,
+            placard_z_m: model.placard_z_m() as f32,
+            rms_m: fit.rms_m as f32,
+            points: fit.points,
+            ..Default::default()
+        };
+        let world = |p: &[f64; 2]| {
+            let w = DockModel::to_world(&fit.pose, *p);
+            Point2 { x: w[0], y: w[1] }
+        };
+        // The model holds at most four of each (validated), the message's capacity.
+        for b in model.bays() {
+            let _ = e.bays.push(world(b));
+        }
+        for p in model.placards() {
+            let _ = e.placards.push(world(p));
+        }
+        e
+    }
+}
+
+impl Node for DockNode {
+    fn name(&self) -> &str {
+        "dock"
+    }
+
+    fn setup(&mut self, s: &mut Setup<'_>) -> Result<(), BusError> {
+        self.ports = Some(Ports {
+            scan: s.subscribe_slice::<topic::LidarScan>(Trigger::Wake)?,
+            nav: NavPorts::setup(s)?,
+            briefing: s.subscribe::<topic::Briefing>(Trigger::Poll)?,
+            out: s.publish::<topic::Dock>()?,
+        });
+        Ok(())
+    }
+
+    fn tick(&mut self, ctx: &mut Context<'_>) -> Result<(), NodeError> {
+        let Some(p) = self.ports else { return Err("dock node not set up".into()) };
+        p.nav.read(ctx, &mut self.nav);
+        if let Some(b) = ctx.latest(&p.briefing) {
+            self.area = b.task(TaskId::Docking).map(|t| t.area);
+        }
+        let pose = self.nav.pose().map(VehiclePose::from_nav_pose);
+        let mut ready = std::mem::take(&mut self.ready);
+        ready.clear();
+        ctx.read_slice(&p.scan, |meta, points| {
+            if let Some(e) = pose.as_ref().and_then(|pose| self.scan(meta, points, pose)) {
+                ready.push(e);
+            }
+        });
+        if self.area.is_none() {
+            self.fitter.reset();
+        }
+        for e in &ready {
+            ctx.publish(&p.out, e);
+            self.published += 1;
+        }
+        self.ready = ready;
+        Ok(())
+    }
+}
