@@ -1,0 +1,336 @@
+//! The dock fitter against the simulator: random courses (their docks jittered and turned
+//! +-0.3 rad), the boat placed at views 8-40 m in front of the bays and up to 60 degrees off
+//! their axis, and driven into each bay to hold at the berth.
+//!
+//! The truth is compared where the navigation puts it (as in `crates/tracking/tests/sim.rs`):
+//! the dock's true pose relative to the boat's true pose (`sim/truth_nav`), placed relative to
+//! the pose the node's navigation gives at the scan's middle. The GPS's wandering error moves
+//! the whole frame, the dock with the boat; the fit must follow it, not correct it.
+
+use robotx_bus::testing::Script;
+use robotx_bus::{BusError, Context, Input, LockStep, Node, NodeError, Output, Setup, Trigger};
+use robotx_calib::Calibration;
+use robotx_lidar::{DockConfig, DockNode};
+use robotx_msgs::{
+    Briefing, DockEstimate, GpsFix, Heading, NavState, Pose2, Region, Stamp, TaskBrief, TaskId, ThrustCommand,
+    ThrustSource, topic, wrap_pi,
+};
+use robotx_nav::{NavPose, NavSource};
+use robotx_sim::sensors::config::SensorConfig;
+use robotx_sim::{Course, Environment, SimNode};
+use std::cell::RefCell;
+use std::rc::Rc;
+use std::time::Duration;
+
+/// One estimate and the truth it is judged against.
+#[derive(Clone, Copy, Debug)]
+struct Record {
+    /// Simulated time, s.
+    t: f64,
+    est: DockEstimate,
+    /// The dock's pose in the navigation's frame.
+    truth: Pose2,
+    /// The boat's true position in the dock frame (x, y), m.
+    boat: [f64; 2],
+}
+
+impl Record {
+    fn pos_err(&self) -> f64 {
+        (self.est.pose.x - self.truth.x).hypot(self.est.pose.y - self.truth.y)
+    }
+    fn yaw_err_deg(&self) -> f64 {
+        wrap_pi(self.est.pose.yaw - self.truth.yaw).abs().to_degrees()
+    }
+    /// Wrong by more than 0.5 m or 3 degrees.
+    fn wrong(&self) -> bool {
+        self.pos_err() > 0.5 || self.yaw_err_deg() > 3.0
+    }
+    /// Within 0.15 m and 1 degree.
+    fn good(&self) -> bool {
+        self.est.valid && self.pos_err() <= 0.15 && self.yaw_err_deg() <= 1.0
+    }
+}
+
+#[derive(Default)]
+struct Seen {
+    fix: Option<GpsFix>,
+    heading: Option<Heading>,
+    truth_nav: Option<NavState>,
+    records: Vec<Record>,
+}
+
+/// The true dock pose.
+fn dock_pose(course: &Course) -> Pose2 {
+    let d = &course.tasks.docking.dock;
+    Pose2 { x: d.position_m[0], y: d.position_m[1], yaw: d.yaw_rad }
+}
+
+fn to_world(p: &Pose2, q: [f64; 2]) -> [f64; 2] {
+    let (s, c) = p.yaw.sin_cos();
+    [p.x + c * q[0] - s * q[1], p.y + s * q[0] + c * q[1]]
+}
+
+fn to_local(p: &Pose2, q: [f64; 2]) -> [f64; 2] {
+    let (s, c) = p.yaw.sin_cos();
+    let (dx, dy) = (q[0] - p.x, q[1] - p.y);
+    [c * dx + s * dy, -s * dx + c * dy]
+}
+
+/// The briefing's docking area: the dock's footprint (x 0..8, y -10..10 of its frame) grown by
+/// 15 m, its box in ENU, shifted by `shift` (never the dock's exact place).
+fn docking_area(course: &Course, shift: [f64; 2]) -> Region {
+    let d = dock_pose(course);
+    let corners = [[0.0, -10.0], [8.0, -10.0], [8.0, 10.0], [0.0, 10.0]].map(|c| to_world(&d, c));
+    let lo =
+        [corners.iter().map(|c| c[0]).fold(f64::MAX, f64::min), corners.iter().map(|c| c[1]).fold(f64::MAX, f64::min)];
+    let hi =
+        [corners.iter().map(|c| c[0]).fold(f64::MIN, f64::max), corners.iter().map(|c| c[1]).fold(f64::MIN, f64::max)];
+    let (x0, y0, x1, y1) =
+        (lo[0] - 15.0 + shift[0], lo[1] - 15.0 + shift[1], hi[0] + 15.0 + shift[0], hi[1] + 15.0 + shift[1]);
+    Region::from_corners(&[[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+}
+
+fn briefing(course: &Course, shift: [f64; 2]) -> Briefing {
+    let mut b = Briefing { origin: course.origin, ..Default::default() };
+    let _ = b.tasks.push(TaskBrief { task: TaskId::Docking, area: docking_area(course, shift), time_limit_s: 600.0 });
+    b
+}
+
+/// Drives the boat (from the simulator's truth: a test's helmsman, not perception) along the
+/// line through `berth` at heading `axis` and holds it at `berth`.
+struct BerthDriver {
+    berth: [f64; 2],
+    axis: f64,
+    truth: Option<Input<topic::TruthNav>>,
+    out: Option<Output<topic::Thrust>>,
+}
+
+impl BerthDriver {
+    /// Per-thruster command that holds surge speed `v` against the hull's damping
+    /// (`100 v + 150 v^2` N; 250 N full ahead, 100 N full astern per thruster).
+    fn feed_forward(v: f64) -> f64 {
+        let f = 100.0 * v.abs() + 150.0 * v * v;
+        if v >= 0.0 { f / 500.0 } else { -f / 200.0 }
+    }
+}
+
+impl Node for BerthDriver {
+    fn name(&self) -> &str {
+        "berth_driver"
+    }
+
+    fn setup(&mut self, s: &mut Setup<'_>) -> Result<(), BusError> {
+        self.truth = Some(s.subscribe::<topic::TruthNav>(Trigger::Poll)?);
+        self.out = Some(s.publish::<topic::Thrust>()?);
+        s.period(Duration::from_millis(100));
+        Ok(())
+    }
+
+    fn tick(&mut self, ctx: &mut Context<'_>) -> Result<(), NodeError> {
+        let (Some(input), Some(out)) = (self.truth, self.out) else { return Err("not set up".into()) };
+        let Some(n) = ctx.latest(&input) else { return Ok(()) };
+        let line = Pose2 { x: self.berth[0], y: self.berth[1], yaw: self.axis };
+        let p = to_local(&line, [n.pose.x, n.pose.y]);
+        let (s, c) = self.axis.sin_cos();
+        let u = c * n.vx + s * n.vy;
+        // Along the line: short of the berth p[0] < 0. Back onto the line over 5 m.
+        let v_d = (-0.3 * p[0]).clamp(-0.3, 0.8);
+        let common = (Self::feed_forward(v_d) + 1.5 * (v_d - u)).clamp(-1.0, 1.0);
+        let heading = self.axis - (p[1] / 5.0).atan();
+        let diff = (1.5 * wrap_pi(heading - n.pose.yaw) - 1.0 * n.yaw_rate).clamp(-0.5, 0.5);
+        let cmd = ThrustCommand {
+            stamp: ctx.now(),
+            left: (common - diff).clamp(-1.0, 1.0) as f32,
+            right: (common + diff).clamp(-1.0, 1.0) as f32,
+            source: ThrustSource::Auto,
+        };
+        ctx.publish(&out, &cmd);
+        Ok(())
+    }
+}
+
+/// Runs `course` for `seconds` with the boat starting at `start` (dock frame: x, y, yaw), the
+/// dock node, a briefing, and `driver` if any; the estimates with their truth.
+fn run(course: &Course, start: Pose2, seconds: f64, seed: u64, driver: Option<BerthDriver>) -> Vec<Record> {
+    let mut course = course.clone();
+    let dock = dock_pose(&course);
+    let s = to_world(&dock, [start.x, start.y]);
+    course.start = robotx_sim::course::Pose { x_m: s[0], y_m: s[1], yaw_rad: wrap_pi(dock.yaw + start.yaw) };
+    let calib = Calibration::wamv().unwrap();
+    let mut sensors = SensorConfig::robotx().unwrap();
+    sensors.enabled.camera = false;
+    sensors.enabled.hydrophones = false;
+    let (sim, _) = SimNode::with_sensors(&course, Environment::CALM, sensors, &calib, seed).unwrap();
+    let mut ls = LockStep::new();
+    ls.add(sim).unwrap();
+    let shift = [((seed * 7) % 7) as f64 - 3.0, ((seed * 5) % 7) as f64 - 3.0];
+    let b = briefing(&course, shift);
+    ls.add(Script::<topic::Briefing>::new("judges", Duration::from_secs(1), move |t| Some(Briefing { stamp: t, ..b })))
+        .unwrap();
+    if let Some(d) = driver {
+        ls.add(d).unwrap();
+    }
+    ls.add(DockNode::new(DockConfig::default(), course.origin).unwrap()).unwrap();
+    let seen: Rc<RefCell<Seen>> = Rc::default();
+    let st = seen.clone();
+    ls.tap::<topic::Fix>(move |_, m| st.borrow_mut().fix = Some(*m)).unwrap();
+    let st = seen.clone();
+    ls.tap::<topic::Heading>(move |_, m| st.borrow_mut().heading = Some(*m)).unwrap();
+    let st = seen.clone();
+    ls.tap::<topic::TruthNav>(move |_, m| st.borrow_mut().truth_nav = Some(*m)).unwrap();
+    let st = seen.clone();
+    // The node's navigation, fed as the node is fed: the newest fix and heading at each scan.
+    let mut nav = NavSource::new(course.origin);
+    ls.tap::<topic::Dock>(move |t, e| {
+        let mut s = st.borrow_mut();
+        let (Some(f), Some(h), Some(tn)) = (s.fix, s.heading, s.truth_nav) else { return };
+        nav.on_fix(f);
+        nav.on_heading(h);
+        let Some(n) = nav.pose() else { return };
+        let mid = Stamp(e.stamp.0 - 50_000_000);
+        let (n, tr) = (n.at(mid), NavPose::from_state(&tn).at(mid));
+        let (np, tp) = (Pose2 { x: n.x, y: n.y, yaw: n.yaw }, Pose2 { x: tr.x, y: tr.y, yaw: tr.yaw });
+        // The dock relative to the true boat, placed relative to the navigation's boat.
+        let rel = to_local(&tp, [dock.x, dock.y]);
+        let w = to_world(&np, rel);
+        let truth = Pose2 { x: w[0], y: w[1], yaw: wrap_pi(dock.yaw + np.yaw - tp.yaw) };
+        let boat = to_local(&dock, [tp.x, tp.y]);
+        s.records.push(Record { t: t.secs_f64(), est: *e, truth, boat });
+    })
+    .unwrap();
+    ls.run_for(Duration::from_secs_f64(seconds));
+    drop(ls);
+    Rc::try_unwrap(seen).ok().unwrap().into_inner().records
+}
+
+/// A small deterministic generator for the views (splitmix64).
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+}
+
+/// One view: the boat at `range` m from the middle bay's mouth, `off` rad off the dock's axis,
+/// heading for the dock give or take `turn`; its estimates over `seconds`.
+struct View {
+    range: f64,
+    off_deg: f64,
+    records: Vec<Record>,
+}
+
+fn views(seed: u64, n: usize, seconds: f64) -> Vec<View> {
+    let course = Course::random(seed);
+    let mut rng = Rng(seed);
+    (0..n)
+        .map(|k| {
+            let range = rng.range(8.0, 40.0);
+            let off = rng.range(-60.0, 60.0).to_radians();
+            let turn = rng.range(-0.5, 0.5);
+            let at = [-range * off.cos(), range * off.sin()];
+            let yaw = wrap_pi((-at[1]).atan2(-at[0]) + turn);
+            let records = run(&course, Pose2 { x: at[0], y: at[1], yaw }, seconds, seed * 100 + k as u64, None);
+            View { range, off_deg: off.to_degrees(), records }
+        })
+        .collect()
+}
+
+/// Summary of views by range band: (views, good at the end, valid at the end).
+#[derive(Default, Debug)]
+struct Band {
+    views: u32,
+    good: u32,
+    valid: u32,
+    worst_pos: f64,
+    worst_yaw: f64,
+}
+
+fn summarise(all: &[View]) -> ([Band; 4], Vec<Record>) {
+    let mut bands: [Band; 4] = Default::default();
+    let mut wrong = Vec::new();
+    for v in all {
+        let b = &mut bands[match v.range {
+            r if r < 15.0 => 0,
+            r if r < 22.0 => 1,
+            r if r < 30.0 => 2,
+            _ => 3,
+        }];
+        b.views += 1;
+        if let Some(last) = v.records.last() {
+            b.valid += u32::from(last.est.valid);
+            b.good += u32::from(last.good());
+            if last.est.valid {
+                b.worst_pos = b.worst_pos.max(last.pos_err());
+                b.worst_yaw = b.worst_yaw.max(last.yaw_err_deg());
+            }
+        }
+        wrong.extend(v.records.iter().filter(|r| r.est.valid && r.wrong()).copied());
+    }
+    (bands, wrong)
+}
+
+fn print_views(all: &[View]) {
+    for v in all {
+        let Some(last) = v.records.last() else { continue };
+        let first_valid = v.records.iter().find(|r| r.est.valid).map(|r| r.t);
+        eprintln!(
+            "  range {:5.1} off {:6.1}: valid {} pos {:.3} yaw {:.2} deg rms {:.3} points {} first valid {:?}",
+            v.range,
+            v.off_deg,
+            last.est.valid,
+            last.pos_err(),
+            last.yaw_err_deg(),
+            last.est.rms_m,
+            last.est.points,
+            first_valid
+        );
+    }
+}
+
+/// The tuning tool: `DOCK_SEEDS=1,2,3 cargo test -p robotx-lidar --test dock_sim tune -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn tune() {
+    let seeds: Vec<u64> = std::env::var("DOCK_SEEDS")
+        .unwrap_or_else(|_| "1,2,3".into())
+        .split(',')
+        .filter_map(|s| s.trim().parse().ok())
+        .collect();
+    let n: usize = std::env::var("DOCK_VIEWS").ok().and_then(|s| s.parse().ok()).unwrap_or(8);
+    let mut all = Vec::new();
+    for seed in seeds {
+        let v = views(seed, n, 3.0);
+        eprintln!("seed {seed}");
+        print_views(&v);
+        all.extend(v);
+    }
+    if std::env::var("DOCK_TRACE").is_ok() {
+        for v in &all {
+            eprintln!("view range {:.1} off {:.1}", v.range, v.off_deg);
+            for r in &v.records {
+                eprintln!(
+                    "    t {:4.1} valid {} pos {:.3} yaw {:.2} rms {:.3} points {} boat {:.1?}",
+                    r.t,
+                    r.est.valid,
+                    r.pos_err(),
+                    r.yaw_err_deg(),
+                    r.est.rms_m,
+                    r.est.points,
+                    r.boat
+                );
+            }
+        }
+    }
+    let (bands, wrong) = summarise(&all);
+    for (name, b) in ["8-15", "15-22", "22-30", "30-40"].iter().zip(&bands) {
+        eprintln!("{name} m: {b:?}");
+    }
+    eprintln!("{} wrong valid estimates: {:?}", wrong.len(), wrong.iter().take(5).collect::<Vec<_>>());
+}
