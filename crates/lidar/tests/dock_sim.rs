@@ -152,6 +152,43 @@ impl Node for BerthDriver {
 /// Runs `course` for `seconds` with the boat starting at `start` (dock frame: x, y, yaw), the
 /// dock node, a briefing, and `driver` if any; the estimates with their truth.
 fn run(course: &Course, start: Pose2, seconds: f64, seed: u64, driver: Option<BerthDriver>) -> Vec<Record> {
+    run_in(course, environment(seed), start, seconds, seed, driver)
+}
+
+/// The sea: calm, or with `DOCK_WIND` m/s of gusty wind (the tuning tool's option).
+fn environment(seed: u64) -> Environment {
+    let wind: f64 = std::env::var("DOCK_WIND").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0);
+    Environment {
+        wind: robotx_sim::Wind {
+            mean_speed_m_s: wind,
+            toward_rad: 0.3 * seed as f64,
+            gust_sigma_m_s: 0.3 * wind,
+            gust_tau_s: 2.0,
+        },
+        current_m_s: [0.0, 0.0],
+        seed,
+    }
+}
+
+/// `course` with `n` marker buoys moored among the dock's approaches (clutter in the area).
+fn cluttered(course: &Course, n: usize, rng: &mut Rng) -> Course {
+    let mut c = course.clone();
+    let d = dock_pose(course);
+    for _ in 0..n {
+        let p = to_world(&d, [rng.range(-14.0, -3.0), rng.range(-14.0, 14.0)]);
+        c.objects.push(robotx_sim::course::Placed::new("marker_buoy", robotx_msgs::Colour::White, p));
+    }
+    c
+}
+
+fn run_in(
+    course: &Course,
+    env: Environment,
+    start: Pose2,
+    seconds: f64,
+    seed: u64,
+    driver: Option<BerthDriver>,
+) -> Vec<Record> {
     let mut course = course.clone();
     let dock = dock_pose(&course);
     let s = to_world(&dock, [start.x, start.y]);
@@ -160,7 +197,7 @@ fn run(course: &Course, start: Pose2, seconds: f64, seed: u64, driver: Option<Be
     let mut sensors = SensorConfig::robotx().unwrap();
     sensors.enabled.camera = false;
     sensors.enabled.hydrophones = false;
-    let (sim, _) = SimNode::with_sensors(&course, Environment::CALM, sensors, &calib, seed).unwrap();
+    let (sim, _) = SimNode::with_sensors(&course, env, sensors, &calib, seed).unwrap();
     let mut ls = LockStep::new();
     ls.add(sim).unwrap();
     let shift = [((seed * 7) % 7) as f64 - 3.0, ((seed * 5) % 7) as f64 - 3.0];
@@ -226,9 +263,9 @@ struct View {
     records: Vec<Record>,
 }
 
-fn views(seed: u64, n: usize, seconds: f64) -> Vec<View> {
-    let course = Course::random(seed);
+fn views(seed: u64, n: usize, seconds: f64, clutter: usize) -> Vec<View> {
     let mut rng = Rng(seed);
+    let course = cluttered(&Course::random(seed), clutter, &mut rng);
     (0..n)
         .map(|k| {
             let range = rng.range(8.0, 40.0);
@@ -294,6 +331,21 @@ fn print_views(all: &[View]) {
     }
 }
 
+/// A drive into `bay` of `course` from 25 m out on its axis (`lateral` m to the side), held at
+/// the berth (the boat's centre at the bay's centre, heading into the bay) to `seconds`.
+fn berth_run(course: &Course, bay: usize, lateral: f64, seconds: f64, seed: u64) -> Vec<Record> {
+    let d = dock_pose(course);
+    let centre = [3.0, -6.0 + 6.0 * bay as f64];
+    let driver = BerthDriver { berth: to_world(&d, centre), axis: d.yaw, truth: None, out: None };
+    run(course, Pose2 { x: -25.0, y: centre[1] + lateral, yaw: 0.0 }, seconds, seed, Some(driver))
+}
+
+/// Records with the boat within `r` m of `bay`'s centre.
+fn at_berth(records: &[Record], bay: usize, r: f64) -> impl Iterator<Item = &Record> {
+    let c = [3.0, -6.0 + 6.0 * bay as f64];
+    records.iter().filter(move |x| (x.boat[0] - c[0]).hypot(x.boat[1] - c[1]) < r)
+}
+
 /// The tuning tool: `DOCK_SEEDS=1,2,3 cargo test -p robotx-lidar --test dock_sim tune -- --ignored --nocapture`.
 #[test]
 #[ignore]
@@ -304,9 +356,45 @@ fn tune() {
         .filter_map(|s| s.trim().parse().ok())
         .collect();
     let n: usize = std::env::var("DOCK_VIEWS").ok().and_then(|s| s.parse().ok()).unwrap_or(8);
+    if std::env::var("DOCK_BERTH").is_ok() {
+        for &seed in &seeds {
+            let course = Course::random(seed);
+            for bay in 0..3 {
+                let rec = berth_run(&course, bay, 0.0, 60.0, seed * 10 + bay as u64);
+                let berth: Vec<&Record> = at_berth(&rec, bay, 0.5).collect();
+                let worst = berth.iter().map(|r| r.pos_err()).fold(0.0, f64::max);
+                let worst_yaw = berth.iter().map(|r| r.yaw_err_deg()).fold(0.0, f64::max);
+                let valid = berth.iter().filter(|r| r.est.valid).count();
+                let wrong = rec.iter().filter(|r| r.est.valid && r.wrong()).count();
+                let all_valid = rec.iter().filter(|r| r.est.valid).count();
+                eprintln!(
+                    "seed {seed} bay {bay}: {} at berth, {valid} valid, worst {worst:.3} m {worst_yaw:.2} deg; {all_valid}/{} valid overall, {wrong} wrong; end boat {:.2?}",
+                    berth.len(),
+                    rec.len(),
+                    rec.last().map(|r| r.boat)
+                );
+                if std::env::var("DOCK_TRACE").is_ok() {
+                    for r in rec.iter().step_by(5) {
+                        eprintln!(
+                            "    t {:4.1} valid {} pos {:.3} yaw {:.2} rms {:.3} points {} boat {:.1?}",
+                            r.t,
+                            r.est.valid,
+                            r.pos_err(),
+                            r.yaw_err_deg(),
+                            r.est.rms_m,
+                            r.est.points,
+                            r.boat
+                        );
+                    }
+                }
+            }
+        }
+        return;
+    }
     let mut all = Vec::new();
     for seed in seeds {
-        let v = views(seed, n, 3.0);
+        let clutter = std::env::var("DOCK_CLUTTER").ok().and_then(|s| s.parse().ok()).unwrap_or(0);
+        let v = views(seed, n, 3.0, clutter);
         eprintln!("seed {seed}");
         print_views(&v);
         all.extend(v);

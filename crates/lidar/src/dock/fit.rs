@@ -6,13 +6,14 @@
 //! Acquisition runs the solver's wide first stages from every start of [`super::start`] on a
 //! subsample, refines the best distinct few on all the points, and takes the best only if no
 //! distinct pose (more than 0.5 m or 3 degrees away) scores nearly as well: from afar only the
-//! boards show, and the dock turned about them fits them as well.
+//! boards show, and the dock turned about them fits them as well. Poses that leave bare boards
+//! they face are not candidates (see [`super::score`]).
 
 use super::config::FitConfig;
 use super::model::DockModel;
 use super::score::{Score, Scorer};
 use super::solve::{Prior, Stage, refine};
-use super::start::hypotheses;
+use super::start::Starts;
 use super::thin::{Thinning, thin};
 use robotx_msgs::{Pose2, Region, wrap_pi};
 
@@ -23,6 +24,9 @@ const REFINED: usize = 8;
 /// The tracking prior's weights: three points' worth at the centre, and at 5 m for the turn.
 const PRIOR_K_T: f64 = 3.0;
 const PRIOR_K_R: f64 = 75.0;
+/// Poses that leave more than this share of the boards they face bare are not credible: the
+/// boards stand above everything and are seen from anywhere the dock is fitted from.
+const TALL_SEEN_MIN: f64 = 0.8;
 /// Poses closer than these (at the dock's centre) are one.
 const SAME_M: f64 = 0.5;
 const SAME_RAD: f64 = 3.0 * std::f64::consts::PI / 180.0;
@@ -45,6 +49,8 @@ pub enum FitCheck {
     OutsideArea,
     /// Another pose fits nearly as well.
     Ambiguous,
+    /// The pose leaves bare boards it faces (when acquired: every pose that fits does).
+    Boards,
 }
 
 /// One scan's fit.
@@ -64,7 +70,8 @@ pub struct DockFit {
     pub rms_m: f64,
     /// Length of outline with inliers on it, m.
     pub explained_m: f64,
-    /// Acquisition: the best distinct other pose's score over this one's (0 when tracked).
+    /// Acquisition: the best distinct other pose's score over this one's (0 when tracked or
+    /// alone; infinite when this one leaves bare boards it faces).
     pub runner_up: f64,
     /// Thinned points near the docking area.
     pub candidates: u32,
@@ -82,8 +89,11 @@ pub struct DockFitter {
     screen: Vec<[f64; 3]>,
     keys: Vec<(u64, u32)>,
     faces: Vec<u16>,
+    starter: Starts,
     starts: Vec<Pose2>,
     ranked: Vec<(f64, Pose2)>,
+    seeds: Vec<Pose2>,
+    refined: Vec<(f64, Pose2, Score)>,
 }
 
 impl DockFitter {
@@ -100,8 +110,11 @@ impl DockFitter {
             screen: Vec::new(),
             keys: Vec::new(),
             faces: Vec::new(),
+            starter: Starts::default(),
             starts: Vec::new(),
             ranked: Vec::new(),
+            seeds: Vec::new(),
+            refined: Vec::new(),
         })
     }
 
@@ -158,6 +171,9 @@ impl DockFitter {
         out.explained_m = score.explained_m;
         out.check = self.check(&pose, &score, out.runner_up, area);
         out.valid = out.check == FitCheck::Valid;
+        if !out.valid {
+            tracing::trace!(check = ?out.check, tracked = out.tracked, ?score, "dock fit refused");
+        }
         if out.valid {
             self.track = Some(pose);
             self.misses = 0;
@@ -198,7 +214,7 @@ impl DockFitter {
         self.screen.clear();
         self.screen.extend(self.points.iter().step_by(stride));
         self.starts.clear();
-        hypotheses(&self.model, &self.screen, &mut self.starts);
+        self.starter.hypotheses(&self.model, &self.points, &mut self.starts);
         let wide = [
             Stage { gate: 2.5, interior: f64::INFINITY, iterations: 4 },
             Stage { gate: 1.0, interior: 0.6, iterations: 4 },
@@ -210,8 +226,9 @@ impl DockFitter {
             self.ranked.push((s.score, p));
         }
         self.ranked.sort_by(|a, b| b.0.total_cmp(&a.0));
-        let mut refined: Vec<(f64, Pose2, Score)> = Vec::with_capacity(REFINED);
-        let mut seeds: Vec<Pose2> = Vec::with_capacity(REFINED);
+        let (mut refined, mut seeds) = (std::mem::take(&mut self.refined), std::mem::take(&mut self.seeds));
+        refined.clear();
+        seeds.clear();
         for k in 0..self.ranked.len() {
             let p = self.ranked[k].1;
             if seeds.len() == REFINED {
@@ -221,14 +238,23 @@ impl DockFitter {
                 seeds.push(p);
             }
         }
-        for p in seeds {
+        for &p in &seeds {
             let (pose, score) = self.refine_fine(p, sensor, None);
             refined.push((score.score, pose, score));
         }
         refined.sort_by(|a, b| b.0.total_cmp(&a.0));
-        let (best_score, best, score) = *refined.first()?;
-        let runner = refined.iter().skip(1).find(|r| !self.same(&r.1, &best)).map_or(0.0, |r| r.0);
-        Some((best, score, if best_score > 0.0 { runner / best_score } else { 1.0 }))
+        let bare = refined.first().map(|r| (r.1, r.2));
+        refined.retain(|r| r.2.tall_seen >= TALL_SEEN_MIN);
+        let out = match refined.first() {
+            Some(&(best_score, best, score)) => {
+                let runner = refined.iter().skip(1).find(|r| !self.same(&r.1, &best)).map_or(0.0, |r| r.0);
+                Some((best, score, if best_score > 0.0 { runner / best_score } else { 1.0 }))
+            }
+            // Nothing credible: the best fit, refused for its bare boards.
+            None => bare.map(|(p, s)| (p, s, f64::INFINITY)),
+        };
+        (self.refined, self.seeds) = (refined, seeds);
+        out
     }
 
     /// True when two poses put the dock's centre within `SAME_M` and its yaw within `SAME_RAD`.
@@ -247,6 +273,8 @@ impl DockFitter {
             FitCheck::Outline
         } else if area.distance(DockModel::to_world(pose, self.model.centre())) > c.inside_area_m {
             FitCheck::OutsideArea
+        } else if runner_up.is_infinite() || s.tall_seen < TALL_SEEN_MIN {
+            FitCheck::Boards
         } else if runner_up >= c.unique_ratio {
             FitCheck::Ambiguous
         } else {

@@ -3,6 +3,12 @@
 //!
 //! The score is `sum (1 - (r / r_in)^2)` over the inliers (`r <= r_in`). The explained length
 //! counts the outline in 0.25 m pieces, each explained when an inlier's closest point is on it.
+//!
+//! The boards are 3 m tall: a lidar sees them over everything else on the dock from any range
+//! it fits from, whatever the boat's pitch. So the tall faces that face the sensor between
+//! `TALL_RANGE_MIN_M` and `TALL_RANGE_M` must have points on them; the explained share of their
+//! length tells a pose that puts a board where the beams found open water (the dock one bay
+//! over, seen from the side) from the right one.
 
 use super::model::DockModel;
 use super::solve::{match_point, visible_faces};
@@ -10,6 +16,13 @@ use robotx_msgs::Pose2;
 
 /// Length of one piece of outline in the explained length, m.
 const PIECE_M: f64 = 0.25;
+/// Faces at least this tall are seen over the rest of the dock, m.
+const TALL_M: f64 = 1.0;
+/// Tall faces within this range of the sensor are seen, m.
+const TALL_RANGE_M: f64 = 60.0;
+/// ... and not nearer than this: the cull drops points within 3 m (slant) of the sensor, all
+/// of a board less than about 2.4 m away and part of one up to 3 m, m.
+const TALL_RANGE_MIN_M: f64 = 4.0;
 
 /// What a pose explains.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -22,6 +35,9 @@ pub struct Score {
     pub score: f64,
     /// Length of outline with inliers on it, m.
     pub explained_m: f64,
+    /// The share of the tall faces the sensor faces within range that has inliers on it (1
+    /// when it faces none).
+    pub tall_seen: f64,
 }
 
 /// The scorer's tables: where each face's pieces start, and which are hit.
@@ -75,17 +91,27 @@ impl Scorer {
             let piece = ((m.t * k as f64) as u32).min(k - 1);
             self.hit[(self.first_piece[m.segment] + piece) as usize] = true;
         }
-        let mut explained = 0.0;
+        let sensor_d = DockModel::to_dock(pose, sensor);
+        let (mut explained, mut tall, mut tall_hit) = (0.0, 0.0, 0.0);
         for (i, s) in model.segments().iter().enumerate() {
             let (first, k) = (self.first_piece[i] as usize, self.pieces[i] as usize);
             let hits = self.hit[first..first + k].iter().filter(|&&h| h).count();
-            explained += s.length() * hits as f64 / k as f64;
+            let e = s.length() * hits as f64 / k as f64;
+            explained += e;
+            let (mid, near) = (s.at(0.5), s.at(s.param(sensor_d)));
+            let in_range = (mid[0] - sensor_d[0]).hypot(mid[1] - sensor_d[1]) < TALL_RANGE_M
+                && (near[0] - sensor_d[0]).hypot(near[1] - sensor_d[1]) > TALL_RANGE_MIN_M;
+            if s.top >= TALL_M && s.faces(sensor_d) && in_range {
+                tall += s.length();
+                tall_hit += e;
+            }
         }
         Score {
             inliers: n,
             rms: if n > 0 { (sum2 / n as f64).sqrt() } else { 0.0 },
             score: soft,
             explained_m: explained,
+            tall_seen: if tall > 0.0 { tall_hit / tall } else { 1.0 },
         }
     }
 }
@@ -107,6 +133,8 @@ mod tests {
         let s = scorer.score(&model, &pts, [-20.0, 0.0], &pose, 0.2, 0.15);
         assert_eq!(s.inliers, 41);
         assert!((s.rms - 0.01).abs() < 1e-9 && (s.explained_m - 2.0).abs() < 1e-9, "{s:?}");
+        // The three boards face the sensor and have no points on them.
+        assert_eq!(s.tall_seen, 0.0);
         // Seen from behind the dock the tip faces away: only the four points within 0.2 m of the
         // corner of the side that faces the sensor still match.
         assert_eq!(scorer.score(&model, &pts, [30.0, 0.0], &pose, 0.2, 0.15).inliers, 4);
