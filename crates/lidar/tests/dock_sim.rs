@@ -17,7 +17,7 @@ use robotx_msgs::{
 };
 use robotx_nav::{NavPose, NavSource};
 use robotx_sim::sensors::config::SensorConfig;
-use robotx_sim::{Course, Environment, SimNode};
+use robotx_sim::{Course, Environment, SimNode, Wind};
 use std::cell::RefCell;
 use std::rc::Rc;
 use std::time::Duration;
@@ -149,24 +149,19 @@ impl Node for BerthDriver {
     }
 }
 
-/// Runs `course` for `seconds` with the boat starting at `start` (dock frame: x, y, yaw), the
-/// dock node, a briefing, and `driver` if any; the estimates with their truth.
-fn run(course: &Course, start: Pose2, seconds: f64, seed: u64, driver: Option<BerthDriver>) -> Vec<Record> {
-    run_in(course, environment(seed), start, seconds, seed, driver)
+/// How a run goes: the wind, whether the judges brief the docking area, who drives, how long.
+struct Scenario {
+    wind_m_s: f64,
+    briefing: bool,
+    driver: Option<BerthDriver>,
+    seconds: f64,
+    seed: u64,
 }
 
-/// The sea: calm, or with `DOCK_WIND` m/s of gusty wind (the tuning tool's option).
-fn environment(seed: u64) -> Environment {
-    let wind: f64 = std::env::var("DOCK_WIND").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0);
-    Environment {
-        wind: robotx_sim::Wind {
-            mean_speed_m_s: wind,
-            toward_rad: 0.3 * seed as f64,
-            gust_sigma_m_s: 0.3 * wind,
-            gust_tau_s: 2.0,
-        },
-        current_m_s: [0.0, 0.0],
-        seed,
+impl Scenario {
+    /// `seconds` of a boat left to itself in calm water, briefed.
+    fn still(seconds: f64, seed: u64) -> Self {
+        Self { wind_m_s: 0.0, briefing: true, driver: None, seconds, seed }
     }
 }
 
@@ -181,14 +176,9 @@ fn cluttered(course: &Course, n: usize, rng: &mut Rng) -> Course {
     c
 }
 
-fn run_in(
-    course: &Course,
-    env: Environment,
-    start: Pose2,
-    seconds: f64,
-    seed: u64,
-    driver: Option<BerthDriver>,
-) -> Vec<Record> {
+/// Runs `course` with the boat starting at `start` (dock frame: x, y, yaw) and the dock node;
+/// the estimates with their truth.
+fn run(course: &Course, start: Pose2, sc: Scenario) -> Vec<Record> {
     let mut course = course.clone();
     let dock = dock_pose(&course);
     let s = to_world(&dock, [start.x, start.y]);
@@ -197,17 +187,25 @@ fn run_in(
     let mut sensors = SensorConfig::robotx().unwrap();
     sensors.enabled.camera = false;
     sensors.enabled.hydrophones = false;
-    let (sim, _) = SimNode::with_sensors(&course, env, sensors, &calib, seed).unwrap();
+    let w = sc.wind_m_s;
+    let wind = Wind { mean_speed_m_s: w, toward_rad: 0.3 * sc.seed as f64, gust_sigma_m_s: 0.3 * w, gust_tau_s: 2.0 };
+    let env = Environment { wind, current_m_s: [0.0, 0.0], seed: sc.seed };
+    let (sim, _) = SimNode::with_sensors(&course, env, sensors, &calib, sc.seed).unwrap();
     let mut ls = LockStep::new();
     ls.add(sim).unwrap();
-    let shift = [((seed * 7) % 7) as f64 - 3.0, ((seed * 5) % 7) as f64 - 3.0];
-    let b = briefing(&course, shift);
-    ls.add(Script::<topic::Briefing>::new("judges", Duration::from_secs(1), move |t| Some(Briefing { stamp: t, ..b })))
-        .unwrap();
-    if let Some(d) = driver {
+    if sc.briefing {
+        let shift = [((sc.seed * 7) % 7) as f64 - 3.0, ((sc.seed * 5) % 7) as f64 - 3.0];
+        let b = briefing(&course, shift);
+        let judges =
+            Script::<topic::Briefing>::new("judges", Duration::from_secs(1), move |t| Some(Briefing { stamp: t, ..b }));
+        ls.add(judges).unwrap();
+    }
+    if let Some(d) = sc.driver {
         ls.add(d).unwrap();
     }
     ls.add(DockNode::new(DockConfig::default(), course.origin).unwrap()).unwrap();
+    let inputs = &ls.spec("dock").unwrap().inputs;
+    assert!(inputs.iter().all(|(_, name, _)| !name.starts_with("sim/")), "the dock node reads {inputs:?}");
     let seen: Rc<RefCell<Seen>> = Rc::default();
     let st = seen.clone();
     ls.tap::<topic::Fix>(move |_, m| st.borrow_mut().fix = Some(*m)).unwrap();
@@ -235,7 +233,7 @@ fn run_in(
         s.records.push(Record { t: t.secs_f64(), est: *e, truth, boat });
     })
     .unwrap();
-    ls.run_for(Duration::from_secs_f64(seconds));
+    ls.run_for(Duration::from_secs_f64(sc.seconds));
     drop(ls);
     Rc::try_unwrap(seen).ok().unwrap().into_inner().records
 }
@@ -263,7 +261,9 @@ struct View {
     records: Vec<Record>,
 }
 
-fn views(seed: u64, n: usize, seconds: f64, clutter: usize) -> Vec<View> {
+/// `n` views of the random course `seed` with `clutter` buoys about the dock, in `wind_m_s` of
+/// wind, `seconds` each.
+fn views(seed: u64, n: usize, seconds: f64, clutter: usize, wind_m_s: f64) -> Vec<View> {
     let mut rng = Rng(seed);
     let course = cluttered(&Course::random(seed), clutter, &mut rng);
     (0..n)
@@ -273,7 +273,8 @@ fn views(seed: u64, n: usize, seconds: f64, clutter: usize) -> Vec<View> {
             let turn = rng.range(-0.5, 0.5);
             let at = [-range * off.cos(), range * off.sin()];
             let yaw = wrap_pi((-at[1]).atan2(-at[0]) + turn);
-            let records = run(&course, Pose2 { x: at[0], y: at[1], yaw }, seconds, seed * 100 + k as u64, None);
+            let sc = Scenario { wind_m_s, ..Scenario::still(seconds, seed * 100 + k as u64) };
+            let records = run(&course, Pose2 { x: at[0], y: at[1], yaw }, sc);
             View { range, off_deg: off.to_degrees(), records }
         })
         .collect()
@@ -313,6 +314,21 @@ fn summarise(all: &[View]) -> ([Band; 4], Vec<Record>) {
     (bands, wrong)
 }
 
+/// The `p`-quantile of `v` (sorted in place), 0 for none.
+fn quantile(v: &mut [f64], p: f64) -> f64 {
+    v.sort_by(f64::total_cmp);
+    if v.is_empty() { 0.0 } else { v[((v.len() - 1) as f64 * p).round() as usize] }
+}
+
+/// Median and 95th percentile of the position (m) and yaw (deg) errors of `records`' valid
+/// estimates, and how many.
+fn error_quantiles<'a>(records: impl Iterator<Item = &'a Record>) -> (usize, [f64; 4]) {
+    let (mut pos, mut yaw): (Vec<f64>, Vec<f64>) =
+        records.filter(|r| r.est.valid).map(|r| (r.pos_err(), r.yaw_err_deg())).unzip();
+    let n = pos.len();
+    (n, [quantile(&mut pos, 0.5), quantile(&mut pos, 0.95), quantile(&mut yaw, 0.5), quantile(&mut yaw, 0.95)])
+}
+
 fn print_views(all: &[View]) {
     for v in all {
         let Some(last) = v.records.last() else { continue };
@@ -333,11 +349,12 @@ fn print_views(all: &[View]) {
 
 /// A drive into `bay` of `course` from 25 m out on its axis (`lateral` m to the side), held at
 /// the berth (the boat's centre at the bay's centre, heading into the bay) to `seconds`.
-fn berth_run(course: &Course, bay: usize, lateral: f64, seconds: f64, seed: u64) -> Vec<Record> {
+fn berth_run(course: &Course, bay: usize, lateral: f64, seconds: f64, seed: u64, wind_m_s: f64) -> Vec<Record> {
     let d = dock_pose(course);
     let centre = [3.0, -6.0 + 6.0 * bay as f64];
     let driver = BerthDriver { berth: to_world(&d, centre), axis: d.yaw, truth: None, out: None };
-    run(course, Pose2 { x: -25.0, y: centre[1] + lateral, yaw: 0.0 }, seconds, seed, Some(driver))
+    let sc = Scenario { wind_m_s, driver: Some(driver), ..Scenario::still(seconds, seed) };
+    run(course, Pose2 { x: -25.0, y: centre[1] + lateral, yaw: 0.0 }, sc)
 }
 
 /// Records with the boat within `r` m of `bay`'s centre.
@@ -356,11 +373,12 @@ fn tune() {
         .filter_map(|s| s.trim().parse().ok())
         .collect();
     let n: usize = std::env::var("DOCK_VIEWS").ok().and_then(|s| s.parse().ok()).unwrap_or(8);
+    let wind: f64 = std::env::var("DOCK_WIND").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0);
     if std::env::var("DOCK_BERTH").is_ok() {
         for &seed in &seeds {
             let course = Course::random(seed);
             for bay in 0..3 {
-                let rec = berth_run(&course, bay, 0.0, 60.0, seed * 10 + bay as u64);
+                let rec = berth_run(&course, bay, 0.0, 60.0, seed * 10 + bay as u64, wind);
                 let berth: Vec<&Record> = at_berth(&rec, bay, 0.5).collect();
                 let worst = berth.iter().map(|r| r.pos_err()).fold(0.0, f64::max);
                 let worst_yaw = berth.iter().map(|r| r.yaw_err_deg()).fold(0.0, f64::max);
@@ -394,7 +412,7 @@ fn tune() {
     let mut all = Vec::new();
     for seed in seeds {
         let clutter = std::env::var("DOCK_CLUTTER").ok().and_then(|s| s.parse().ok()).unwrap_or(0);
-        let v = views(seed, n, 3.0, clutter);
+        let v = views(seed, n, 3.0, clutter, wind);
         eprintln!("seed {seed}");
         print_views(&v);
         all.extend(v);
@@ -421,4 +439,86 @@ fn tune() {
         eprintln!("{name} m: {b:?}");
     }
     eprintln!("{} wrong valid estimates: {:?}", wrong.len(), wrong.iter().take(5).collect::<Vec<_>>());
+}
+
+/// The fitter was tuned on random courses 1-12 (`tune`); the tests run on others.
+const VIEW_SEEDS: std::ops::RangeInclusive<u64> = 101..=110;
+
+#[test]
+fn fits_views_8_to_40_m_in_front_of_random_docks() {
+    // 8 views of each course, every other one with three buoys moored in front of the dock,
+    // the others in a 4 m/s gusting wind; 3 s each, the fit acquired afresh.
+    let mut all = Vec::new();
+    for (i, seed) in VIEW_SEEDS.enumerate() {
+        let (clutter, wind) = if i % 2 == 0 { (3, 0.0) } else { (0, 4.0) };
+        all.extend(views(seed, 8, 3.0, clutter, wind));
+    }
+    let (bands, wrong) = summarise(&all);
+    let names = ["8-15", "15-22", "22-30", "30-40"];
+    for (k, (name, b)) in names.iter().zip(&bands).enumerate() {
+        let lo = [8.0, 15.0, 22.0, 30.0][k];
+        let hi = [15.0, 22.0, 30.0, 40.1][k];
+        let in_band = all.iter().filter(|v| v.range >= lo && v.range < hi);
+        let (n, q) = error_quantiles(in_band.flat_map(|v| v.records.iter()));
+        eprintln!(
+            "{name} m: {} views, {} valid and within 0.15 m and 1 deg at the end, {} valid; \
+             {n} valid estimates: position median {:.3} m, 95 % {:.3} m; yaw median {:.2} deg, 95 % {:.2} deg",
+            b.views, b.good, b.valid, q[0], q[1], q[2], q[3]
+        );
+    }
+    let (views, good) = bands[..3].iter().fold((0, 0), |(v, g), b| (v + b.views, g + b.good));
+    eprintln!("8-30 m: {good} of {views} views good; {} wrong valid estimates of all", wrong.len());
+    assert!(views >= 40, "only {views} views 8-30 m off");
+    assert!(good * 100 >= views * 95, "{good} of {views} views 8-30 m off within 0.15 m and 1 deg");
+    assert!(wrong.is_empty(), "valid estimates wrong by > 0.5 m or 3 deg: {wrong:?}");
+}
+
+#[test]
+fn holds_the_berth_in_each_bay() {
+    // Driven in from 25 m out along each bay's axis (the middle bay from 1 m to the side), then
+    // held for 10 s and more with the boat's centre at the bay's centre (within 0.8 m: in the
+    // 4 m/s wind the test's helmsman, which cannot push the hull sideways, holds it 0.6 m to
+    // leeward).
+    for (seed, wind) in [(101, 0.0), (102, 4.0)] {
+        let course = Course::random(seed);
+        for bay in 0..3 {
+            let lateral = if bay == 1 { 1.0 } else { 0.0 };
+            let rec = berth_run(&course, bay, lateral, 52.0, seed * 10 + bay as u64, wind);
+            let berth: Vec<&Record> = at_berth(&rec, bay, 0.8).collect();
+            let valid: Vec<&&Record> = berth.iter().filter(|r| r.est.valid).collect();
+            let (n, q) = error_quantiles(berth.iter().copied());
+            let worst = valid.iter().map(|r| r.pos_err()).fold(0.0, f64::max);
+            let worst_yaw = valid.iter().map(|r| r.yaw_err_deg()).fold(0.0, f64::max);
+            let wrong: Vec<&Record> = rec.iter().filter(|r| r.est.valid && r.wrong()).collect();
+            eprintln!(
+                "seed {seed} bay {bay}: {} scans at the berth, {n} valid; position median {:.3} 95 % {:.3} worst \
+                 {worst:.3} m; yaw median {:.2} 95 % {:.2} worst {worst_yaw:.2} deg; {} of {} estimates of the run valid",
+                berth.len(),
+                q[0],
+                q[1],
+                q[2],
+                q[3],
+                rec.iter().filter(|r| r.est.valid).count(),
+                rec.len()
+            );
+            assert!(berth.len() >= 100, "seed {seed} bay {bay}: only {} scans at the berth", berth.len());
+            assert!(valid.len() * 100 >= berth.len() * 95, "seed {seed} bay {bay}: {n} of {} valid", berth.len());
+            assert!(worst <= 0.2, "seed {seed} bay {bay}: {worst:.3} m off at the berth");
+            assert!(wrong.is_empty(), "seed {seed} bay {bay}: wrong valid estimates {wrong:?}");
+        }
+    }
+}
+
+#[test]
+fn idles_without_a_briefing_and_far_from_the_docking_area() {
+    let course = Course::random(111);
+    let front = Pose2 { x: -20.0, y: 0.0, yaw: 0.0 };
+    let briefed = run(&course, front, Scenario::still(3.0, 1));
+    assert!(briefed.len() >= 28, "{} estimates in 3 s", briefed.len());
+    assert!(briefed.last().is_some_and(|r| r.est.valid && r.good()), "{:?}", briefed.last());
+    let unbriefed = run(&course, front, Scenario { briefing: false, ..Scenario::still(3.0, 1) });
+    assert!(unbriefed.is_empty(), "{} estimates without a briefing", unbriefed.len());
+    // 110 m in front of the dock: more than 70 m from the docking area.
+    let far = run(&course, Pose2 { x: -110.0, y: 0.0, yaw: 0.0 }, Scenario::still(3.0, 1));
+    assert!(far.is_empty(), "{} estimates from 110 m", far.len());
 }

@@ -39,6 +39,8 @@ pub enum FitCheck {
     /// No docking area, or no sensor position.
     #[default]
     NoArea,
+    /// No navigation pose within seconds of the scan (the node's check).
+    NoPose,
     /// Too few points on the outline.
     TooFewPoints,
     /// The points lie too far from the outline.

@@ -8,7 +8,7 @@
 //! is more than `idle_range_m` from that area. It reads no `sim/*` topic and no course.
 
 use super::config::{CullConfig, DockConfig, NodeConfig};
-use super::fit::{DockFit, DockFitter};
+use super::fit::{DockFit, DockFitter, FitCheck};
 use super::model::DockModel;
 use crate::config::ConfigError;
 use crate::cull::{CullParams, cull_into};
@@ -18,6 +18,9 @@ use crate::world::VehiclePose;
 use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, SliceInput, Trigger};
 use robotx_msgs::{DockEstimate, GeoOrigin, LidarPoint, LidarScanMeta, Point2, Region, Stamp, TaskId, topic};
 use robotx_nav::{NavPorts, NavSource};
+
+/// A scan more than this from the navigation pose's time is not fitted, ns.
+const MAX_POSE_AGE_NS: u64 = 5_000_000_000;
 
 #[derive(Clone, Copy)]
 struct Ports {
@@ -79,6 +82,16 @@ impl DockNode {
             self.fitter.reset();
             return None;
         }
+        // A scan far from the pose's time (a clock fault) cannot be put in the world.
+        if meta.stamp.0.checked_sub(pose.stamp.0).is_none_or(|d| d.unsigned_abs() > MAX_POSE_AGE_NS) {
+            let fit = DockFit {
+                pose: self.fitter.track().unwrap_or_default(),
+                check: FitCheck::NoPose,
+                ..Default::default()
+            };
+            self.last = Some(fit);
+            return Some(self.estimate(meta.stamp_end, &fit));
+        }
         let level = Transform::level_from_sensor(&meta.mount, pose.roll, pose.pitch);
         if self.level.len() < points.len() {
             self.level.resize(points.len(), LevelPoint::default());
@@ -87,11 +100,15 @@ impl DockNode {
         let kept = cull_into(points, &self.cull, &level, &mut self.level, &mut bounds);
         self.world.clear();
         for p in &self.level[..kept] {
-            let at = pose.at(Stamp(meta.stamp.0 + (p.time as f64 * 1e9) as i64));
+            // Firing times within a turn (a NaN becomes 0).
+            let dt = ((p.time as f64).clamp(0.0, 1.0) * 1e9) as i64;
+            let at = pose.at(Stamp(meta.stamp.0.saturating_add(dt)));
             let w = at.to_world(p.p);
             self.world.push([w[0], w[1], p.p[2] as f64]);
         }
-        let mid = Stamp(meta.stamp.0 + (meta.stamp_end.0 - meta.stamp.0) / 2);
+        let mid = Stamp(
+            meta.stamp.0.saturating_add(meta.stamp_end.0.saturating_sub(meta.stamp.0).clamp(0, 1_000_000_000) / 2),
+        );
         let sensor = pose.at(mid).to_world([meta.mount.x, meta.mount.y, meta.mount.z]);
         let fit = self.fitter.fit(&self.world, sensor, &area);
         self.last = Some(fit);
@@ -162,5 +179,54 @@ impl Node for DockNode {
         }
         self.ready = ready;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn node_with_area() -> DockNode {
+        let mut n = DockNode::new(DockConfig::default(), GeoOrigin::default()).unwrap();
+        n.area = Some(Region::from_corners(&[[-20.0, -25.0], [30.0, -25.0], [30.0, 25.0], [-20.0, 25.0]]));
+        n
+    }
+
+    #[test]
+    fn broken_scans_give_invalid_estimates_and_no_panic() {
+        let mut n = node_with_area();
+        let pose = VehiclePose { x: -15.0, stamp: Stamp(1_000_000_000), ..Default::default() };
+        let meta = LidarScanMeta { stamp: Stamp(1_000_000_000), stamp_end: Stamp(1_100_000_000), ..Default::default() };
+        let nan = f32::NAN;
+        let junk = [
+            LidarPoint { x: nan, y: 1.0, z: 0.0, intensity: 90.0, ..Default::default() },
+            LidarPoint { x: 10.0, y: 1.0, z: 0.0, intensity: 90.0, time: nan, ..Default::default() },
+            LidarPoint { x: 1e30, y: -1e30, z: 0.0, intensity: 90.0, time: 1e30, ..Default::default() },
+        ];
+        for points in [&[][..], &junk[..]] {
+            let e = n.scan(&meta, points, &pose).unwrap();
+            assert!(!e.valid && e.pose.x.is_finite(), "{e:?}");
+        }
+        // Stamps from another clock, or at the ends of time.
+        for (a, b) in [(0, 0), (i64::MIN, i64::MAX), (i64::MAX, i64::MIN)] {
+            let meta = LidarScanMeta { stamp: Stamp(a), stamp_end: Stamp(b), ..Default::default() };
+            let e = n.scan(&meta, &junk, &pose).unwrap();
+            assert!(!e.valid, "{e:?}");
+        }
+        assert_eq!(n.last_fit().map(|f| f.check), Some(FitCheck::NoPose));
+    }
+
+    #[test]
+    fn it_idles_without_an_area_or_far_from_it() {
+        let mut n = node_with_area();
+        let meta = LidarScanMeta { stamp: Stamp(0), stamp_end: Stamp(100_000_000), ..Default::default() };
+        let near = VehiclePose { x: -15.0, ..Default::default() };
+        assert!(n.scan(&meta, &[], &near).is_some());
+        let far = VehiclePose { x: -100.0, ..Default::default() };
+        assert!(n.scan(&meta, &[], &far).is_none(), "80 m from the area");
+        n.area = Some(Region::default());
+        assert!(n.scan(&meta, &[], &near).is_none(), "an empty area");
+        n.area = None;
+        assert!(n.scan(&meta, &[], &near).is_none(), "no briefing");
     }
 }
