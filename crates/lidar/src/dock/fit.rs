@@ -10,7 +10,7 @@
 //! they face are not candidates (see [`super::score`]).
 
 use super::config::FitConfig;
-use super::model::DockModel;
+use super::model::{DockModel, REACH_M};
 use super::score::{Score, Scorer};
 use super::solve::{Prior, Stage, refine};
 use super::start::Starts;
@@ -18,7 +18,7 @@ use super::thin::{Thinning, thin};
 use robotx_msgs::{Pose2, Region, wrap_pi};
 
 /// Most points in the subsample the starts are screened on.
-const SCREEN_POINTS: usize = 240;
+const SCREEN_POINTS: usize = 160;
 /// Distinct screened starts refined on all points.
 const REFINED: usize = 8;
 /// The tracking prior's weights: three points' worth at the centre, and at 5 m for the turn.
@@ -90,7 +90,7 @@ pub struct DockFitter {
     points: Vec<[f64; 3]>,
     screen: Vec<[f64; 3]>,
     keys: Vec<(u64, u32)>,
-    faces: Vec<u16>,
+    faces: Vec<bool>,
     starter: Starts,
     starts: Vec<Pose2>,
     ranked: Vec<(f64, Pose2)>,
@@ -218,8 +218,8 @@ impl DockFitter {
         self.starts.clear();
         self.starter.hypotheses(&self.model, &self.points, &mut self.starts);
         let wide = [
-            Stage { gate: 2.5, interior: f64::INFINITY, iterations: 4 },
-            Stage { gate: 1.0, interior: 0.6, iterations: 4 },
+            Stage { gate: REACH_M, interior: f64::INFINITY, iterations: 3 },
+            Stage { gate: 1.0, interior: 0.6, iterations: 3 },
         ];
         self.ranked.clear();
         for &start in &self.starts {

@@ -8,6 +8,7 @@
 //! starts ([`start`]), keeping a fit only when it passes the checks and, when acquired afresh,
 //! no distinct pose scores nearly as well ([`score`]).
 
+mod cells;
 pub mod config;
 mod fit;
 mod model;

@@ -1,15 +1,20 @@
 //! The dock's known shape: its outline as 2D faces of the dock frame, the footprints that tell a
 //! hit on a top from a hit on a face, the bays and the boards.
 
+use super::cells::FaceGrid;
 use super::config::ModelConfig;
 use super::outline::{Rect, Segment, outline};
 use crate::config::ConfigError;
 use robotx_msgs::Pose2;
 
+/// Points are matched to faces at most this far, m: the solver's widest gate.
+pub const REACH_M: f64 = 2.5;
+
 /// The dock in its own frame (origin at the middle bay's mouth, +x into the bays, y left).
 #[derive(Clone, Debug, PartialEq)]
 pub struct DockModel {
     segments: Vec<Segment>,
+    grid: FaceGrid,
     parts: Vec<Rect>,
     bays: Vec<[f64; 2]>,
     placards: Vec<[f64; 2]>,
@@ -60,6 +65,7 @@ impl DockModel {
         }
         let n = c.placards.len().max(1) as f64;
         Self {
+            grid: FaceGrid::new(&segments, min, max, REACH_M),
             segments,
             parts,
             bays: c.bays_m.clone(),
@@ -74,6 +80,12 @@ impl DockModel {
     /// The outline's faces, dock frame.
     pub fn segments(&self) -> &[Segment] {
         &self.segments
+    }
+
+    /// The faces that may be within [`REACH_M`] of `p` (dock frame).
+    #[inline]
+    pub fn faces_near(&self, p: [f64; 2]) -> &[u16] {
+        self.grid.near(p)
     }
 
     /// True when `p` (dock frame) is inside a box's or a board's footprint.

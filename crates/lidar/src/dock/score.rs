@@ -46,7 +46,7 @@ pub struct Scorer {
     first_piece: Vec<u32>,
     pieces: Vec<u32>,
     hit: Vec<bool>,
-    faces: Vec<u16>,
+    faces: Vec<bool>,
 }
 
 impl Scorer {

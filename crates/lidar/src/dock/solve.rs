@@ -49,31 +49,29 @@ pub struct Match {
     pub t: f64,
 }
 
-/// The faces that face `sensor` (dock frame), into `out`.
-pub fn visible_faces(model: &DockModel, sensor: [f64; 2], out: &mut Vec<u16>) {
+/// Which faces face `sensor` (dock frame), into `out` (one flag a face).
+pub fn visible_faces(model: &DockModel, sensor: [f64; 2], out: &mut Vec<bool>) {
     out.clear();
-    out.extend(model.segments().iter().enumerate().filter(|(_, s)| s.faces(sensor)).map(|(i, _)| i as u16));
+    out.extend(model.segments().iter().map(|s| s.faces(sensor)));
 }
 
-/// `p` (dock frame) matched to the nearest of `faces` whose top is at least `floor`, if within
-/// `gate` and not deeper than `interior` inside a footprint.
+/// `p` (dock frame) matched to the nearest `visible` face whose top is at least `floor`, if
+/// within `gate` (at most [`super::model::REACH_M`]) and not deeper than `interior` inside a
+/// footprint.
 #[inline]
 pub fn match_point(
     model: &DockModel,
-    faces: &[u16],
+    visible: &[bool],
     p: [f64; 2],
     floor: f64,
     gate: f64,
     interior: f64,
 ) -> Option<Match> {
-    if !model.near(p, gate) {
-        return None;
-    }
     let segs: &[Segment] = model.segments();
     let mut best = (gate * gate, usize::MAX, 0.0);
-    for &i in faces {
+    for &i in model.faces_near(p) {
         let s = &segs[i as usize];
-        if s.top < floor {
+        if !visible[i as usize] || s.top < floor {
             continue;
         }
         let t = s.param(p);
@@ -120,7 +118,7 @@ pub fn refine(
     prior: Option<&Prior>,
     stages: &[Stage],
     huber: f64,
-    faces: &mut Vec<u16>,
+    faces: &mut Vec<bool>,
 ) -> Pose2 {
     let c = model.centre();
     for stage in stages {
