@@ -153,7 +153,7 @@ impl Node for BerthDriver {
 struct Scenario {
     wind_m_s: f64,
     briefing: bool,
-    driver: Option<BerthDriver>,
+    driver: Option<Box<dyn Node>>,
     seconds: f64,
     seed: u64,
 }
@@ -201,7 +201,7 @@ fn run(course: &Course, start: Pose2, sc: Scenario) -> Vec<Record> {
         ls.add(judges).unwrap();
     }
     if let Some(d) = sc.driver {
-        ls.add(d).unwrap();
+        ls.add_boxed(d).unwrap();
     }
     ls.add(DockNode::new(DockConfig::default(), course.origin).unwrap()).unwrap();
     let inputs = &ls.spec("dock").unwrap().inputs;
@@ -353,7 +353,7 @@ fn berth_run(course: &Course, bay: usize, lateral: f64, seconds: f64, seed: u64,
     let d = dock_pose(course);
     let centre = [3.0, -6.0 + 6.0 * bay as f64];
     let driver = BerthDriver { berth: to_world(&d, centre), axis: d.yaw, truth: None, out: None };
-    let sc = Scenario { wind_m_s, driver: Some(driver), ..Scenario::still(seconds, seed) };
+    let sc = Scenario { wind_m_s, driver: Some(Box::new(driver)), ..Scenario::still(seconds, seed) };
     run(course, Pose2 { x: -25.0, y: centre[1] + lateral, yaw: 0.0 }, sc)
 }
 
@@ -374,6 +374,46 @@ fn tune() {
         .collect();
     let n: usize = std::env::var("DOCK_VIEWS").ok().and_then(|s| s.parse().ok()).unwrap_or(8);
     let wind: f64 = std::env::var("DOCK_WIND").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0);
+    if std::env::var("DOCK_DRIVEBY").is_ok() {
+        // Full ahead across the bays' mouths 15 m out (about 1.5 m/s).
+        for &seed in &seeds {
+            let course = Course::random(seed);
+            let start = Pose2 { x: -15.0, y: -35.0, yaw: std::f64::consts::FRAC_PI_2 };
+            let helm = robotx_sim::Helmsman::constant(1.0, 1.0);
+            let rec = run(
+                &course,
+                start,
+                Scenario { wind_m_s: wind, driver: Some(Box::new(helm)), ..Scenario::still(45.0, seed) },
+            );
+            let near: Vec<&Record> = rec.iter().filter(|r| r.boat[1].abs() < 25.0).collect();
+            let (n, q) = error_quantiles(near.iter().copied());
+            let wrong = rec.iter().filter(|r| r.est.valid && r.wrong()).count();
+            let worst = near.iter().filter(|r| r.est.valid).map(|r| r.pos_err()).fold(0.0, f64::max);
+            eprintln!(
+                "seed {seed}: {n} of {} valid within 25 m of the axis, median {:.3} 95 % {:.3} worst {worst:.3} m, yaw 95 % {:.2} deg; {wrong} wrong; end {:.1?}",
+                near.len(),
+                q[0],
+                q[1],
+                q[3],
+                rec.last().map(|r| r.boat)
+            );
+        }
+        return;
+    }
+    if std::env::var("DOCK_COLD_BERTH").is_ok() {
+        // The fit started afresh with the boat already at the berth.
+        for &seed in &seeds {
+            let course = Course::random(seed);
+            for bay in 0..3 {
+                let at = Pose2 { x: 3.0, y: -6.0 + 6.0 * bay as f64, yaw: 0.0 };
+                let rec = run(&course, at, Scenario { wind_m_s: wind, ..Scenario::still(5.0, seed * 10 + bay) });
+                let valid: Vec<&Record> = rec.iter().filter(|r| r.est.valid).collect();
+                let worst = valid.iter().map(|r| r.pos_err()).fold(0.0, f64::max);
+                eprintln!("seed {seed} bay {bay}: {} of {} valid, worst {worst:.3} m", valid.len(), rec.len());
+            }
+        }
+        return;
+    }
     if std::env::var("DOCK_BERTH").is_ok() {
         for &seed in &seeds {
             let course = Course::random(seed);

@@ -1,13 +1,15 @@
 //! The dock's pose from one scan's points: tracked from the previous fit, or acquired afresh
 //! from many starts; and the checks before a fit is valid.
 //!
-//! Tracking refines the previous pose: points are placed in the world with the navigation's
-//! pose, whose error wanders, so the dock moves in that frame and is fitted again every scan.
+//! Tracking refines the previous pose, held by it as a weak prior: points are placed in the
+//! world with the navigation's pose, whose error wanders, so the dock moves in that frame and is
+//! fitted again every scan. After `max_misses` scans without a valid fit the track is dropped.
 //! Acquisition runs the solver's wide first stages from every start of [`super::start`] on a
 //! subsample, refines the best distinct few on all the points, and takes the best only if no
 //! distinct pose (more than 0.5 m or 3 degrees away) scores nearly as well: from afar only the
-//! boards show, and the dock turned about them fits them as well. Poses that leave bare boards
-//! they face are not candidates (see [`super::score`]).
+//! boards show, and the dock turned about them fits them as well. A pose that leaves bare boards
+//! it faces (see [`super::score`]) is neither a candidate nor a valid track: the dock one bay
+//! over fits a side view's low faces as well, but puts a board on open water.
 
 use super::config::FitConfig;
 use super::model::{DockModel, REACH_M};
@@ -173,13 +175,11 @@ impl DockFitter {
         out.explained_m = score.explained_m;
         out.check = self.check(&pose, &score, out.runner_up, area);
         out.valid = out.check == FitCheck::Valid;
-        if !out.valid {
-            tracing::trace!(check = ?out.check, tracked = out.tracked, ?score, "dock fit refused");
-        }
         if out.valid {
             self.track = Some(pose);
             self.misses = 0;
         } else if self.track.is_some() {
+            tracing::trace!(check = ?out.check, ?score, misses = self.misses, "tracked dock fit refused");
             self.misses += 1;
             if self.misses > c.max_misses {
                 self.reset();

@@ -5,7 +5,8 @@
 //! navigation's pose at each point's firing time ([`crate::world`]), the pose the helm steers
 //! by, so the bays come out where the helm will look for them. The node idles (publishes
 //! nothing, forgets its track) without a briefing that names a docking area, or while the boat
-//! is more than `idle_range_m` from that area. It reads no `sim/*` topic and no course.
+//! is more than `idle_range_m` from that area. It reads no `sim/*` topic and no course. An
+//! estimate is stamped with its scan's last firing (`stamp_end`), as `perception/features` is.
 
 use super::config::{CullConfig, DockConfig, NodeConfig};
 use super::fit::{DockFit, DockFitter, FitCheck};
