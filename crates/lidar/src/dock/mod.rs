@@ -3,10 +3,10 @@
 //! The dock's design is public: four fingers, a back wall and three boards at the back of the
 //! bays ([`DockModel`], `data/lidar/dock.toml`). A scan goes through Algorithm 1's cull and
 //! into the world ([`DockNode`]); the points near the briefing's docking area are thinned
-//! ([`thin`]), and [`DockFitter`] fits the model's outline ([`outline`]) to them by robust
-//! point-to-segment ICP ([`solve`]): from the previous fit when it has one, else from many
-//! starts ([`start`]), keeping a fit only when it passes the checks and, when acquired afresh,
-//! no distinct pose scores nearly as well ([`score`]).
+//! (`thin.rs`), and [`DockFitter`] fits the model's outline (`outline.rs`, looked up by cell in
+//! `cells.rs`) to them by robust point-to-segment ICP (`solve.rs`): from the previous fit when
+//! it has one, else from many starts (`start.rs`), keeping a fit only when it passes the checks
+//! and, when acquired afresh, no distinct pose scores nearly as well (`score.rs`, `fit.rs`).
 
 mod cells;
 pub mod config;

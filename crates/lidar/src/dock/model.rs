@@ -82,7 +82,7 @@ impl DockModel {
         &self.segments
     }
 
-    /// The faces that may be within [`REACH_M`] of `p` (dock frame).
+    /// The faces that may be within `REACH_M` (2.5 m, the widest gate) of `p` (dock frame).
     #[inline]
     pub fn faces_near(&self, p: [f64; 2]) -> &[u16] {
         self.grid.near(p)
