@@ -73,6 +73,8 @@ pub struct TrackPoint {
 pub struct RunReport {
     /// The course's name.
     pub course: String,
+    /// The course's run time, s.
+    pub course_run_time_s: f64,
     /// The judge's scores.
     pub scorecard: Scorecard,
     /// Simulated seconds run.
@@ -152,8 +154,10 @@ impl Seen {
     }
 }
 
-/// Builds the run on `ls`: the simulator, then the stack; the taps that feed `seen`.
-fn build(o: &RunOptions, ls: &mut LockStep, seen: &Rc<RefCell<Seen>>) -> Result<robotx_sim::SimHandle> {
+/// The run's node graph on `ls`: the simulator (with its sensors, the judges' side), then the
+/// onboard stack built from the course's announcement alone. Returns the simulator's handle
+/// and the stack's node names, in the order added.
+pub fn graph(o: &RunOptions, ls: &mut LockStep) -> Result<(robotx_sim::SimHandle, Vec<String>)> {
     let env = Environment {
         wind: Wind { mean_speed_m_s: o.wind_m_s, toward_rad: 0.6, gust_sigma_m_s: 0.3 * o.wind_m_s, gust_tau_s: 2.0 },
         current_m_s: [0.0, 0.0],
@@ -162,6 +166,7 @@ fn build(o: &RunOptions, ls: &mut LockStep, seen: &Rc<RefCell<Seen>>) -> Result<
     let mut course = o.course.clone();
     course.faults.extend(o.faults.iter().cloned());
     let brief = course.briefing(robotx_sim::JudgeConfig::default().dock_dwell_s);
+    let mut names = Vec::new();
     let handle = match &o.sensors {
         None => {
             let (node, handle) = SimNode::new(&course, env)?;
@@ -178,11 +183,18 @@ fn build(o: &RunOptions, ls: &mut LockStep, seen: &Rc<RefCell<Seen>>) -> Result<
                 hydrophones: config.enabled.hydrophones,
             };
             for n in stack::nodes(&brief, &cfg)? {
+                names.push(n.name().to_owned());
                 ls.add_boxed(n)?;
             }
             handle
         }
     };
+    Ok((handle, names))
+}
+
+/// Builds the run on `ls`: the graph, and the taps that feed `seen`.
+fn build(o: &RunOptions, ls: &mut LockStep, seen: &Rc<RefCell<Seen>>) -> Result<robotx_sim::SimHandle> {
+    let (handle, _) = graph(o, ls)?;
     if let Some((dir, interval)) = &o.dump_frames {
         dump_frames(ls, dir, *interval)?;
     }
@@ -302,6 +314,7 @@ pub fn run(o: &RunOptions, mut progress: impl FnMut(&Event)) -> Result<RunReport
     let s = Rc::try_unwrap(seen).map(RefCell::into_inner).unwrap_or_else(|rc| std::mem::take(&mut *rc.borrow_mut()));
     Ok(RunReport {
         course: o.course.name.clone(),
+        course_run_time_s: o.course.announcement.run_time_s,
         scorecard,
         simulated_s: t,
         wall_s,

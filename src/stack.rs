@@ -27,6 +27,8 @@ pub struct Sensors {
 pub struct StackConfig {
     /// Algorithm 1.
     pub lidar: robotx_lidar::LidarConfig,
+    /// The dock fitter.
+    pub dock: robotx_lidar::DockConfig,
     /// The acoustic nodes; a frequency left unset is the announced one.
     pub acoustic: robotx_acoustic::AcousticConfig,
     /// True when `acoustic` came from a file (then its frequency, even unset, is kept).
@@ -48,6 +50,7 @@ impl StackConfig {
     pub fn embedded() -> Result<Self> {
         Ok(Self {
             lidar: robotx_lidar::LidarConfig::default(),
+            dock: robotx_lidar::DockConfig::default(),
             acoustic: robotx_acoustic::AcousticConfig::default(),
             acoustic_from_file: false,
             helm: robotx_helm::HelmConfig::from_toml_str(robotx_helm::HELM_TOML)?,
@@ -70,7 +73,8 @@ pub fn nodes(brief: &Briefing, cfg: &StackConfig) -> Result<Vec<Box<dyn Node>>> 
         if lidar.boundary_enu_m.is_empty() {
             lidar.boundary_enu_m = boundary.clone();
         }
-        v.push(Box::new(robotx_lidar::LidarNode::new(lidar.clone(), origin)?));
+        v.push(Box::new(robotx_lidar::LidarNode::new(lidar, origin)?));
+        v.push(Box::new(robotx_lidar::DockNode::new(cfg.dock.clone(), origin)?));
         v.push(Box::new(robotx_tracking::TrackingNode::new(Default::default(), Default::default(), Default::default())));
     }
     if s.camera {

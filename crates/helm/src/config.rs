@@ -88,6 +88,7 @@ impl HelmConfig {
             ("dock.hold_kp", self.dock.hold_kp),
             ("dock.hold_force_n", self.dock.hold_force_n),
             ("dock.tolerance_m", self.dock.tolerance_m),
+            ("dock.cross_tolerance_m", self.dock.cross_tolerance_m),
             ("dock.heading_tolerance", self.dock.heading_tolerance),
             ("dock.astern_speed", self.dock.astern_speed),
         ];

@@ -9,13 +9,19 @@
 //! - **Enter**: steer at a point `lookahead_m` ahead on the axis, `psi_d = psi_u - atan(e / L)`,
 //!   at a speed that falls with the distance left, `v_d = clamp(k (-s), v_min, v_enter)`.
 //! - **Hold**: within `hold_m` of the berth the surge force is a PD on the along-track offset,
-//!   `X = -k_p s - k_d v_u` (it backs as readily as it pushes), and the heading holds the axis
-//!   with a small correction toward it, `psi_d = psi_u - clamp(atan(e / L_h), +-max_correction)`.
+//!   `X = -k_p s - k_d v_u` (it backs as readily as it pushes), and the heading holds the axis.
+//!   While the boat still moves ahead it steers a little toward the axis,
+//!   `psi_d = psi_u - clamp(atan(e / L_h), +-max_correction)`; at rest it holds the axis itself,
+//!   since a catamaran cannot push sideways and every turn swings its bow and stern across the
+//!   bay (2.5 m times the sine of the turn).
 //! - **Back out**: astern along the axis to the given point at `v_astern`: the stern leads, so
 //!   the correction turns the other way, `psi_d = psi_u + atan(e / L)`.
 
 use crate::control::Controller;
 use robotx_msgs::wrap_pi;
+
+/// Faster than this ahead, the hold steers toward the axis, m/s.
+const MOVING_M_S: f64 = 0.05;
 
 /// Parameters.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize)]
@@ -41,8 +47,10 @@ pub struct DockParams {
     pub hold_kd: f64,
     /// Hold: largest surge force, N.
     pub hold_force_n: f64,
-    /// Reached: within this along and across the axis, m.
+    /// Reached: within this along the axis, m.
     pub tolerance_m: f64,
+    /// Reached: within this across the axis, m.
+    pub cross_tolerance_m: f64,
     /// Reached: within this of the axis's heading, rad.
     pub heading_tolerance: f64,
     /// Backing speed, m/s.
@@ -65,8 +73,9 @@ impl Default for DockParams {
             hold_kp: 120.0,
             hold_kd: 250.0,
             hold_force_n: 120.0,
-            tolerance_m: 0.3,
-            heading_tolerance: 4f64.to_radians(),
+            tolerance_m: 0.25,
+            cross_tolerance_m: 0.4,
+            heading_tolerance: 3f64.to_radians(),
             astern_speed: 0.35,
         }
     }
@@ -154,13 +163,12 @@ impl DockManoeuvre {
                     self.phase = DockPhase::Hold;
                 }
                 let corr = (e / k.hold_lookahead_m).atan().clamp(-k.max_correction, k.max_correction);
-                // The correction only helps while the boat moves ahead; astern it would push the
-                // stern the wrong way, so it follows the sign of the motion.
-                let heading = wrap_pi(self.axis - corr * v_along.signum());
+                let moving_ahead = v_along > MOVING_M_S;
+                let heading = wrap_pi(if moving_ahead { self.axis - corr } else { self.axis });
                 let x = (-k.hold_kp * s - k.hold_kd * v_along).clamp(-k.hold_force_n, k.hold_force_n);
                 let thrust = c.hold(heading, x, psi, r, dt);
                 let reached = s.abs() <= k.tolerance_m
-                    && e.abs() <= k.tolerance_m
+                    && e.abs() <= k.cross_tolerance_m
                     && wrap_pi(self.axis - psi).abs() <= k.heading_tolerance;
                 DockStep { thrust, heading, speed: v_along, reached, phase: DockPhase::Hold }
             }

@@ -22,6 +22,11 @@ use super::{Ctx, Orders, Progress, TaskMachine};
 use crate::order::{self, dist, from_frame, key, to_frame};
 use robotx_msgs::{DockEstimate, FixedStr, Region, Shape, Stamp, TaskId, TaskReport};
 
+/// The hold ends early when the boat has been pushed this far off the bay's axis, m (its
+/// pontoon then has a quarter of a metre to the finger).
+const MAX_DRIFT_M: f64 = 0.5;
+/// The longest from the order to enter until the berth is held, s.
+const SETTLE_S: f64 = 120.0;
 /// While the dock is not fitted, the boat stays this far from the area's centre, m.
 const SEARCH_STANDOFF_M: f64 = 25.0;
 /// Most bays.
@@ -244,18 +249,24 @@ impl TaskMachine for Docking {
                 out.helm = Some(order::dock(k, &line_up, berth, d.pose.yaw, exempt(&d), plan.speed_m_s));
                 out.progress = 0.5;
                 let need = c.brief.dock_dwell_s + plan.extra_dwell_s;
-                if c.reached(k) {
-                    let since = *self.held_since.get_or_insert(c.elapsed_s);
+                // The dwell counts from the first tick the helm holds the berth. The wind
+                // pushes a catamaran sideways and it cannot push back without turning in the
+                // bay, so the hold is only as long as the judges need, and a boat pushed off
+                // the berth's line ends it early.
+                let (_, across) = order::along_across(berth, d.pose.yaw, p);
+                if c.reached(k) && self.held_since.is_none() {
+                    self.held_since = Some(c.elapsed_s);
+                }
+                if let Some(since) = self.held_since {
                     out.detail = format!("holding in bay {b}: {:.0} of {need:.0} s", c.elapsed_s - since);
-                    if c.elapsed_s - since >= need {
-                        tracing::info!(bay = b, "docked: backing out");
+                    if c.elapsed_s - since >= need || across.abs() > MAX_DRIFT_M {
+                        tracing::info!(bay = b, held_s = c.elapsed_s - since, across, "docked: backing out");
                         self.phase = Phase::Out;
                     }
                 } else {
-                    self.held_since = None;
                     out.detail = format!("into bay {b}");
-                    // Too long without settling (a gust, a poor fit): back out and try again.
-                    if self.entered_at.is_some_and(|t| c.elapsed_s - t > 150.0) {
+                    // Too long without settling (a gust, a poor fit): back out.
+                    if self.entered_at.is_some_and(|t| c.elapsed_s - t > SETTLE_S) {
                         tracing::warn!(bay = b, "could not settle in the bay: backing out");
                         self.phase = Phase::Out;
                     }
