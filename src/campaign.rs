@@ -101,6 +101,7 @@ pub fn run_campaign(o: &CampaignOptions, progress: impl Fn(usize, usize, &Course
                         stop_when_done: true,
                         dump_frames: None,
                         record: None,
+        record_topics: Vec::new(),
                     };
                     let r = match run::run(&opts, |_| {}) {
                         Ok(r) => CourseResult::from_report(seed, &r),

@@ -53,6 +53,9 @@ struct SimArgs {
     /// Record every topic to this MCAP file (byte-identical for identical runs).
     #[arg(long)]
     record: Option<PathBuf>,
+    /// Record only this topic (repeatable; default: every topic).
+    #[arg(long = "record-topic", requires = "record")]
+    record_topics: Vec<String>,
     /// Physics and judge only: no simulated sensors (and so no stack).
     #[arg(long)]
     no_sensors: bool,
@@ -262,7 +265,13 @@ fn sim(a: SimArgs) -> Result<()> {
         stop_when_done: !a.full_duration,
         dump_frames: a.dump_frames.clone().map(|d| (d, a.dump_interval)),
         record: a.record.clone(),
+        record_topics: a.record_topics.clone(),
     };
+    for t in &opts.record_topics {
+        if !robotx_bus::log::is_known_topic(t) {
+            bail!("--record-topic {t:?} is not a topic of the stack");
+        }
+    }
     println!("course {}: {} tasks, run time {:.0} s", opts.course.name, 5, opts.course.announcement.run_time_s);
     let report = robotx::run::run(&opts, |e| {
         let word = match e.state {
@@ -362,6 +371,7 @@ fn check_mission(file: &Path, course: Option<PathBuf>, random: Option<u64>, no_r
         stop_when_done: true,
         dump_frames: None,
         record: None,
+        record_topics: Vec::new(),
     };
     let report = robotx::run::run(&opts, |e| println!("[{:7.1} s] {}: {:?} {}", e.time_s, robotx_mission::plan::task_key(e.task), e.state, e.detail))?;
     print_summary(&report);
@@ -394,7 +404,9 @@ fn campaign(seeds: &str, jobs: Option<usize>, csv: Option<PathBuf>, wind: f64, m
     let results = robotx::campaign::run_campaign(&o, |_, _, r| {
         bar.inc(1);
         if !r.full() {
-            bar.println(format!("course {}: short of full points: {}", r.seed, r.error.clone().unwrap_or_else(|| r.notes.join(" | "))));
+            let why = r.error.clone().unwrap_or_else(|| r.notes.join(" | "));
+            // Printed whether or not the bar shows (it hides when the output is not a terminal).
+            bar.suspend(|| println!("course {}: short of full points: {why}", r.seed));
         }
     });
     bar.finish_and_clear();

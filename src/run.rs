@@ -42,6 +42,8 @@ pub struct RunOptions {
     pub dump_frames: Option<(std::path::PathBuf, f64)>,
     /// Record every topic to this MCAP file (byte-identical for identical runs).
     pub record: Option<std::path::PathBuf>,
+    /// Record only these topics (all when empty).
+    pub record_topics: Vec<String>,
 }
 
 /// A line of the run's progress: when, and what.
@@ -282,7 +284,8 @@ pub fn run(o: &RunOptions, mut progress: impl FnMut(&Event)) -> Result<RunReport
     let rec = match &o.record {
         Some(p) => {
             let r = robotx_bus::log::Recorder::create(p, robotx_bus::log::RecorderOptions::deterministic())?;
-            robotx_bus::log::record_lockstep(&mut ls, &r.sink())?;
+            let only = (!o.record_topics.is_empty()).then_some(o.record_topics.as_slice());
+            robotx_bus::log::record_lockstep_topics(&mut ls, &r.sink(), only)?;
             Some(r)
         }
         None => None,

@@ -31,6 +31,7 @@ fn options(course: Course, order: Option<Vec<TaskId>>) -> RunOptions {
         stop_when_done: true,
         dump_frames: None,
         record: None,
+        record_topics: Vec::new(),
     }
 }
 

@@ -23,6 +23,7 @@ fn no_node_but_the_simulator_reads_the_simulators_truth() {
         stop_when_done: true,
         dump_frames: None,
         record: None,
+        record_topics: Vec::new(),
     };
     let mut ls = LockStep::new();
     let (_, names) = graph(&o, &mut ls).unwrap();

@@ -91,6 +91,7 @@ impl HelmConfig {
             ("dock.cross_tolerance_m", self.dock.cross_tolerance_m),
             ("dock.heading_tolerance", self.dock.heading_tolerance),
             ("dock.astern_speed", self.dock.astern_speed),
+            ("dock.astern_straight_m", self.dock.astern_straight_m),
         ];
         for &(field, value) in positive {
             if !(value.is_finite() && value > 0.0) {

@@ -328,6 +328,16 @@ impl Helm {
                 if let Some(v) = speed {
                     w.params.speed = v;
                 }
+                // The same points, refined (a viewpoint on a dock fitted anew): moved in place.
+                let mut pts = [[0.0; 2]; crate::behavior::waypoint::MAX_WAYPOINTS];
+                let mut n = 0;
+                for p in cmd.waypoints.iter().filter_map(|p| finite(*p)).take(pts.len()) {
+                    pts[n] = p;
+                    n += 1;
+                }
+                if n == w.len() {
+                    w.move_points(&pts[..n]);
+                }
             }
             Goal::Station(k) => {
                 if let Some(p) = finite(cmd.point) {

@@ -138,7 +138,7 @@ pub struct DockingPlan {
 
 impl Default for DockingPlan {
     fn default() -> Self {
-        Self { budget_s: 480.0, speed_m_s: 1.2, view_distance_m: 18.0, min_votes: 3, view_s: 25.0, extra_dwell_s: 2.0 }
+        Self { budget_s: 480.0, speed_m_s: 1.2, view_distance_m: 18.0, min_votes: 3, view_s: 25.0, extra_dwell_s: 1.0 }
     }
 }
 

@@ -6,4 +6,6 @@ pub mod replay;
 
 pub use codec::{FixedFormat, SliceFormat};
 pub use recorder::{Backpressure, RecordSink, Recorder, RecorderOptions, RecorderStats, RecorderSummary};
-pub use replay::{Log, LogMessage, Pace, ReplayNode, is_known_topic, record_bus, record_lockstep, replay_to_bus};
+pub use replay::{
+    Log, LogMessage, Pace, ReplayNode, is_known_topic, record_bus, record_lockstep, record_lockstep_topics, replay_to_bus,
+};

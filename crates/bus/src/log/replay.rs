@@ -97,18 +97,29 @@ pub fn is_known_topic(name: &str) -> bool {
 
 /// Taps every topic of a LockStep run into a recorder (log time = simulated time).
 pub fn record_lockstep(ls: &mut LockStep, sink: &RecordSink) -> Result<(), BusError> {
+    record_lockstep_topics(ls, sink, None)
+}
+
+/// Taps the topics named in `only` (every topic when `None`) of a LockStep run into a recorder:
+/// a log of the decisions without the camera's 2.7 MB frames, say.
+pub fn record_lockstep_topics(ls: &mut LockStep, sink: &RecordSink, only: Option<&[String]>) -> Result<(), BusError> {
+    let wanted = |name: &str| only.is_none_or(|o| o.iter().any(|t| t == name));
     macro_rules! tap {
         (fixed $t:ident) => {{
-            let s = sink.clone();
-            ls.tap::<$t>(move |now, m| {
-                s.record::<$t>(now, now, m);
-            })?;
+            if wanted(<$t as robotx_msgs::Topic>::NAME) {
+                let s = sink.clone();
+                ls.tap::<$t>(move |now, m| {
+                    s.record::<$t>(now, now, m);
+                })?;
+            }
         }};
         (slice $t:ident) => {{
-            let s = sink.clone();
-            ls.tap_slice::<$t>(move |now, h, d| {
-                s.record_slice::<$t>(now, now, h, d);
-            })?;
+            if wanted(<$t as robotx_msgs::SliceTopic>::NAME) {
+                let s = sink.clone();
+                ls.tap_slice::<$t>(move |now, h, d| {
+                    s.record_slice::<$t>(now, now, h, d);
+                })?;
+            }
         }};
     }
     for_each_topic!(tap);

@@ -14,8 +14,12 @@
 //!   `psi_d = psi_u - clamp(atan(e / L_h), +-max_correction)`; at rest it holds the axis itself,
 //!   since a catamaran cannot push sideways and every turn swings its bow and stern across the
 //!   bay (2.5 m times the sine of the turn).
-//! - **Back out**: astern along the axis to the given point at `v_astern`: the stern leads, so
-//!   the correction turns the other way, `psi_d = psi_u + atan(e / L)`.
+//! - **Back out**: astern along the axis to the given point at `v_astern`. The stern leads, so
+//!   the correction toward the line turns the other way, `psi_d = psi_u + atan(e / L)`; while
+//!   the bow may still be between the fingers (further than `astern_straight_m` from the point)
+//!   it is held to `max_correction`, since the turn swings the bow `2.5 sin(delta)` toward the
+//!   finger the boat is drifting to. The wind drifts a boat in the bay a few centimetres a
+//!   second; a few degrees astern at half a metre a second take that back.
 
 use crate::control::Controller;
 use robotx_msgs::wrap_pi;
@@ -55,6 +59,8 @@ pub struct DockParams {
     pub heading_tolerance: f64,
     /// Backing speed, m/s.
     pub astern_speed: f64,
+    /// Backing, the heading holds the axis until this close to the point, m.
+    pub astern_straight_m: f64,
 }
 
 impl Default for DockParams {
@@ -68,7 +74,7 @@ impl Default for DockParams {
             speed_gain: 0.25,
             lookahead_m: 3.0,
             hold_lookahead_m: 4.0,
-            max_correction: 6f64.to_radians(),
+            max_correction: 3f64.to_radians(),
             hold_m: 0.6,
             hold_kp: 120.0,
             hold_kd: 250.0,
@@ -76,7 +82,8 @@ impl Default for DockParams {
             tolerance_m: 0.25,
             cross_tolerance_m: 0.4,
             heading_tolerance: 3f64.to_radians(),
-            astern_speed: 0.35,
+            astern_speed: 0.5,
+            astern_straight_m: 6.0,
         }
     }
 }
@@ -178,7 +185,9 @@ impl DockManoeuvre {
                     let thrust = c.hold(self.axis, (-k.hold_kd * v_along).clamp(-k.hold_force_n, k.hold_force_n), psi, r, dt);
                     return DockStep { thrust, heading: self.axis, speed: 0.0, reached: true, phase: DockPhase::Astern };
                 }
-                let heading = wrap_pi(self.axis + (e / k.lookahead_m).atan());
+                let corr = (e / k.lookahead_m).atan();
+                let corr = if s > k.astern_straight_m { corr.clamp(-k.max_correction, k.max_correction) } else { corr };
+                let heading = wrap_pi(self.axis + corr);
                 let thrust = c.track(heading, -k.astern_speed, psi, r, v_body, dt);
                 DockStep { thrust, heading, speed: -k.astern_speed, reached: false, phase: DockPhase::Astern }
             }

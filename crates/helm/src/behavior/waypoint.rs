@@ -111,6 +111,16 @@ impl Waypoint {
         }
     }
 
+    /// How many points the list has.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// True with no points.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
     /// All points reached.
     pub fn done(&self) -> bool {
         self.index >= self.len

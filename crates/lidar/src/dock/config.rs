@@ -116,6 +116,8 @@ pub struct FitConfig {
     /// this fraction of it (0.1..1; default 0.75): from afar only the boards show, and the dock
     /// turned about them fits as well.
     pub unique_ratio: f64,
+    /// Largest share of the points close round the dock that fit nothing, 0..1 (default 0.2).
+    pub max_stray_share: f64,
     /// Scans without a valid fit before the track is dropped (0..10000; default 20, 2 s).
     pub max_misses: u32,
 }
@@ -198,6 +200,7 @@ impl Default for FitConfig {
             max_rms_m: 0.1,
             min_explained_m: 6.0,
             unique_ratio: 0.75,
+            max_stray_share: 0.2,
             max_misses: 20,
         }
     }
@@ -297,6 +300,7 @@ impl FitConfig {
         check("fit.max_rms_m", self.max_rms_m, 0.005, 1.0)?;
         check("fit.min_explained_m", self.min_explained_m, 0.0, 1000.0)?;
         check("fit.unique_ratio", self.unique_ratio, 0.1, 1.0)?;
+        check("fit.max_stray_share", self.max_stray_share, 0.0, 1.0)?;
         check("fit.max_misses", self.max_misses as f64, 0.0, 10_000.0)
     }
 }

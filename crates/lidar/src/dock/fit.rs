@@ -55,6 +55,8 @@ pub enum FitCheck {
     Ambiguous,
     /// The pose leaves bare boards it faces (when acquired: every pose that fits does).
     Boards,
+    /// Too many points close round the dock fit nothing (the dock turned the wrong way).
+    Stray,
 }
 
 /// One scan's fit.
@@ -273,6 +275,8 @@ impl DockFitter {
             FitCheck::Rms
         } else if s.explained_m < c.min_explained_m {
             FitCheck::Outline
+        } else if f64::from(s.stray) > c.max_stray_share * f64::from(s.inliers + s.stray) {
+            FitCheck::Stray
         } else if area.distance(DockModel::to_world(pose, self.model.centre())) > c.inside_area_m {
             FitCheck::OutsideArea
         } else if runner_up.is_infinite() || s.tall_seen < TALL_SEEN_MIN {

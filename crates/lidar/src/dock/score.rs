@@ -38,7 +38,14 @@ pub struct Score {
     /// The share of the tall faces the sensor faces within range that has inliers on it (1
     /// when it faces none).
     pub tall_seen: f64,
+    /// Points close round the dock (within [`STRAY_MARGIN_M`] of its bounding box) that
+    /// neither lie on its outline nor inside a part: what a wrong pose leaves unexplained (a
+    /// dock turned half round about its boards leaves the real fingers out in the water).
+    pub stray: u32,
 }
+
+/// The band round the dock's bounding box where a point that fits nothing is a stray, m.
+pub const STRAY_MARGIN_M: f64 = 4.0;
 
 /// The scorer's tables: where each face's pieces start, and which are hit.
 #[derive(Clone, Debug, Default)]
@@ -77,11 +84,13 @@ impl Scorer {
     ) -> Score {
         visible_faces(model, DockModel::to_dock(pose, sensor), &mut self.faces);
         self.hit.iter_mut().for_each(|h| *h = false);
-        let (mut n, mut sum2, mut soft) = (0u32, 0.0, 0.0);
+        let (mut n, mut sum2, mut soft, mut stray) = (0u32, 0.0, 0.0, 0u32);
         for &p in points {
-            let Some(m) =
-                match_point(model, &self.faces, DockModel::to_dock(pose, [p[0], p[1]]), p[2], inlier, interior)
-            else {
+            let q = DockModel::to_dock(pose, [p[0], p[1]]);
+            let Some(m) = match_point(model, &self.faces, q, p[2], inlier, interior) else {
+                if model.near(q, STRAY_MARGIN_M) && !model.inside(q) {
+                    stray += 1;
+                }
                 continue;
             };
             n += 1;
@@ -112,6 +121,7 @@ impl Scorer {
             score: soft,
             explained_m: explained,
             tall_seen: if tall > 0.0 { tall_hit / tall } else { 1.0 },
+            stray,
         }
     }
 }

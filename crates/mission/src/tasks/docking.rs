@@ -35,8 +35,8 @@ const BAYS: usize = 4;
 const PLACARD_HALF_M: f64 = 1.3;
 /// The lining-up points on a bay's axis, dock frame x, m (the mouth is at 0).
 const LINE_UP_X_M: [f64; 2] = [-14.0, -6.0];
-/// Backed out to here on the axis, dock frame x, m.
-const BACK_OUT_X_M: f64 = -8.0;
+/// Backed out to here on the axis, dock frame x, m: the bow 7.5 m clear of the fingers' tips.
+const BACK_OUT_X_M: f64 = -10.0;
 /// The dock's exempt region in its own frame: its footprint (x 0..8, y -10..10) grown, m.
 const EXEMPT: [[f64; 2]; 4] = [[-3.0, -13.0], [11.0, -13.0], [11.0, 13.0], [-3.0, 13.0]];
 
@@ -216,8 +216,9 @@ impl TaskMachine for Docking {
                 let v = views[(self.viewpoint as usize) % views.len()];
                 let view = order::inside(&c.boundary(), from_frame(d.pose, v), 4.0);
                 let face = from_frame(d.pose, [6.0, 0.0]);
-                if dist(p, view) > 3.0 && self.view_since.is_none() {
-                    out.helm = Some(order::waypoints(key(51, self.viewpoint), &[view], plan.speed_m_s));
+                let k = key(51, self.viewpoint);
+                if dist(p, view) > 3.0 && self.view_since.is_none() && !c.reached(k) {
+                    out.helm = Some(order::waypoints(k, &[view], plan.speed_m_s));
                     out.detail = "to the placards' viewpoint".into();
                 } else {
                     let since = *self.view_since.get_or_insert(c.elapsed_s);

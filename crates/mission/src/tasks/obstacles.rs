@@ -109,7 +109,9 @@ impl TaskMachine for Obstacles {
         }
         match self.phase {
             Phase::Stage | Phase::Cross => {
-                if let Some(g) = find(c, &region, colour, d, p) {
+                // A gate found from the wrong side (the boat comes round the field) waits
+                // until the boat is on the side the pass starts from.
+                if let Some(g) = find(c, &region, colour, d, p).filter(|g| along_across(gate_centre(g), d, p).0 < -3.0) {
                     let centre = gate_centre(&g);
                     let crossing = Crossing::new(centre, d, 0.5 * gate_width(&g) + 1.0);
                     let buoys = [[g.left.x, g.left.y], [g.right.x, g.right.y]];
@@ -173,8 +175,7 @@ impl TaskMachine for Obstacles {
                 let k = key(24 + n, u64::from(t.id) | (self.tries << 32));
                 // The helm got through to the far side without the boat crossing between the
                 // buoys: back to where the gate is looked for, and again.
-                let (along, _) = along_across(t.centre, d, p);
-                if c.reached(k) || along > 15.0 {
+                if c.reached(k) {
                     tracing::warn!(gate = t.id, "obstacle field gate missed: trying again");
                     self.target = None;
                     self.tries += 1;
