@@ -39,7 +39,9 @@ impl CourseResult {
     fn from_report(seed: u64, r: &RunReport) -> Self {
         let tasks = TASKS
             .iter()
-            .map(|k| r.scorecard.tasks.iter().find(|t| t.task == *k).map_or((0.0, 0.0, 0), |t| (t.score, t.max, t.contacts)))
+            .map(|k| {
+                r.scorecard.tasks.iter().find(|t| t.task == *k).map_or((0.0, 0.0, 0), |t| (t.score, t.max, t.contacts))
+            })
             .collect();
         let notes = r
             .scorecard
@@ -48,7 +50,15 @@ impl CourseResult {
             .filter(|t| (t.score - t.max).abs() > 1e-9)
             .map(|t| format!("{}: {}", t.task, t.notes.join("; ")))
             .collect();
-        Self { seed, tasks, contacts: r.contacts.len(), simulated_s: r.simulated_s, wall_s: r.wall_s, error: None, notes }
+        Self {
+            seed,
+            tasks,
+            contacts: r.contacts.len(),
+            simulated_s: r.simulated_s,
+            wall_s: r.wall_s,
+            error: None,
+            notes,
+        }
     }
 
     /// Every task at full points.
@@ -101,7 +111,7 @@ pub fn run_campaign(o: &CampaignOptions, progress: impl Fn(usize, usize, &Course
                         stop_when_done: true,
                         dump_frames: None,
                         record: None,
-        record_topics: Vec::new(),
+                        record_topics: Vec::new(),
                     };
                     let r = match run::run(&opts, |_| {}) {
                         Ok(r) => CourseResult::from_report(seed, &r),
@@ -143,13 +153,7 @@ pub fn table(results: &[CourseResult]) -> String {
         let contacts: u32 = results.iter().map(|r| r.tasks[k].2).sum();
         all_tasks.0 += full;
         all_tasks.1 += results.len();
-        let _ = writeln!(
-            s,
-            "{key:<12} {:>9.1}% {:>6.2}/{:<5.0} {contacts:>9}",
-            100.0 * full as f64 / n,
-            mean,
-            max
-        );
+        let _ = writeln!(s, "{key:<12} {:>9.1}% {:>6.2}/{:<5.0} {contacts:>9}", 100.0 * full as f64 / n, mean, max);
     }
     let full = results.iter().filter(|r| r.full()).count();
     let clean = results.iter().filter(|r| r.error.is_none() && r.contacts == 0).count();

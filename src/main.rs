@@ -185,7 +185,9 @@ fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Sim(a) => sim(*a),
-        Command::CheckMission { file, course, random_course, no_run } => check_mission(&file, course, random_course, no_run),
+        Command::CheckMission { file, course, random_course, no_run } => {
+            check_mission(&file, course, random_course, no_run)
+        }
         Command::Campaign { seeds, jobs, csv, wind, mission } => campaign(&seeds, jobs, csv, wind, mission),
         Command::Record { out, duration } => record(&bus_config(&cli.prefix)?, &out, duration),
         Command::Replay { file, rate, fast, topics } => {
@@ -310,13 +312,27 @@ fn print_summary(r: &robotx::run::RunReport) {
     }
     let c = r.counts;
     if c.feature_lists > 0 {
-        println!("lidar: {} feature lists; tracking: {} tracks, {} gates seen", c.feature_lists, r.features.len(), r.gates.len());
+        println!(
+            "lidar: {} feature lists; tracking: {} tracks, {} gates seen",
+            c.feature_lists,
+            r.features.len(),
+            r.gates.len()
+        );
     }
     if c.colour_votes > 0 || c.placard_reads > 0 {
-        println!("vision: {} colour votes, placards read in {} frames, {} light sequences", c.colour_votes, c.placard_reads, c.light_sequences);
+        println!(
+            "vision: {} colour votes, placards read in {} frames, {} light sequences",
+            c.colour_votes, c.placard_reads, c.light_sequences
+        );
     }
     if let Some(d) = r.dock {
-        println!("dock: fitted at ({:.1}, {:.1}) m, yaw {:.1} deg, rms {:.2} m", d.pose.x, d.pose.y, d.pose.yaw.to_degrees(), d.rms_m);
+        println!(
+            "dock: fitted at ({:.1}, {:.1}) m, yaw {:.1} deg, rms {:.2} m",
+            d.pose.x,
+            d.pose.y,
+            d.pose.yaw.to_degrees(),
+            d.rms_m
+        );
     }
     match r.pinger {
         Some(p) => println!(
@@ -348,7 +364,11 @@ fn check_mission(file: &Path, course: Option<PathBuf>, random: Option<u64>, no_r
     let course = load_course(course.as_deref(), random)?;
     let brief = course.briefing(robotx_sim::JudgeConfig::default().dock_dwell_s);
     let problems = plan.check_against(&brief);
-    println!("{}: valid; order {:?}", file.display(), plan.order.iter().map(|t| robotx_mission::plan::task_key(*t)).collect::<Vec<_>>());
+    println!(
+        "{}: valid; order {:?}",
+        file.display(),
+        plan.order.iter().map(|t| robotx_mission::plan::task_key(*t)).collect::<Vec<_>>()
+    );
     for p in &problems {
         println!("problem on course {}: {p}", course.name);
     }
@@ -373,7 +393,9 @@ fn check_mission(file: &Path, course: Option<PathBuf>, random: Option<u64>, no_r
         record: None,
         record_topics: Vec::new(),
     };
-    let report = robotx::run::run(&opts, |e| println!("[{:7.1} s] {}: {:?} {}", e.time_s, robotx_mission::plan::task_key(e.task), e.state, e.detail))?;
+    let report = robotx::run::run(&opts, |e| {
+        println!("[{:7.1} s] {}: {:?} {}", e.time_s, robotx_mission::plan::task_key(e.task), e.state, e.detail)
+    })?;
     print_summary(&report);
     Ok(())
 }

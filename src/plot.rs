@@ -104,7 +104,9 @@ pub fn draw(course: &Course, report: &RunReport, path: &Path) -> Result<()> {
         v
     };
     // The boundary and the announced areas.
-    e(chart.draw_series(std::iter::once(PathElement::new(closed(&course.boundary_m), BLACK.stroke_width(2)))).map(|_| ()))?;
+    e(chart
+        .draw_series(std::iter::once(PathElement::new(closed(&course.boundary_m), BLACK.stroke_width(2))))
+        .map(|_| ()))?;
     let a = &course.announcement;
     for (task, area) in [
         (TaskId::Navigation, &a.navigation.area),
@@ -117,7 +119,11 @@ pub fn draw(course: &Course, report: &RunReport, path: &Path) -> Result<()> {
         e(chart.draw_series(std::iter::once(PathElement::new(closed(area), c.mix(0.6).stroke_width(1)))).map(|_| ()))?;
         if let Some(p) = area.iter().max_by(|a, b| (a[1] - a[0]).total_cmp(&(b[1] - b[0]))) {
             e(chart
-                .draw_series(std::iter::once(Text::new(task_name(task), (p[0] + 1.0, p[1] - 1.0), ("sans-serif", 16).into_font().color(&c))))
+                .draw_series(std::iter::once(Text::new(
+                    task_name(task),
+                    (p[0] + 1.0, p[1] - 1.0),
+                    ("sans-serif", 16).into_font().color(&c),
+                )))
                 .map(|_| ()))?;
         }
     }
@@ -129,7 +135,13 @@ pub fn draw(course: &Course, report: &RunReport, path: &Path) -> Result<()> {
             match *f {
                 Flat::Circle { radius_m, .. } => {
                     let r = ((radius_m * scale).round() as i32).max(4);
-                    e(chart.draw_series(std::iter::once(Circle::new((p.position_m[0], p.position_m[1]), r, colour.stroke_width(2)))).map(|_| ()))?;
+                    e(chart
+                        .draw_series(std::iter::once(Circle::new(
+                            (p.position_m[0], p.position_m[1]),
+                            r,
+                            colour.stroke_width(2),
+                        )))
+                        .map(|_| ()))?;
                 }
                 Flat::Rect { size_m, .. } => {
                     let (s, c) = p.yaw_rad.sin_cos();
@@ -143,13 +155,17 @@ pub fn draw(course: &Course, report: &RunReport, path: &Path) -> Result<()> {
                         })
                         .collect();
                     let poly: Vec<(f64, f64)> = corners.iter().map(|q| (q[0], q[1])).collect();
-                    e(chart.draw_series(std::iter::once(Polygon::new(poly, RGBColor(190, 190, 190).filled()))).map(|_| ()))?;
+                    e(chart
+                        .draw_series(std::iter::once(Polygon::new(poly, RGBColor(190, 190, 190).filled())))
+                        .map(|_| ()))?;
                 }
             }
         }
     }
     let pinger = course.tasks.acoustic.pinger.position_m;
-    e(chart.draw_series(std::iter::once(Cross::new((pinger[0], pinger[1]), 8, RGBColor(120, 0, 160).stroke_width(3)))).map(|_| ()))?;
+    e(chart
+        .draw_series(std::iter::once(Cross::new((pinger[0], pinger[1]), 8, RGBColor(120, 0, 160).stroke_width(3))))
+        .map(|_| ()))?;
     // The boat's track, coloured by task.
     for w in report.track.windows(2) {
         let c = task_paint(w[0].task);
@@ -205,10 +221,13 @@ pub fn draw(course: &Course, report: &RunReport, path: &Path) -> Result<()> {
             .map(|_| ()))?;
     }
     // Legend: the track's colours, and the score per task.
-    let legend = [TaskId::Navigation, TaskId::Acoustic, TaskId::Docking, TaskId::LightBuoy, TaskId::Obstacles, TaskId::None];
+    let legend =
+        [TaskId::Navigation, TaskId::Acoustic, TaskId::Docking, TaskId::LightBuoy, TaskId::Obstacles, TaskId::None];
     for (i, t) in legend.iter().enumerate() {
         let y = 70 + 26 * i as i32;
-        let line = score.task(*t).map_or(task_name(*t).to_owned(), |s| format!("{}: {:.0}/{:.0}", task_name(*t), s.score, s.max));
+        let line = score
+            .task(*t)
+            .map_or(task_name(*t).to_owned(), |s| format!("{}: {:.0}/{:.0}", task_name(*t), s.score, s.max));
         e(root.draw(&Rectangle::new([(w_px as i32 - 330, y), (w_px as i32 - 300, y + 14)], task_paint(*t).filled())))?;
         e(root.draw(&Text::new(line, (w_px as i32 - 290, y - 2), ("sans-serif", 18))))?;
     }

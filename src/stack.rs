@@ -75,7 +75,11 @@ pub fn nodes(brief: &Briefing, cfg: &StackConfig) -> Result<Vec<Box<dyn Node>>> 
         }
         v.push(Box::new(robotx_lidar::LidarNode::new(lidar, origin)?));
         v.push(Box::new(robotx_lidar::DockNode::new(cfg.dock.clone(), origin)?));
-        v.push(Box::new(robotx_tracking::TrackingNode::new(Default::default(), Default::default(), Default::default())));
+        v.push(Box::new(robotx_tracking::TrackingNode::new(
+            Default::default(),
+            Default::default(),
+            Default::default(),
+        )));
     }
     if s.camera {
         let camera = cfg.calib.camera("front").context("the front camera's calibration")?.clone();

@@ -127,8 +127,12 @@ fn sim_runs_a_random_course_and_writes_the_scorecard() {
     let tasks: Vec<&str> = v["tasks"].as_array().unwrap().iter().map(|t| t["task"].as_str().unwrap()).collect();
     assert_eq!(tasks, ["navigation", "acoustic", "docking", "light_buoy", "obstacles"]);
     assert_eq!(v["max_total"], 101.0);
-    // Nothing drives the boat yet: the judge must not hand out points for nothing.
-    assert_eq!(v["total"], 0.0);
+    // 20 s in, the mission has the boat through the first navigation gate and nothing else:
+    // the total is that gate's points, and the tasks not yet begun score nothing.
+    let score = |k: usize| v["tasks"][k]["score"].as_f64().unwrap();
+    assert!(score(0) > 0.0, "{v}");
+    assert!((1..5).all(|k| score(k) == 0.0), "{v}");
+    assert_eq!(v["total"].as_f64().unwrap(), score(0));
 }
 
 #[test]

@@ -28,7 +28,9 @@ fn no_node_but_the_simulator_reads_the_simulators_truth() {
     let mut ls = LockStep::new();
     let (_, names) = graph(&o, &mut ls).unwrap();
     // The whole stack is there.
-    for n in ["lidar", "tracking", "mission", "helm", "vision_light", "vision_placards", "acoustic_pinger", "estop_chain"] {
+    for n in
+        ["lidar", "tracking", "mission", "helm", "vision_light", "vision_placards", "acoustic_pinger", "estop_chain"]
+    {
         assert!(names.iter().any(|m| m == n), "{n} missing from {names:?}");
     }
     let mut readers_of_briefing = Vec::new();

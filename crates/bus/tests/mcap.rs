@@ -10,16 +10,13 @@ use std::time::Duration;
 /// The Python with the `mcap` package: `ROBOTX_PYTHON`, else a venv the tests make once under
 /// the target directory.
 fn python() -> PathBuf {
-    robotx_bus::testing::python_with(Path::new(env!("CARGO_TARGET_TMPDIR")), &["mcap"]).unwrap_or_else(|e| panic!("{e}"))
+    robotx_bus::testing::python_with(Path::new(env!("CARGO_TARGET_TMPDIR")), &["mcap"])
+        .unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn run_python(script: &str, file: &Path) -> String {
     let out = Command::new(python()).arg("-c").arg(script).arg(file).output().expect("run python");
-    assert!(
-        out.status.success(),
-        "python failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "python failed:\n{}", String::from_utf8_lossy(&out.stderr));
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
 

@@ -61,17 +61,19 @@ fn is_key_char(c: char) -> bool {
     c.is_ascii_alphanumeric() || c == '_' || c == '-'
 }
 
-/// The key a value at `start` belongs to: the last key before `=` on its line, else the key that
-/// starts at `start` (an unknown key's span points at the key itself).
+/// The key a value at `start` belongs to: the key of the last `=` before it (on its line, or
+/// above it for an element of an array that spans lines), else the key that starts at `start`
+/// (an unknown key's span points at the key itself).
 fn field_at(text: &str, start: usize) -> Option<String> {
-    let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
-    let before = text[line_start..start].trim_end();
-    let key: String = if let Some(b) = before.strip_suffix('=') {
-        let b = b.trim_end();
-        let k: Vec<char> = b.chars().rev().take_while(|&c| is_key_char(c)).collect();
-        k.into_iter().rev().collect()
-    } else {
-        text[start..].chars().take_while(|&c| is_key_char(c)).collect()
+    let here: String = text[start..].chars().take_while(|&c| is_key_char(c)).collect();
+    let is_key = !here.is_empty() && text[start + here.len()..].trim_start().starts_with('=');
+    let key: String = match text[..start].rfind('=') {
+        Some(eq) if !is_key => {
+            let b = text[..eq].trim_end();
+            let k: Vec<char> = b.chars().rev().take_while(|&c| is_key_char(c)).collect();
+            k.into_iter().rev().collect()
+        }
+        _ => here,
     };
     (!key.is_empty()).then_some(key)
 }
@@ -144,5 +146,8 @@ mod tests {
         assert_eq!(f.line, Some(2));
         assert_eq!(field_at("x = { kind = \"a\", colour = \"q\" }", 27), Some("colour".into()));
         assert_eq!(field_at("x = { kolour = \"q\" }", 6), Some("kolour".into()));
+        // An array's element, on the key's line or below it: the array's key.
+        assert_eq!(field_at("order = [4]", 9), Some("order".into()));
+        assert_eq!(field_at("a = 1\norder = [\"x\",\n 4]", 21), Some("order".into()));
     }
 }

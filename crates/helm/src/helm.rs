@@ -128,12 +128,24 @@ enum Goal {
     Gate(GatePass),
     Station(StationKeep),
     Heading(ConstantHeading),
-    Observe { point: Option<[f64; 2]>, heading: f64, tolerance: f64 },
+    Observe {
+        point: Option<[f64; 2]>,
+        heading: f64,
+        tolerance: f64,
+    },
     /// A pass through a tracker's gate not in the last gate list yet: made when it appears.
-    GateWanted { id: u32, speed: f64, any_side: bool },
+    GateWanted {
+        id: u32,
+        speed: f64,
+        any_side: bool,
+    },
     /// To the bay's mouth by the waypoints (`approach`, while not `inside`), then the
     /// manoeuvre.
-    Dock { approach: Box<Waypoint>, manoeuvre: DockManoeuvre, inside: bool },
+    Dock {
+        approach: Box<Waypoint>,
+        manoeuvre: DockManoeuvre,
+        inside: bool,
+    },
     Undock(DockManoeuvre),
 }
 
@@ -276,14 +288,20 @@ impl Helm {
                 (Goal::Waypoints(w), "waypoint")
             }
             HelmGoal::GatePass => {
-                let wanted = Goal::GateWanted { id: cmd.gate_id, speed: speed(self.cfg.waypoint.speed), any_side: cmd.gate_any_side };
+                let wanted = Goal::GateWanted {
+                    id: cmd.gate_id,
+                    speed: speed(self.cfg.waypoint.speed),
+                    any_side: cmd.gate_any_side,
+                };
                 if cmd.gate_id != 0 {
                     // Made from the tracker's gate, now or when it appears in a gate list:
                     // whichever of the command and the gates is read first.
                     (wanted, "gate")
                 } else {
                     match (finite(cmd.gate_left), finite(cmd.gate_right)) {
-                        (Some(l), Some(r)) => self.gate_pass(0, l, r, from, cmd.gate_any_side, speed(self.cfg.waypoint.speed)),
+                        (Some(l), Some(r)) => {
+                            self.gate_pass(0, l, r, from, cmd.gate_any_side, speed(self.cfg.waypoint.speed))
+                        }
                         _ => (Goal::Idle, "idle"),
                     }
                 }
@@ -396,7 +414,8 @@ impl Helm {
                 }
                 Err(k) => {
                     let grid = self.spare.pop().unwrap_or_else(|| Grid::new(&self.cfg.domain));
-                    let slot = Slot { behavior: AvoidObstacle::new(o, now), grid, weight: 0.0, seen: g, veto_only: false };
+                    let slot =
+                        Slot { behavior: AvoidObstacle::new(o, now), grid, weight: 0.0, seen: g, veto_only: false };
                     self.slots.insert(k, slot);
                 }
             }

@@ -190,7 +190,9 @@ fn run(course: &Course, start: Pose2, sc: Scenario) -> Vec<Record> {
     let w = sc.wind_m_s;
     let wind = Wind { mean_speed_m_s: w, toward_rad: 0.3 * sc.seed as f64, gust_sigma_m_s: 0.3 * w, gust_tau_s: 2.0 };
     let env = Environment { wind, current_m_s: [0.0, 0.0], seed: sc.seed };
-    let (sim, _) = SimNode::with_sensors(&course, env, sensors, &calib, sc.seed).unwrap();
+    let (mut sim, _) = SimNode::with_sensors(&course, env, sensors, &calib, sc.seed).unwrap();
+    // The test plays the judges: its own briefing (the area shifted), or none.
+    sim.set_announce(false);
     let mut ls = LockStep::new();
     ls.add(sim).unwrap();
     if sc.briefing {

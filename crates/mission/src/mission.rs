@@ -107,7 +107,13 @@ impl Mission {
         if self.last_own_status.is_none_or(|t| now.secs_since(t) >= 1.0) {
             self.last_own_status = Some(now);
             let state = if self.finished { TaskState::Done } else { TaskState::Active };
-            out.statuses.push(Self::status(now, TaskId::None, state, 0.0, if self.finished { "plan done" } else { "" }));
+            out.statuses.push(Self::status(
+                now,
+                TaskId::None,
+                state,
+                0.0,
+                if self.finished { "plan done" } else { "" },
+            ));
         }
         if self.finished {
             return;
@@ -124,13 +130,19 @@ impl Mission {
                 out.statuses.push(Self::status(now, task, TaskState::Skipped, 0.0, "not on this course"));
                 out.events.push(format!("{}: skipped, not on this course", task_key(task)));
                 let t = now.secs_f64();
-                self.outcomes.push(TaskOutcome { task, state: TaskState::Skipped, detail: "not on this course".into(), span_s: (t, t) });
+                self.outcomes.push(TaskOutcome {
+                    task,
+                    state: TaskState::Skipped,
+                    detail: "not on this course".into(),
+                    span_s: (t, t),
+                });
                 continue;
             };
             let budget_s = self.plan.budget_s(task).min(b.time_limit_s - REPORT_MARGIN_S).max(1.0);
             out.statuses.push(Self::status(now, task, TaskState::Active, 0.0, "entered"));
             out.events.push(format!("{}: started, budget {budget_s:.0} s", task_key(task)));
-            self.running = Some(Running { machine: m, started: now, budget_s, last_status: Some(now), watching: false });
+            self.running =
+                Some(Running { machine: m, started: now, budget_s, last_status: Some(now), watching: false });
         }
         let Some(r) = self.running.as_mut() else { return };
         let task = r.machine.task();
@@ -146,7 +158,11 @@ impl Mission {
                 tracing::warn!(task = task_key(task), report = ?g, "budget out: reporting the best guess, as a guess");
                 out.reports.push(g);
             }
-            Progress::Failed(format!("budget of {:.0} s out{}", r.budget_s, if guess.is_some() { ", guess reported" } else { "" }))
+            Progress::Failed(format!(
+                "budget of {:.0} s out{}",
+                r.budget_s,
+                if guess.is_some() { ", guess reported" } else { "" }
+            ))
         } else {
             r.machine.step(&ctx, &mut orders)
         };

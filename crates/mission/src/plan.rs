@@ -280,7 +280,8 @@ impl MissionPlan {
 
     /// Reads, parses and validates a mission file.
     pub fn from_file(path: &Path) -> Result<Self, PlanError> {
-        let text = std::fs::read_to_string(path).map_err(|source| PlanError::Io { path: path.to_path_buf(), source })?;
+        let text =
+            std::fs::read_to_string(path).map_err(|source| PlanError::Io { path: path.to_path_buf(), source })?;
         Self::from_toml_str(&text)
     }
 
@@ -406,9 +407,10 @@ mod tests {
     #[test]
     fn a_plan_is_checked_against_the_announcement() {
         let mut b = robotx_msgs::Briefing { run_time_s: 1200.0, ..Default::default() };
-        b.tasks.push(robotx_msgs::TaskBrief { task: TaskId::Navigation, time_limit_s: 300.0, ..Default::default() }).unwrap();
-        let mut p = MissionPlan::default();
-        p.order = vec![TaskId::Navigation, TaskId::Docking];
+        b.tasks
+            .push(robotx_msgs::TaskBrief { task: TaskId::Navigation, time_limit_s: 300.0, ..Default::default() })
+            .unwrap();
+        let mut p = MissionPlan { order: vec![TaskId::Navigation, TaskId::Docking], ..Default::default() };
         p.navigation.budget_s = 400.0;
         let problems = p.check_against(&b);
         assert_eq!(problems.len(), 2, "{problems:?}");

@@ -109,6 +109,8 @@ pub struct SimNode {
     objects_every: u64,
     sensors: Option<SensorSuite>,
     briefing: robotx_msgs::Briefing,
+    /// Publish the announcement (off: a test plays the judges itself, or none at all).
+    announce: bool,
 }
 
 /// Which task an object belongs to, from its field path in the course.
@@ -141,6 +143,7 @@ impl SimNode {
             objects_every: 10,
             sensors: None,
             briefing,
+            announce: true,
         };
         Ok((node, SimHandle { judge }))
     }
@@ -160,6 +163,7 @@ impl SimNode {
             objects_every: 10,
             sensors: None,
             briefing,
+            announce: true,
         };
         Ok((node, SimHandle { judge }))
     }
@@ -178,6 +182,12 @@ impl SimNode {
         let suite = SensorSuite::new(&node.world, &Catalogue::robotx()?, course, config, calib, seed)?;
         node.sensors = Some(suite);
         Ok((node, handle))
+    }
+
+    /// Stops (or restarts) the announcement on `mission/briefing`: for tests that play the
+    /// judges with another briefing, or with none.
+    pub fn set_announce(&mut self, on: bool) {
+        self.announce = on;
     }
 
     /// The sensors, when running.
@@ -306,7 +316,7 @@ impl Node for SimNode {
         }
         // The judges' announcement, at the start and every second after (a retained message).
         let every = (1.0 / self.world.boat().dt()).round().max(1.0) as u64;
-        if self.ticks % every == 1 {
+        if self.announce && self.ticks % every == 1 {
             self.briefing.stamp = now;
             ctx.publish(&briefing, &self.briefing);
         }

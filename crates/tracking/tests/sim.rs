@@ -244,9 +244,16 @@ fn ten_minutes_of_drifting_buoys_keep_their_ids_hulls_and_gates() {
         gates.gates.iter().map(|g| (g.left, g.right, g.direction)).collect::<Vec<_>>()
     );
     assert!(!gates.gates.is_empty());
+    // Every gate's buoys are what the gate says they are; the green-red gates (there must be
+    // some: the navigation gates) are passed eastward, green to port.
+    assert!(gates.gates.iter().any(|g| g.left_colour == Colour::Green && g.right_colour == Colour::Red));
     for g in gates.gates.iter() {
-        assert_eq!(colour_at(g.left), Some(Colour::Green), "{g:?}");
-        assert_eq!(colour_at(g.right), Some(Colour::Red), "{g:?}");
+        assert_eq!(colour_at(g.left), Some(g.left_colour), "{g:?}");
+        assert_eq!(colour_at(g.right), Some(g.right_colour), "{g:?}");
+        if g.left_colour == g.right_colour {
+            continue;
+        }
+        assert_eq!((g.left_colour, g.right_colour), (Colour::Green, Colour::Red), "{g:?}");
         assert!(g.direction.cos() > 0.7, "the course's gates are passed eastward: {g:?}");
     }
 }

@@ -268,12 +268,7 @@ impl Node for LightNode {
             let Some(pose) = frame_pose(nav_source, meta).filter(|_| usable(meta, pixels, cam.calib())) else { return };
             let t = cam.world_from_optical(&pose);
             let [w, h] = design.size_m;
-            let e = ObjectExtent {
-                centre,
-                base_m: design.z_m - 0.5 * h,
-                height_m: design.z_m + 0.5 * h,
-                width_m: 0.6,
-            };
+            let e = ObjectExtent { centre, base_m: design.z_m - 0.5 * h, height_m: design.z_m + 0.5 * h, width_m: 0.6 };
             let (Some(window), Some(face)) = (
                 feature_window(cam, &t, &e, &Margin::default()),
                 feature_window(cam, &t, &ObjectExtent { width_m: w, ..e }, &Margin::NONE),

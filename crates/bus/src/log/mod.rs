@@ -7,5 +7,6 @@ pub mod replay;
 pub use codec::{FixedFormat, SliceFormat};
 pub use recorder::{Backpressure, RecordSink, Recorder, RecorderOptions, RecorderStats, RecorderSummary};
 pub use replay::{
-    Log, LogMessage, Pace, ReplayNode, is_known_topic, record_bus, record_lockstep, record_lockstep_topics, replay_to_bus,
+    Log, LogMessage, Pace, ReplayNode, is_known_topic, record_bus, record_lockstep, record_lockstep_topics,
+    replay_to_bus,
 };

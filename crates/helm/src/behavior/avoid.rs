@@ -22,6 +22,13 @@
 //! weight times the relevance: 1 within `inner_m` of the polygon, falling to 0 at `outer_m`,
 //! where the behavior falls silent. From inside the polygon, the function points out of it,
 //! away from its centre.
+//!
+//! **The hull's sweep.** The path above is the boat's centre with a beam; a hard turn beside a
+//! buoy swings the stern (2.5 m aft) and the bow across it. Within `sweep_m` of the polygon the
+//! hull, a `hull_m` rectangle about the centre, is turned by `theta = 0, +-3, +-6 deg...` until
+//! it first overlaps the polygon, on the left at `theta_l` and on the right at `theta_r`; a
+//! course that needs a turn past either is vetoed (a turn passes through every heading
+//! between).
 
 use super::Situation;
 use crate::domain::Grid;
@@ -50,6 +57,10 @@ pub struct AvoidParams {
     pub outer_m: f64,
     /// Priority weight at relevance 1.
     pub weight: f64,
+    /// The hull's length and beam with a margin, for the sweep of a turn, m.
+    pub hull_m: [f64; 2],
+    /// The sweep is checked within this of the polygon, m.
+    pub sweep_m: f64,
 }
 
 impl Default for AvoidParams {
@@ -67,6 +78,9 @@ impl Default for AvoidParams {
             inner_m: 10.0,
             outer_m: 40.0,
             weight: 60.0,
+            // The WAM-V's 5.0 x 2.49 m with 0.2 m all round.
+            hull_m: [5.4, 2.9],
+            sweep_m: 3.5,
         }
     }
 }
@@ -178,6 +192,7 @@ impl AvoidObstacle {
             grid.normalise();
             return Some(p.weight as f32);
         }
+        let sweep = if range < p.sweep_m { self.sweep_limits(p, s) } else { (f64::INFINITY, f64::INFINITY) };
         // Vertices relative to the boat, in f32 (metres from the boat: plenty of precision).
         let mut vx = [0f32; MAX_POLYGON];
         let mut vy = [0f32; MAX_POLYGON];
@@ -221,9 +236,11 @@ impl AvoidObstacle {
                     segment_point_distance([0.0, 0.0], t.mid[i], c).min(segment_point_distance(t.mid[i], t.end[i], c));
                 nearest < r && nearest < c[0].hypot(c[1]) - 0.05
             };
+            let turn_by = robotx_msgs::wrap_pi(d.course(i) - s.yaw);
+            let swept = turn_by > sweep.0 || -turn_by > sweep.1;
             let row = grid.row_mut(i);
             row[0] = stay;
-            if arc_hit {
+            if arc_hit || swept {
                 row[1..].fill(0.0);
             } else if hit {
                 let (entry, turn) = ((d_min - bow).max(0.0), t.time[i]);
@@ -248,6 +265,46 @@ impl AvoidObstacle {
         Some((p.weight * relevance) as f32)
     }
 }
+
+impl AvoidObstacle {
+    /// The smallest turns to the left and to the right (rad, positive) at which the hull,
+    /// turned about its centre, first overlaps the polygon; infinite when no turn up to half a
+    /// circle does.
+    fn sweep_limits(&self, p: &AvoidParams, s: &Situation<'_>) -> (f64, f64) {
+        let (hx, hy) = (0.5 * p.hull_m[0], 0.5 * p.hull_m[1]);
+        let poly = self.polygon();
+        let overlaps = |yaw: f64| {
+            let (sn, cs) = yaw.sin_cos();
+            // A vertex inside the hull.
+            let vertex_in = poly.iter().any(|q| {
+                let (dx, dy) = (q[0] - s.position[0], q[1] - s.position[1]);
+                let (bx, by) = (cs * dx + sn * dy, -sn * dx + cs * dy);
+                bx.abs() <= hx && by.abs() <= hy
+            });
+            // A hull corner inside the polygon.
+            vertex_in
+                || [[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]].iter().any(|c| {
+                    let w = [s.position[0] + cs * c[0] - sn * c[1], s.position[1] + sn * c[0] + cs * c[1]];
+                    self.signed_distance(w) <= 0.0
+                })
+        };
+        if overlaps(s.yaw) {
+            return (f64::INFINITY, f64::INFINITY);
+        }
+        let first = |sign: f64| {
+            (1..=SWEEP_STEPS)
+                .map(|k| k as f64 * SWEEP_STEP)
+                .find(|&t| overlaps(s.yaw + sign * t))
+                .unwrap_or(f64::INFINITY)
+        };
+        (first(1.0), first(-1.0))
+    }
+}
+
+/// The sweep's step, rad (3 deg).
+const SWEEP_STEP: f64 = std::f64::consts::PI / 60.0;
+/// Steps to half a circle.
+const SWEEP_STEPS: usize = 60;
 
 /// `prefix` followed by `id` in decimal, without allocating.
 pub fn numbered_name(prefix: &str, id: u32) -> FixedStr<24> {
@@ -349,5 +406,31 @@ mod tests {
         let best = (0..d.cells()).max_by(|&x, &y| g.values()[x].total_cmp(&g.values()[y])).unwrap();
         assert_eq!(best / d.speeds, 180, "west, away from the centre at (-4, 6.9)");
         assert_eq!(g.at(180, 0), 0.0);
+    }
+
+    #[test]
+    fn a_turn_whose_stern_would_swing_into_a_buoy_beside_the_boat_is_vetoed() {
+        let d = Domain::default();
+        let mut t = TurnTable::new(&d);
+        // Heading east, slow; a 0.5 m buoy 2.2 m to port of the stern (1.5 m aft, 2.2 m
+        // north). Turning to starboard swings the stern to port, into it; turning to port
+        // swings it away.
+        t.update(&d, 0.0, 0.5, &TurnParams::default());
+        let s = Situation { position: [0.0, 0.0], yaw: 0.0, speed: 0.5, domain: &d, turn: &t };
+        let mut a = AvoidObstacle::new(&square(3, [-1.5, 2.2], 0.5), Stamp::ZERO);
+        let p = AvoidParams::default();
+        let (left, right) = a.sweep_limits(&p, &s);
+        assert!(left.is_infinite() || left > 1.0, "a turn to port clears it: {left}");
+        assert!(right < 0.6, "a turn to starboard sweeps it soon: {right}");
+        let mut g = Grid::new(&d);
+        a.build(&p, &s, &mut g).unwrap();
+        // 60 degrees to starboard (course 300): vetoed; straight on: allowed.
+        assert_eq!(g.at(300, 3), 0.0);
+        assert!(g.at(0, 3) > 0.0);
+        // Without the sweep check (sweep_m 0) the same course is not vetoed: the path ahead
+        // is clear of the buoy.
+        let mut g2 = Grid::new(&d);
+        a.build(&AvoidParams { sweep_m: 0.0, ..p }, &s, &mut g2).unwrap();
+        assert!(g2.at(300, 3) > 0.0, "{}", g2.at(300, 3));
     }
 }

@@ -182,8 +182,15 @@ impl DockManoeuvre {
             DockPhase::Astern => {
                 // Backed out once the boat is at or behind the point.
                 if s <= k.tolerance_m {
-                    let thrust = c.hold(self.axis, (-k.hold_kd * v_along).clamp(-k.hold_force_n, k.hold_force_n), psi, r, dt);
-                    return DockStep { thrust, heading: self.axis, speed: 0.0, reached: true, phase: DockPhase::Astern };
+                    let thrust =
+                        c.hold(self.axis, (-k.hold_kd * v_along).clamp(-k.hold_force_n, k.hold_force_n), psi, r, dt);
+                    return DockStep {
+                        thrust,
+                        heading: self.axis,
+                        speed: 0.0,
+                        reached: true,
+                        phase: DockPhase::Astern,
+                    };
                 }
                 let corr = (e / k.lookahead_m).atan();
                 let corr = if s > k.astern_straight_m { corr.clamp(-k.max_correction, k.max_correction) } else { corr };

@@ -16,6 +16,9 @@ use super::{Situation, course_profile, speed_profile};
 use crate::domain::Grid;
 use robotx_msgs::Point2;
 
+/// The capture line counts only this near the point (at least), m.
+pub const LINE_REACH_M: f64 = 8.0;
+
 /// Parameters.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -137,12 +140,18 @@ impl Waypoint {
     }
 
     /// Advances past every point reached from `pos`.
+    ///
+    /// The capture line counts within [`LINE_REACH_M`] (or the slip radius) of the point, and
+    /// the slip only while no detour is steered.
     pub fn advance(&mut self, pos: [f64; 2]) {
         while let Some((a, b)) = self.leg() {
             let d = (b[0] - pos[0]).hypot(b[1] - pos[1]);
             let (lx, ly) = (b[0] - a[0], b[1] - a[1]);
-            let crossed = self.params.capture_line && (pos[0] - b[0]) * lx + (pos[1] - b[1]) * ly > 0.0;
-            let slipped = self.closest <= self.params.slip_radius_m && d > self.closest + 0.5;
+            // The line and the slip count near the point only: a route round obstacles can
+            // cross the line far off to one side, or move away from the point for a while.
+            let near = d <= self.params.slip_radius_m.max(self.params.capture_radius_m).max(LINE_REACH_M);
+            let crossed = self.params.capture_line && near && (pos[0] - b[0]) * lx + (pos[1] - b[1]) * ly > 0.0;
+            let slipped = self.detour.is_none() && self.closest <= self.params.slip_radius_m && d > self.closest + 0.5;
             let anticipated = self.index + 1 < self.len && {
                 let c = self.points[self.index + 1];
                 let (nx, ny) = (c[0] - b[0], c[1] - b[1]);
@@ -256,5 +265,31 @@ mod tests {
         let mut n = Waypoint::new(WaypointParams::default(), &d);
         n.start(&pts(&[[f64::NAN, 0.0]]), [0.0, 0.0]);
         assert!(n.done());
+    }
+
+    #[test]
+    fn a_route_round_obstacles_that_crosses_the_line_far_aside_or_backs_away_does_not_reach_it() {
+        let d = Domain::default();
+        let mut w = Waypoint::new(WaypointParams::default(), &d);
+        w.start(&pts(&[[40.0, 0.0]]), [0.0, 0.0]);
+        // Round the top of a field: across x = 40 at 21 m aside is not the point.
+        for p in [[20.0, 15.0], [35.0, 21.0], [42.0, 21.0], [45.0, 15.0]] {
+            w.advance(p);
+        }
+        assert_eq!(w.index(), 0, "crossed the line 21 m aside");
+        // Coming down to it inside LINE_REACH_M, beyond the line: reached.
+        w.advance([41.0, 6.0]);
+        assert!(w.done());
+        // On a detour the distance may grow for a while: no slip.
+        let mut v = Waypoint::new(WaypointParams { capture_line: false, ..Default::default() }, &d);
+        v.start(&pts(&[[0.0, 50.0]]), [0.0, 0.0]);
+        v.set_detour(Some([-8.0, 40.0]));
+        for p in [[0.0, 38.0], [-4.0, 36.0], [-8.0, 34.0]] {
+            v.advance(p);
+        }
+        assert_eq!(v.index(), 0, "a detour moved it away from the point");
+        v.set_detour(None);
+        v.advance([-8.0, 33.0]);
+        assert!(v.done(), "without a detour the same backing away is a slip");
     }
 }

@@ -103,7 +103,8 @@ impl TaskMachine for Acoustic {
         let centre = self.centre.unwrap_or(want);
         let arc = if dist(p, centre) < plan.circle_radius_m + 6.0 { self.cover(centre, p) } else { 0.0 };
         let semi = est.map_or(f64::INFINITY, |e| semi_major_95(e.covariance));
-        let good = est.is_some_and(|e| e.bearings >= plan.min_bearings) && semi <= plan.ellipse_m && arc >= plan.min_arc;
+        let good =
+            est.is_some_and(|e| e.bearings >= plan.min_bearings) && semi <= plan.ellipse_m && arc >= plan.min_arc;
         out.progress = (arc / plan.min_arc.max(0.1)).min(1.0) as f32 * 0.8;
         if good && let Some(q) = estimate {
             match Self::nearest(c, q) {
@@ -162,4 +163,3 @@ impl TaskMachine for Acoustic {
         Some(Self::report(c, at, colour, 0.0, "guess: the estimate as it stood"))
     }
 }
-

@@ -112,11 +112,8 @@ impl Docking {
                 continue;
             }
             let y = o[1] + t * s;
-            let near = placards
-                .iter()
-                .enumerate()
-                .map(|(b, p)| (b, (p[1] - y).abs()))
-                .min_by(|a, b| a.1.total_cmp(&b.1));
+            let near =
+                placards.iter().enumerate().map(|(b, p)| (b, (p[1] - y).abs())).min_by(|a, b| a.1.total_cmp(&b.1));
             if let Some((b, off)) = near
                 && off <= PLACARD_HALF_M
                 && b < BAYS
@@ -130,7 +127,7 @@ impl Docking {
     fn decide(&self, target: Shape, bays: usize, min_votes: u32) -> Option<usize> {
         let t = shape_index(target)?;
         let mut by: Vec<(usize, u32)> = (0..bays).map(|b| (b, self.votes[b][t])).collect();
-        by.sort_by(|a, b| b.1.cmp(&a.1));
+        by.sort_by_key(|x| std::cmp::Reverse(x.1));
         let &(best, n) = by.first()?;
         let second = by.get(1).map_or(0, |x| x.1);
         let others_here: u32 = (0..3).filter(|&k| k != t).map(|k| self.votes[best][k]).sum();
@@ -158,7 +155,11 @@ impl Docking {
             shape: target,
             bay: bay as i32,
             confidence: if guess { 0.0 } else { 1.0 },
-            text: FixedStr::truncated(if guess { "guess: bay of the most readings" } else { "docked in the target bay" }),
+            text: FixedStr::truncated(if guess {
+                "guess: bay of the most readings"
+            } else {
+                "docked in the target bay"
+            }),
             ..Default::default()
         }
     }
@@ -209,10 +210,11 @@ impl TaskMachine for Docking {
                     return Progress::Running;
                 }
                 // Viewpoints: in front of the middle bay, then from the left and the right.
-                let views = [[-plan.view_distance_m, 0.0], [-0.8 * plan.view_distance_m, 8.0], [
-                    -0.8 * plan.view_distance_m,
-                    -8.0,
-                ]];
+                let views = [
+                    [-plan.view_distance_m, 0.0],
+                    [-0.8 * plan.view_distance_m, 8.0],
+                    [-0.8 * plan.view_distance_m, -8.0],
+                ];
                 let v = views[(self.viewpoint as usize) % views.len()];
                 let view = order::inside(&c.boundary(), from_frame(d.pose, v), 4.0);
                 let face = from_frame(d.pose, [6.0, 0.0]);

@@ -61,7 +61,7 @@ impl Light {
                 None => v.push((l.colours, 1, l.confidence)),
             }
         }
-        v.sort_by(|a, b| b.1.cmp(&a.1));
+        v.sort_by_key(|x| std::cmp::Reverse(x.1));
         v
     }
 
@@ -109,8 +109,12 @@ impl TaskMachine for Light {
             out.light_target = Some(LightTarget { valid: false, ..Default::default() });
             return Progress::Running;
         };
-        out.light_target =
-            Some(LightTarget { valid: true, position: Point2 { x: at[0], y: at[1] }, track_id: id, ..Default::default() });
+        out.light_target = Some(LightTarget {
+            valid: true,
+            position: Point2 { x: at[0], y: at[1] },
+            track_id: id,
+            ..Default::default()
+        });
         if self.phase == Phase::Find {
             self.phase = Phase::Approach;
         }

@@ -85,9 +85,10 @@ impl TaskMachine for Navigation {
         // Follow the target gate; find it again by place if its id lapsed.
         if let Some(t) = &mut self.target {
             let same = gates.iter().find(|g| g.id == t.id).or_else(|| {
-                gates.iter().filter(|g| dist(gate_centre(g), t.centre) < REFIND_M).min_by(|a, b| {
-                    dist(gate_centre(a), t.centre).total_cmp(&dist(gate_centre(b), t.centre))
-                })
+                gates
+                    .iter()
+                    .filter(|g| dist(gate_centre(g), t.centre) < REFIND_M)
+                    .min_by(|a, b| dist(gate_centre(a), t.centre).total_cmp(&dist(gate_centre(b), t.centre)))
             });
             if let Some(g) = same {
                 t.id = g.id;

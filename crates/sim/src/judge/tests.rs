@@ -295,20 +295,26 @@ fn only_the_change_to_active_starts_a_task_not_the_status_repeated_every_second(
         j.status(TaskId::LightBuoy, TaskState::Active, t as f64);
     }
     // The light buoy's 300 s run out at 300 s whatever the repeats say.
-    j.report(350.0, &TaskReport {
-        task: TaskId::LightBuoy,
-        sequence: [Colour::Red, Colour::Green, Colour::Blue],
-        ..Default::default()
-    });
+    j.report(
+        350.0,
+        &TaskReport {
+            task: TaskId::LightBuoy,
+            sequence: [Colour::Red, Colour::Green, Colour::Blue],
+            ..Default::default()
+        },
+    );
     let s = score(&j, TaskId::LightBuoy);
     assert_eq!(s.score, 0.0, "{:?}", s.notes);
     // Leaving and entering again restarts it.
     j.status(TaskId::LightBuoy, TaskState::Pending, 400.0);
     j.status(TaskId::LightBuoy, TaskState::Active, 410.0);
-    j.report(420.0, &TaskReport {
-        task: TaskId::LightBuoy,
-        sequence: [Colour::Red, Colour::Green, Colour::Blue],
-        ..Default::default()
-    });
+    j.report(
+        420.0,
+        &TaskReport {
+            task: TaskId::LightBuoy,
+            sequence: [Colour::Red, Colour::Green, Colour::Blue],
+            ..Default::default()
+        },
+    );
     assert_eq!(score(&j, TaskId::LightBuoy).score, 10.0);
 }
