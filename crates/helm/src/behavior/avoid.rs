@@ -78,9 +78,11 @@ impl Default for AvoidParams {
             inner_m: 10.0,
             outer_m: 40.0,
             weight: 60.0,
-            // The WAM-V's 5.0 x 2.49 m with 0.2 m all round.
+            // The WAM-V's 5.0 x 2.49 m with 0.2 m all round. The sweep check is off by default:
+            // on the tuning courses it did not cut the contacts and left the boat stuck where
+            // every turn swept something; `sweep_m = 3.5` turns it on.
             hull_m: [5.4, 2.9],
-            sweep_m: 3.5,
+            sweep_m: 0.0,
         }
     }
 }
@@ -418,7 +420,7 @@ mod tests {
         t.update(&d, 0.0, 0.5, &TurnParams::default());
         let s = Situation { position: [0.0, 0.0], yaw: 0.0, speed: 0.5, domain: &d, turn: &t };
         let mut a = AvoidObstacle::new(&square(3, [-1.5, 2.2], 0.5), Stamp::ZERO);
-        let p = AvoidParams::default();
+        let p = AvoidParams { sweep_m: 3.5, ..AvoidParams::default() };
         let (left, right) = a.sweep_limits(&p, &s);
         assert!(left.is_infinite() || left > 1.0, "a turn to port clears it: {left}");
         assert!(right < 0.6, "a turn to starboard sweeps it soon: {right}");

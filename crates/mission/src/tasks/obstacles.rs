@@ -37,39 +37,6 @@ struct Target {
     centre: [f64; 2],
     buoys: [[f64; 2]; 2],
     crossing: Crossing,
-    lined_up: bool,
-    crossed: bool,
-    /// When the boat began lining up, s.
-    lining_since: Option<f64>,
-}
-
-/// The boat lines up on a gate's axis this far before it, m.
-const LINE_UP_M: f64 = 14.0;
-/// Through the entry gate, the crossing begins this far beyond it, m.
-const CLEAR_OF_GATE_M: f64 = 7.0;
-/// A point the boat is sent to keeps this far from every tracked buoy, m (the helm cannot
-/// reach a point inside an obstacle's buffer).
-const POINT_CLEARANCE_M: f64 = 4.5;
-/// Lining up gives way to the pass after this long, s.
-const LINE_UP_LIMIT_S: f64 = 45.0;
-
-/// The point on the axis through `centre` along `d`, `back` metres before it or as little
-/// less as keeps it clear of every tracked buoy (down to a third of `back`).
-fn clear_point(c: &Ctx<'_>, centre: [f64; 2], d: f64, back: f64) -> [f64; 2] {
-    let boundary = c.boundary();
-    let mut best = (f64::NEG_INFINITY, inside(&boundary, add(centre, unit(d), -back), 5.0));
-    for k in 0..=8 {
-        let b = back * (1.0 - k as f64 / 12.0);
-        let q = inside(&boundary, add(centre, unit(d), -b), 5.0);
-        let clear = c.world.tracks.iter().map(|t| dist(t.position, q)).fold(f64::INFINITY, f64::min);
-        if clear >= POINT_CLEARANCE_M {
-            return q;
-        }
-        if clear > best.0 {
-            best = (clear, q);
-        }
-    }
-    best.1
 }
 
 /// The machine.
@@ -81,13 +48,11 @@ pub struct Obstacles {
     tries: u64,
     /// Where the boat came into the field.
     entered: Option<[f64; 2]>,
-    /// Orders to the staging point given so far.
-    legs: u64,
 }
 
 impl Default for Obstacles {
     fn default() -> Self {
-        Self { phase: Phase::Stage, target: None, looked_since: None, tries: 0, entered: None, legs: 0 }
+        Self { phase: Phase::Stage, target: None, looked_since: None, tries: 0, entered: None }
     }
 }
 
@@ -155,15 +120,7 @@ impl TaskMachine for Obstacles {
                     let centre = gate_centre(&g);
                     let crossing = Crossing::new(centre, d, 0.5 * gate_width(&g) + 1.0);
                     let buoys = [[g.left.x, g.left.y], [g.right.x, g.right.y]];
-                    self.target = Some(Target {
-                        id: g.id,
-                        centre,
-                        buoys,
-                        crossing,
-                        lined_up: false,
-                        crossed: false,
-                        lining_since: None,
-                    });
+                    self.target = Some(Target { id: g.id, centre, buoys, crossing });
                     self.phase = if self.phase == Phase::Stage { Phase::Enter } else { Phase::Exit };
                     self.looked_since = None;
                     tracing::info!(gate = g.id, ?colour, "obstacle field gate found");
@@ -172,18 +129,27 @@ impl TaskMachine for Obstacles {
                 let stage = if self.phase == Phase::Stage {
                     inside(&c.boundary(), add(centre, unit(d), -c.plan.obstacles.stage_distance_m), 5.0)
                 } else {
-                    clear_point(c, centre, d, 9.0)
+                    inside(&c.boundary(), add(centre, unit(d), -8.0), 5.0)
                 };
                 let n = if self.phase == Phase::Stage { 0 } else { 1 };
-                // The helm may call the point reached short of it (it passed it by): the
-                // order goes again under a new key.
-                if c.reached(key(20 + n, self.tries | (self.legs << 32))) && dist(p, stage) > 4.0 {
-                    self.legs += 1;
-                }
                 if dist(p, stage) > 4.0 && self.looked_since.is_none() {
-                    // Across the field towards the exit row: one point, so the helm's route
-                    // plans the way through the buoys as a whole.
-                    out.helm = Some(order::waypoints(key(20 + n, self.tries | (self.legs << 32)), &[stage], speed));
+                    // Across the field by points 8 m apart on the line from where the boat
+                    // came in, so the helm's detours stay local and the boat stays in the field.
+                    let mut pts = Vec::new();
+                    if let (Phase::Cross, Some(from)) = (self.phase, self.entered) {
+                        let (span, _) = along_across(from, d, stage);
+                        let across = [stage[0] - from[0] - span * d.cos(), stage[1] - from[1] - span * d.sin()];
+                        let steps = (span / 8.0).floor() as usize;
+                        for k in 1..steps {
+                            let f = k as f64 / steps as f64;
+                            pts.push([
+                                from[0] + f * (span * d.cos() + across[0]),
+                                from[1] + f * (span * d.sin() + across[1]),
+                            ]);
+                        }
+                    }
+                    pts.push(stage);
+                    out.helm = Some(order::waypoints(key(20 + n, self.tries), &pts, speed));
                     out.detail = format!("to the {} gates", if n == 0 { "entry" } else { "exit" });
                 } else {
                     // Face the row and look; sweep a little if nothing shows.
@@ -201,52 +167,29 @@ impl TaskMachine for Obstacles {
                     self.phase = if self.phase == Phase::Enter { Phase::Stage } else { Phase::Cross };
                     return Progress::Running;
                 };
-                let n = if self.phase == Phase::Enter { 0 } else { 1 };
-                let k = key(24 + n, u64::from(t.id) | (self.tries << 32));
-                let (along, _) = along_across(t.centre, d, p);
-                if !t.crossed && t.crossing.update(p) {
+                if t.crossing.update(p) {
                     tracing::info!(gate = t.id, phase = ?self.phase, "obstacle field gate passed");
-                    t.crossed = true;
+                    self.entered = Some(t.centre);
+                    self.target = None;
                     if self.phase == Phase::Exit {
                         return Progress::Done("in by the entry gate and out by the exit gate".into());
                     }
-                }
-                // Through the entry: the pass goes on to its far point before the crossing
-                // begins, so no turn is made beside the gate's buoys.
-                if t.crossed && (along > CLEAR_OF_GATE_M || c.reached(k)) {
-                    self.entered = Some(t.centre);
-                    self.target = None;
                     self.phase = Phase::Cross;
                     return Progress::Running;
                 }
+                let n = if self.phase == Phase::Enter { 0 } else { 1 };
+                let k = key(24 + n, u64::from(t.id) | (self.tries << 32));
                 // The helm got through to the far side without the boat crossing between the
                 // buoys: back to where the gate is looked for, and again.
-                if !t.crossed && c.reached(k) {
+                if c.reached(k) {
                     tracing::warn!(gate = t.id, "obstacle field gate missed: trying again");
                     self.target = None;
                     self.tries += 1;
                     self.phase = if n == 0 { Phase::Stage } else { Phase::Cross };
                     return Progress::Running;
                 }
-                // First onto the gate's axis, LINE_UP_M before it, so the pass goes straight
-                // through, not across.
-                // Unless already in the corridor before the gate (from the line-up point to
-                // the gate, within its half-width), the boat goes to the line-up point first:
-                // so a boat that came round the outside of the row comes back to the right side.
-                // The line-up point comes nearer the gate where buoys stand on the axis, and
-                // lining up gives way to the pass if the helm cannot get there.
-                let line_up = clear_point(c, t.centre, d, LINE_UP_M);
-                let (back, across) = along_across(t.centre, d, line_up);
-                let (_, p_across) = along_across(t.centre, d, p);
-                let in_corridor = (back - 3.0..-2.0).contains(&along) && (p_across - across).abs() < 2.5;
-                let since = *t.lining_since.get_or_insert(c.elapsed_s);
-                if !t.lined_up && !in_corridor && dist(p, line_up) > 3.0 && c.elapsed_s - since < LINE_UP_LIMIT_S {
-                    out.helm =
-                        Some(order::waypoints(key(26 + n, u64::from(t.id) | (self.tries << 32)), &[line_up], speed));
-                    out.detail = format!("lining up on the {} gate", if n == 0 { "entry" } else { "exit" });
-                    return Progress::Running;
-                }
-                t.lined_up = true;
+                // Passed along d, whichever side the boat is on now: the helm's pass brings it
+                // round to the near side of the gate first.
                 out.helm = Some(order::gate_towards(k, t.buoys[0], t.buoys[1], d, speed));
                 out.detail = format!("through the {} gate", if n == 0 { "entry" } else { "exit" });
                 out.progress = if n == 0 { 0.3 } else { 0.9 };
