@@ -194,14 +194,10 @@ pub fn graph(o: &RunOptions, ls: &mut LockStep) -> Result<(robotx_sim::SimHandle
     Ok((handle, names))
 }
 
-/// Builds the run on `ls`: the graph, and the taps that feed `seen`.
-fn build(o: &RunOptions, ls: &mut LockStep, seen: &Rc<RefCell<Seen>>) -> Result<robotx_sim::SimHandle> {
-    let (handle, _) = graph(o, ls)?;
-    if let Some((dir, interval)) = &o.dump_frames {
-        dump_frames(ls, dir, *interval)?;
-    }
-    let s = seen.clone();
-    ls.tap::<topic::TaskStatus>(move |_, m| s.borrow_mut().status(m))?;
+/// The judges' side of the report: contacts and the true track, from `sim/*`. These are the
+/// executor's taps for the report and the plot, outside the stack: no node reads them
+/// (`tests/graph.rs` walks the nodes' inputs).
+fn judges_view(ls: &mut LockStep, seen: &Rc<RefCell<Seen>>) -> Result<()> {
     let s = seen.clone();
     ls.tap::<topic::Contacts>(move |_, m| s.borrow_mut().contacts.push(*m))?;
     let s = seen.clone();
@@ -213,6 +209,19 @@ fn build(o: &RunOptions, ls: &mut LockStep, seen: &Rc<RefCell<Seen>>) -> Result<
             s.track.push(TrackPoint { time_s: t, position: [n.pose.x, n.pose.y], task });
         }
     })?;
+    Ok(())
+}
+
+/// Builds the run on `ls`: the graph, and the taps that feed `seen` (the stack's topics, and
+/// the judges' view).
+fn build(o: &RunOptions, ls: &mut LockStep, seen: &Rc<RefCell<Seen>>) -> Result<robotx_sim::SimHandle> {
+    let (handle, _) = graph(o, ls)?;
+    if let Some((dir, interval)) = &o.dump_frames {
+        dump_frames(ls, dir, *interval)?;
+    }
+    let s = seen.clone();
+    ls.tap::<topic::TaskStatus>(move |_, m| s.borrow_mut().status(m))?;
+    judges_view(ls, seen)?;
     let s = seen.clone();
     ls.tap::<topic::Tracks>(move |_, m| s.borrow_mut().features = m.features.as_slice().to_vec())?;
     let s = seen.clone();
