@@ -1,10 +1,10 @@
 //! One simulated run: the simulator (the judges' side: world, sensors, judge) and the onboard
 //! stack under LockStep, until the mission is through or the course's run time is up.
 //!
-//! This is the test harness's side of the line: it reads the simulator's truth (the boat's
-//! true track for the picture, the contacts) to report on the run. The stack's nodes do not:
-//! `stack::nodes` is given the announcement only, and a test checks no node but the
-//! simulator subscribes to a `sim/*` topic.
+//! This is the test harness's side of the line: what the judges saw (the boat's true track for
+//! the picture, the contacts) comes from the simulator's handle, never from a `sim/*` topic.
+//! The stack's nodes do not see it: `stack::nodes` is given the announcement only, and a test
+//! checks no node but the simulator subscribes to a `sim/*` topic.
 
 use crate::stack::{self, StackConfig};
 use anyhow::{Result, bail};
@@ -126,9 +126,6 @@ pub struct Counts {
 struct Seen {
     events: Vec<Event>,
     states: Vec<(TaskId, TaskState)>,
-    contacts: Vec<SimContact>,
-    track: Vec<TrackPoint>,
-    task: TaskId,
     features: Vec<Feature>,
     gates: Vec<Gate>,
     pinger: Option<PingerEstimate>,
@@ -151,7 +148,6 @@ impl Seen {
         if last != Some(s.state) {
             self.states.push((s.task, s.state));
             self.events.push(Event { time_s: t, task: s.task, state: s.state, detail: s.detail.as_str().to_owned() });
-            self.task = if s.state == TaskState::Active { s.task } else { TaskId::None };
         }
     }
 }
@@ -194,26 +190,25 @@ pub fn graph(o: &RunOptions, ls: &mut LockStep) -> Result<(robotx_sim::SimHandle
     Ok((handle, names))
 }
 
-/// The judges' side of the report: contacts and the true track, from `sim/*`. These are the
-/// executor's taps for the report and the plot, outside the stack: no node reads them
-/// (`tests/graph.rs` walks the nodes' inputs).
-fn judges_view(ls: &mut LockStep, seen: &Rc<RefCell<Seen>>) -> Result<()> {
-    let s = seen.clone();
-    ls.tap::<topic::Contacts>(move |_, m| s.borrow_mut().contacts.push(*m))?;
-    let s = seen.clone();
-    ls.tap::<topic::TruthNav>(move |t, n| {
-        let mut s = s.borrow_mut();
-        let t = t.secs_f64();
-        if s.track.last().is_none_or(|p| t - p.time_s >= 0.499) {
-            let task = s.task;
-            s.track.push(TrackPoint { time_s: t, position: [n.pose.x, n.pose.y], task });
-        }
-    })?;
-    Ok(())
+/// The judges' true track, each point marked with the task the mission was in then (the last
+/// task turned `Active` before it and not yet ended).
+fn labelled_track(track: &[(f64, [f64; 2])], events: &[Event]) -> Vec<TrackPoint> {
+    let mut k = 0;
+    let mut task = TaskId::None;
+    track
+        .iter()
+        .map(|&(time_s, position)| {
+            while k < events.len() && events[k].time_s <= time_s {
+                let e = &events[k];
+                task = if e.state == TaskState::Active { e.task } else { TaskId::None };
+                k += 1;
+            }
+            TrackPoint { time_s, position, task }
+        })
+        .collect()
 }
 
-/// Builds the run on `ls`: the graph, and the taps that feed `seen` (the stack's topics, and
-/// the judges' view).
+/// Builds the run on `ls`: the graph, and the taps that feed `seen` (the stack's topics).
 fn build(o: &RunOptions, ls: &mut LockStep, seen: &Rc<RefCell<Seen>>) -> Result<robotx_sim::SimHandle> {
     let (handle, _) = graph(o, ls)?;
     if let Some((dir, interval)) = &o.dump_frames {
@@ -221,7 +216,6 @@ fn build(o: &RunOptions, ls: &mut LockStep, seen: &Rc<RefCell<Seen>>) -> Result<
     }
     let s = seen.clone();
     ls.tap::<topic::TaskStatus>(move |_, m| s.borrow_mut().status(m))?;
-    judges_view(ls, seen)?;
     let s = seen.clone();
     ls.tap::<topic::Tracks>(move |_, m| s.borrow_mut().features = m.features.as_slice().to_vec())?;
     let s = seen.clone();
@@ -323,7 +317,9 @@ pub fn run(o: &RunOptions, mut progress: impl FnMut(&Event)) -> Result<RunReport
         None => None,
     };
     let scorecard = handle.scorecard();
+    let judges = handle.log();
     let s = Rc::try_unwrap(seen).map(RefCell::into_inner).unwrap_or_else(|rc| std::mem::take(&mut *rc.borrow_mut()));
+    let track = labelled_track(&judges.track, &s.events);
     Ok(RunReport {
         course: o.course.name.clone(),
         course_run_time_s: o.course.announcement.run_time_s,
@@ -332,8 +328,8 @@ pub fn run(o: &RunOptions, mut progress: impl FnMut(&Event)) -> Result<RunReport
         wall_s,
         mission_done: s.done_at.is_some(),
         events: s.events,
-        contacts: s.contacts,
-        track: s.track,
+        contacts: judges.contacts,
+        track,
         features: s.features,
         gates: s.gates,
         pinger: s.pinger,

@@ -51,7 +51,7 @@ pub use course::{Course, CourseError, Placed, WAMV_BEAM_M};
 pub use environment::{Environment, EnvironmentError, Wind};
 pub use helmsman::Helmsman;
 pub use judge::{ContactEvent, Judge, JudgeConfig, JudgeError, Scorecard, TaskScore};
-pub use node::{SimHandle, SimNode, SimNodeError};
+pub use node::{JudgesLog, SimHandle, SimNode, SimNodeError};
 pub use spans::ParseFailure;
 pub use truth::TruthFeed;
 pub use vehicle::{VehicleError, VehicleParams};

@@ -37,13 +37,36 @@ pub enum SimNodeError {
     Sensors(#[from] SensorError),
 }
 
-/// The judge's scorecard, readable while and after the node runs.
+/// The judge's scorecard and what the judges saw (the contacts, the boat's true track),
+/// readable while and after the node runs: the report on a run takes them from here, never
+/// from `sim/*`.
 #[derive(Clone)]
 pub struct SimHandle {
     judge: Arc<Mutex<Judge>>,
+    log: Arc<Mutex<JudgesLog>>,
 }
 
+/// What the judges saw, beyond the score.
+#[derive(Clone, Debug, Default)]
+pub struct JudgesLog {
+    /// Every contact, in order.
+    pub contacts: Vec<SimContact>,
+    /// The boat's true position every half second: (time s, ENU m).
+    pub track: Vec<(f64, [f64; 2])>,
+}
+
+/// Seconds between the samples of [`JudgesLog::track`].
+const TRACK_EVERY_S: f64 = 0.5;
+
 impl SimHandle {
+    /// What the judges saw so far.
+    pub fn log(&self) -> JudgesLog {
+        match self.log.lock() {
+            Ok(l) => l.clone(),
+            Err(p) => p.into_inner().clone(),
+        }
+    }
+
     /// The scorecard now.
     pub fn scorecard(&self) -> Scorecard {
         match self.judge.lock() {
@@ -111,6 +134,7 @@ pub struct SimNode {
     briefing: robotx_msgs::Briefing,
     /// Publish the announcement (off: a test plays the judges itself, or none at all).
     announce: bool,
+    log: Arc<Mutex<JudgesLog>>,
 }
 
 /// Which task an object belongs to, from its field path in the course.
@@ -144,8 +168,10 @@ impl SimNode {
             sensors: None,
             briefing,
             announce: true,
+            log: Arc::default(),
         };
-        Ok((node, SimHandle { judge }))
+        let log = node.log.clone();
+        Ok((node, SimHandle { judge, log }))
     }
 
     /// A simulator of a world built by hand (`SimWorld::from_objects`: a test's buoy field, a
@@ -164,8 +190,10 @@ impl SimNode {
             sensors: None,
             briefing,
             announce: true,
+            log: Arc::default(),
         };
-        Ok((node, SimHandle { judge }))
+        let log = node.log.clone();
+        Ok((node, SimHandle { judge, log }))
     }
 
     /// A simulator that also runs the boat's sensors (`config`, mounted as `calib` says), noise
@@ -305,6 +333,14 @@ impl Node for SimNode {
             .collect();
         judge.observe(t, self.world.boat().pose(), &events);
         drop(judge);
+        let mut log = match self.log.lock() {
+            Ok(l) => l,
+            Err(p) => p.into_inner(),
+        };
+        if log.track.last().is_none_or(|p| t - p.0 >= TRACK_EVERY_S - 1e-3) {
+            let pose = self.world.boat().pose();
+            log.track.push((t, [pose.x, pose.y]));
+        }
         for c in &touched {
             let msg = SimContact {
                 stamp: Stamp::from_secs_f64(c.time_s),
@@ -312,8 +348,10 @@ impl Node for SimNode {
                 kind: FixedStr::truncated(&c.kind),
                 position: Point2 { x: c.position[0], y: c.position[1] },
             };
+            log.contacts.push(msg);
             ctx.publish(&contacts, &msg);
         }
+        drop(log);
         // The judges' announcement, at the start and every second after (a retained message).
         let every = (1.0 / self.world.boat().dt()).round().max(1.0) as u64;
         if self.announce && self.ticks % every == 1 {
