@@ -4,7 +4,7 @@
 use robotx_bus::LockStep;
 use robotx_bus::log::{Log, Recorder, RecorderOptions, record_lockstep};
 use robotx_msgs::{Stamp, TaskId, topic};
-use robotx_sim::{Course, Environment, Helmsman, SimNode};
+use robotx_sim::{Course, Environment, Helmsman, JudgesLog, Placed, SimNode};
 use std::cell::RefCell;
 use std::rc::Rc;
 use std::time::Duration;
@@ -14,7 +14,16 @@ fn run(
     stop_at: f64,
     record: Option<&std::path::Path>,
 ) -> (Vec<(Stamp, f64, f64)>, robotx_sim::Scorecard) {
-    let course = Course::robotx2014().unwrap();
+    let (track, card, _) = run_on(Course::robotx2014().unwrap(), seconds, stop_at, record);
+    (track, card)
+}
+
+fn run_on(
+    course: Course,
+    seconds: u64,
+    stop_at: f64,
+    record: Option<&std::path::Path>,
+) -> (Vec<(Stamp, f64, f64)>, robotx_sim::Scorecard, JudgesLog) {
     let (sim, handle) = SimNode::new(&course, Environment::CALM).unwrap();
     let mut ls = LockStep::new();
     ls.add(Helmsman::new(move |t| (t < stop_at).then_some((1.0, 1.0)))).unwrap();
@@ -32,7 +41,33 @@ fn run(
         r.finish().unwrap();
     }
     let v = track.borrow().clone();
-    (v, handle.scorecard())
+    (v, handle.scorecard(), handle.log())
+}
+
+#[test]
+fn the_judges_log_keeps_the_true_track_at_2_hz_and_every_contact() {
+    // A buoy in the port pontoon's way east from the start (on the centre line it would pass
+    // between the hulls): the boat at ~1.5 m/s meets it after ~9 s.
+    let mut course = Course::robotx2014().unwrap();
+    course.objects.push(Placed::new("polyform_a3", robotx_msgs::Colour::Black, [15.0, 1.0]));
+    let (truth, _, log) = run_on(course, 30, 25.0, None);
+    // One sample every half second, each the truth of that instant.
+    assert!((59..=61).contains(&log.track.len()), "{} samples in 30 s", log.track.len());
+    for w in log.track.windows(2) {
+        assert!((w[1].0 - w[0].0 - 0.5).abs() < 1e-6, "{:?}", w);
+    }
+    for &(t, p) in &log.track {
+        let k = (t * 100.0).round() as usize;
+        let (_, x, y) = truth[k];
+        assert!((p[0] - x).abs() < 1e-9 && (p[1] - y).abs() < 1e-9, "at {t} s: {p:?} against ({x}, {y})");
+    }
+    // The ram is a contact, at the buoy, when the boat's bow reaches it; nothing else is.
+    assert!(!log.contacts.is_empty(), "the buoy on the line was not hit");
+    let c = log.contacts[0];
+    assert!((c.position.x - 15.0).abs() < 1.0 && (c.position.y - 1.0).abs() < 1.0, "{c:?}");
+    let at = c.stamp.secs_f64();
+    assert!((5.0..14.0).contains(&at), "contact at {at} s");
+    assert!(log.contacts.iter().all(|c| (c.position.x - 15.0).abs() < 3.0), "{:?}", log.contacts);
 }
 
 #[test]
