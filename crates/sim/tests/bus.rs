@@ -57,12 +57,12 @@ fn the_judges_log_keeps_the_true_track_at_2_hz_and_every_contact() {
         assert!((w[1].0 - w[0].0 - 0.5).abs() < 1e-6, "{:?}", w);
     }
     for &(t, p) in &log.track {
-        let k = (t * 100.0).round() as usize;
-        let (_, x, y) = truth[k];
+        let at = Stamp::from_secs_f64(t);
+        let Some(&(_, x, y)) = truth.iter().find(|m| m.0 == at) else { panic!("no truth at {t} s") };
         assert!((p[0] - x).abs() < 1e-9 && (p[1] - y).abs() < 1e-9, "at {t} s: {p:?} against ({x}, {y})");
     }
     // The ram is a contact, at the buoy, when the boat's bow reaches it; nothing else is.
-    assert!(!log.contacts.is_empty(), "the buoy on the line was not hit");
+    assert!(!log.contacts.is_empty(), "the buoy in the pontoon's way was not hit");
     let c = log.contacts[0];
     assert!((c.position.x - 15.0).abs() < 1.0 && (c.position.y - 1.0).abs() < 1.0, "{c:?}");
     let at = c.stamp.secs_f64();
