@@ -325,9 +325,10 @@ fn replay_keeps_the_recorded_pace_or_goes_as_fast_as_possible() {
     let path = dir.path().join("paced.mcap");
     let rec = Recorder::create(&path, RecorderOptions::deterministic()).unwrap();
     let sink = rec.sink();
-    // 0.6 s of navigation at 50 Hz.
+    // 6 s of navigation at 5 Hz: long enough that set-up time on a loaded machine (opening the
+    // bus's services, seen near 1 s in CI) cannot pass for pacing or hide it.
     for k in 0..31 {
-        let t = Stamp(k * 20_000_000);
+        let t = Stamp(k * 200_000_000);
         sink.record::<topic::NavState>(t, t, &NavState { stamp: t, ..Default::default() });
     }
     drop(sink);
@@ -336,16 +337,18 @@ fn replay_keeps_the_recorded_pace_or_goes_as_fast_as_possible() {
     let cfg = BusConfig::unique();
     let _clean = CleanupGuard(cfg.clone());
     let bus = Bus::new(&cfg, "replayer").unwrap();
-    let t0 = std::time::Instant::now();
-    let (ok, refused) = replay_to_bus(&bus, &log, Pace::Recorded(1.0), None).unwrap();
-    let paced = t0.elapsed();
-    assert_eq!((ok, refused), (31, 0));
-    assert!(paced >= Duration::from_millis(590) && paced < Duration::from_millis(1500), "{paced:?}");
-    let t0 = std::time::Instant::now();
-    replay_to_bus(&bus, &log, Pace::Recorded(3.0), None).unwrap();
-    let triple = t0.elapsed();
-    assert!(triple >= Duration::from_millis(195) && triple < Duration::from_millis(1000), "{triple:?}");
-    let t0 = std::time::Instant::now();
-    replay_to_bus(&bus, &log, Pace::Fast, None).unwrap();
-    assert!(t0.elapsed() < Duration::from_millis(500), "{:?}", t0.elapsed());
+    let timed = |pace| {
+        let t0 = std::time::Instant::now();
+        let counts = replay_to_bus(&bus, &log, pace, None).unwrap();
+        (counts, t0.elapsed())
+    };
+    let (counts, fast) = timed(Pace::Fast);
+    assert_eq!(counts, (31, 0));
+    let (_, paced) = timed(Pace::Recorded(1.0));
+    let (_, triple) = timed(Pace::Recorded(3.0));
+    // Sleeps never end early, so the lower bounds are exact; the upper ones allow set-up time.
+    assert!(paced >= Duration::from_millis(5990), "as recorded: {paced:?}");
+    assert!(triple >= Duration::from_millis(1995), "three times: {triple:?}");
+    assert!(triple + Duration::from_secs(2) < paced, "three times {triple:?}, as recorded {paced:?}");
+    assert!(fast + Duration::from_secs(1) < triple, "fast {fast:?}, three times {triple:?}");
 }

@@ -194,23 +194,32 @@ pub enum Pace {
 type Publish<'a> = Box<dyn FnMut(Stamp, &[u8]) -> Result<(), BusError> + 'a>;
 
 /// Republishes a log onto `bus`; returns (published, refused) counts. Unknown topics and
-/// messages that do not decode are refused and counted, never fatal.
+/// messages that do not decode are refused and counted, never fatal. Publishers are opened only
+/// for the topics the log holds (and `only` keeps), so a short log starts at once.
 pub fn replay_to_bus(bus: &Bus, log: &Log, pace: Pace, only: Option<&[String]>) -> Result<(u64, u64), BusError> {
+    let wanted: std::collections::HashSet<&str> = log
+        .messages
+        .iter()
+        .map(|m| m.topic.as_str())
+        .filter(|t| only.is_none_or(|o| o.iter().any(|x| x == t)))
+        .collect();
     let mut pubs: HashMap<&'static str, Publish<'_>> = HashMap::new();
     macro_rules! publ {
         (fixed $t:ident) => {{
-            let mut p = bus.publisher::<$t>(true)?;
-            pubs.insert(<$t as Topic>::NAME, Box::new(move |now, b| p.send(now, &<$t as FixedFormat>::decode(b)?)));
+            if wanted.contains(<$t as Topic>::NAME) {
+                let mut p = bus.publisher::<$t>(true)?;
+                pubs.insert(<$t as Topic>::NAME, Box::new(move |now, b| p.send(now, &<$t as FixedFormat>::decode(b)?)));
+            }
         }};
         (slice $t:ident) => {{
-            let mut p = bus.slice_publisher::<$t>(true)?;
-            pubs.insert(
-                <$t as SliceTopic>::NAME,
-                Box::new(move |now, b| {
+            if wanted.contains(<$t as SliceTopic>::NAME) {
+                let mut p = bus.slice_publisher::<$t>(true)?;
+                let emit: Publish<'_> = Box::new(move |now, b| {
                     let (h, d) = <$t as SliceFormat>::decode(b)?;
                     p.send(now, &h, &d)
-                }),
-            );
+                });
+                pubs.insert(<$t as SliceTopic>::NAME, emit);
+            }
         }};
     }
     for_each_topic!(publ);
