@@ -133,6 +133,10 @@ impl HelmConfig {
                 return Err(ConfigError::Invalid { field, value, allowed });
             }
         }
+        let share = self.avoid.others_share;
+        if !(0.0..=1.0).contains(&share) {
+            return Err(ConfigError::Invalid { field: "avoid.others_share", value: share, allowed: "0 to 1" });
+        }
         if self.station.inner_m >= self.station.outer_m {
             return Err(ConfigError::Invalid {
                 field: "station.inner_m",
@@ -191,6 +195,10 @@ mod tests {
         assert!(e.to_string().contains("station.inner_m"), "{e}");
         let e = HelmConfig::from_toml_str("[control.heading]\nkp = 1.0\n").unwrap_err();
         assert!(e.to_string().contains("ki"), "{e}");
+        for bad in ["1.5", "-0.1", "nan"] {
+            let e = HelmConfig::from_toml_str(&format!("[avoid]\nothers_share = {bad}\n")).unwrap_err();
+            assert!(e.to_string().contains("avoid.others_share"), "{bad}: {e}");
+        }
         assert!(HelmConfig::from_file(Path::new("/nonexistent/helm.toml")).is_err());
     }
 }

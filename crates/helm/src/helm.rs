@@ -614,20 +614,29 @@ impl Helm {
             _ => 0.0,
         };
         let parts = std::iter::once((self.goal_weight, &self.goal_grid))
-            .chain((persist > 0.0).then_some((persist, &self.persist_grid)))
-            .chain(self.slots.iter().filter(|s| s.weight > 0.0 && !s.veto_only).map(|s| (s.weight, &s.grid)));
-        crate::solver::sum(parts, &mut self.combined);
+            .chain((persist > 0.0).then_some((persist, &self.persist_grid)));
+        let avoids = self.slots.iter().filter(|s| s.weight > 0.0 && !s.veto_only).map(|s| (s.weight, &s.grid));
+        // At share 1 the plain sum: the same choice as less the penalties, in one pass.
+        let share = avoid.others_share as f32;
+        if share < 1.0 {
+            crate::solver::sum_less_penalties(parts, avoids, share, &mut self.combined);
+        } else {
+            crate::solver::sum(parts.chain(avoids), &mut self.combined);
+        }
         // The veto: a cell some behavior scores 0 (a collision within the allowable time, or
         // a sweep of the turn) is not a choice while any other moving cell is safe.
         let mut safe_moving = !any_avoid;
         if any_avoid {
+            // Below every cell's value: -1 for a sum (every cell 0 or more), lower when less the
+            // penalties has made some cell negative.
+            let vetoed = self.combined.values().iter().copied().fold(0.0f32, f32::min) - 1.0;
             for i in 0..dom.courses {
                 let (row, ok) = (self.combined.row_mut(i), self.safe.row(i));
                 for j in 1..dom.speeds {
                     if ok[j] > 0.0 {
                         safe_moving = true;
                     } else {
-                        row[j] = -1.0;
+                        row[j] = vetoed;
                     }
                 }
             }

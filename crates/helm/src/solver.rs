@@ -41,6 +41,40 @@ pub fn sum<'a>(parts: impl IntoIterator<Item = (f32, &'a Grid)>, combined: &mut 
     }
 }
 
+/// `combined = sum_i w_i f_i - (max_k p_k + share * (sum_k p_k - max_k p_k))`, with
+/// `p_k = w_k (100 - a_k)` the penalty each of `penalties` (weight and function) brings: the
+/// terms `parts`, less the worst penalty and `share` of the others, so that with a small share
+/// many mild penalties do not add up. `share = 1` is the plain sum (less a constant).
+pub fn sum_less_penalties<'a>(
+    parts: impl IntoIterator<Item = (f32, &'a Grid)>,
+    penalties: impl IntoIterator<Item = (f32, &'a Grid)> + Clone,
+    share: f32,
+    combined: &mut Grid,
+) {
+    let share = share.clamp(0.0, 1.0);
+    combined.fill(0.0);
+    for (w, f) in penalties.clone() {
+        for (c, &u) in combined.values_mut().iter_mut().zip(f.values()) {
+            *c = c.max(w * (100.0 - u));
+        }
+    }
+    for c in combined.values_mut() {
+        *c *= share - 1.0;
+    }
+    if share > 0.0 {
+        for (w, f) in penalties {
+            for (c, &u) in combined.values_mut().iter_mut().zip(f.values()) {
+                *c -= share * w * (100.0 - u);
+            }
+        }
+    }
+    for (w, f) in parts {
+        for (c, &u) in combined.values_mut().iter_mut().zip(f.values()) {
+            *c += w * u;
+        }
+    }
+}
+
 /// The best cell of `combined`, ties broken towards `heading`, then the lower speed.
 pub fn argmax(domain: &Domain, combined: &Grid, heading: f64) -> Choice {
     let best = combined.values().iter().copied().fold(f32::NEG_INFINITY, f32::max);
@@ -106,5 +140,35 @@ mod tests {
         two.row_mut(30)[2] = 50.0;
         assert_eq!(solve(&d, [(1.0, &two)], &mut sum, d.course(28)).course, 30);
         assert_eq!(solve(&d, [(1.0, &two)], &mut sum, d.course(8)).course, 5);
+    }
+
+    #[test]
+    fn many_mild_threats_do_not_outweigh_the_goal_when_only_the_worst_counts() {
+        let d = Domain { courses: 4, speeds: 2, speed_max: 2.0 };
+        // The goal wants course 0; ten buoys each dislike course 0 mildly (90), one buoy
+        // dislikes course 1 badly (20); course 2 is clear of all and far from the goal.
+        let mut goal = Grid::new(&d);
+        for (i, u) in [100.0, 90.0, 40.0, 0.0].into_iter().enumerate() {
+            goal.row_mut(i).fill(u);
+        }
+        let mut mild = Grid::new(&d);
+        let mut bad = Grid::new(&d);
+        for i in 0..4 {
+            mild.row_mut(i).fill(if i == 0 { 90.0 } else { 100.0 });
+            bad.row_mut(i).fill(if i == 1 { 20.0 } else { 100.0 });
+        }
+        let avoids: Vec<(f32, &Grid)> = std::iter::repeat_n((0.6, &mild), 10).chain([(0.6, &bad)]).collect();
+        let (mut summed, mut worst) = (Grid::new(&d), Grid::new(&d));
+        sum(std::iter::once((1.0, &goal)).chain(avoids.iter().copied()), &mut summed);
+        sum_less_penalties([(1.0, &goal)], avoids.iter().copied(), 0.0, &mut worst);
+        // Summed, the ten mild ones cost course 0 sixty, more than the 48 the bad buoy costs
+        // course 1: the course closest to a buoy wins.
+        let best = |g: &Grid| (0..4).max_by(|&a, &b| g.at(a, 1).total_cmp(&g.at(b, 1))).unwrap_or(0);
+        assert_eq!(best(&summed), 1);
+        // Worst only: course 0 costs 6, course 1 costs 48; the goal's course wins.
+        assert_eq!(best(&worst), 0);
+        for (i, want) in [(0, 100.0 - 6.0), (1, 90.0 - 48.0), (2, 40.0)] {
+            assert!((worst.at(i, 0) - want).abs() < 1e-3, "course {i}: {} not {want}", worst.at(i, 0));
+        }
     }
 }

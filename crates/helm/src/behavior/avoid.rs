@@ -61,6 +61,14 @@ pub struct AvoidParams {
     pub hull_m: [f64; 2],
     /// The sweep is checked within this of the polygon, m.
     pub sweep_m: f64,
+    /// How much the behaviors other than the worst threat count, 0..=1: the penalty a course
+    /// gets is `max_k p_k + others_share * (sum_k p_k - max_k p_k)`, with `p_k = w_k (100 - a_k)`
+    /// the k-th behavior's weight and function. 1 is the 2014 helm's plain sum, under which a
+    /// field of buoys each mildly against a course outweighs the goal and the boat skirts the
+    /// field; 0 makes a course as bad as its closest call, however many buoys it passes. The
+    /// vetoes apply either way. The default stays 1: 0.3 crossed more of the tuning fields
+    /// (helm README) but lost a test course to contacts.
+    pub others_share: f64,
 }
 
 impl Default for AvoidParams {
@@ -83,6 +91,7 @@ impl Default for AvoidParams {
             // every turn swept something; `sweep_m = 3.5` turns it on.
             hull_m: [5.4, 2.9],
             sweep_m: 0.0,
+            others_share: 1.0,
         }
     }
 }
