@@ -3,7 +3,7 @@
 //! simulated with its noise and clutter; the stack sees only the announcement and its sensors.
 //!
 //! Seeds: the random courses here (7001-7003) are not the ones the mission was tuned on
-//! (robotx2014 and seeds 0-19) nor the README's campaign (500-599).
+//! (robotx2014 and seeds 0-39) nor the README's campaign (100-199).
 
 use robotx::run::{RunOptions, RunReport, run};
 use robotx::stack::StackConfig;
