@@ -93,19 +93,15 @@ fn random_course_7002_at_full_points_without_contact() {
     whole_course(7002);
 }
 
-// A known failure, kept so it is run by hand (`cargo test --test course -- --include-ignored`)
-// and fixed, not forgotten: in a dense field the boat brushes buoys on its way across and back
-// (obstacles 11 of 20, 3 contacts; the other four tasks at full points).
+// A dense field: under the plain sum of the avoidance penalties the boat brushed buoys on its
+// way across and back (3 contacts); it crosses clean with `avoid.others_share = 0.5`.
 #[test]
-#[ignore = "known failure: contacts crossing a dense obstacle field (issue 18's closing note)"]
 fn random_course_7003_at_full_points_without_contact() {
     whole_course(7003);
 }
 
-// A known failure, run by hand like 7003: after the GPS jump at 100 s the boat touches one
-// buoy in the obstacle field (17 of 20 there, 98 of 101 in all, every task completed).
+// The GPS jump comes at 100 s, in the obstacle field of the default plan's round.
 #[test]
-#[ignore = "known failure: one contact in the obstacle field after the GPS jump (issue 18's closing note)"]
 fn the_course_is_completed_through_a_gps_jump_a_lidar_dropout_and_a_camera_blackout() {
     let mut o = options(Course::robotx2014().unwrap(), None);
     o.faults = vec![

@@ -333,6 +333,7 @@ fn field_sweep() {
             (env("MAXC", a.max_clearance_m), env("ALLOW", a.allowable_ttc_s), env("CLEAR", a.clear_ttc_s));
         a.bow_m = env("BOW", a.bow_m);
         a.half_beam_m = env("HB", a.half_beam_m);
+        a.others_share = env("SHARE", a.others_share);
         s.helm.turn.rate = env("RATE", s.helm.turn.rate);
         s.helm.persistence_weight = env("PERSIST", s.helm.persistence_weight);
         s.helm.route.clearance_m = env("CLR", s.helm.route.clearance_m);

@@ -66,8 +66,8 @@ pub struct AvoidParams {
     /// the k-th behavior's weight and function. 1 is the 2014 helm's plain sum, under which a
     /// field of buoys each mildly against a course outweighs the goal and the boat skirts the
     /// field; 0 makes a course as bad as its closest call, however many buoys it passes. The
-    /// vetoes apply either way. The default stays 1: 0.3 crossed more of the tuning fields
-    /// (helm README) but lost a test course to contacts.
+    /// vetoes apply either way. The default 0.5 crossed more of the tuning fields than the sum
+    /// with fewer contacts; 0.3 lost a test course to contacts (helm README).
     pub others_share: f64,
 }
 
@@ -91,7 +91,7 @@ impl Default for AvoidParams {
             // every turn swept something; `sweep_m = 3.5` turns it on.
             hull_m: [5.4, 2.9],
             sweep_m: 0.0,
-            others_share: 1.0,
+            others_share: 0.5,
         }
     }
 }
