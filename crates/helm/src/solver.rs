@@ -170,5 +170,18 @@ mod tests {
         for (i, want) in [(0, 100.0 - 6.0), (1, 90.0 - 48.0), (2, 40.0)] {
             assert!((worst.at(i, 0) - want).abs() < 1e-3, "course {i}: {} not {want}", worst.at(i, 0));
         }
+        // Half the others (the default): course 0 costs 6 + 0.5 * 54 = 33, still less than 48.
+        let mut half = Grid::new(&d);
+        sum_less_penalties([(1.0, &goal)], avoids.iter().copied(), 0.5, &mut half);
+        assert_eq!(best(&half), 0);
+        for (i, want) in [(0, 100.0 - 33.0), (1, 90.0 - 48.0), (2, 40.0)] {
+            assert!((half.at(i, 0) - want).abs() < 1e-3, "course {i}: {} not {want}", half.at(i, 0));
+        }
+        // Share 1 is the sum less a constant, the avoidance weights times 100.
+        let mut one = Grid::new(&d);
+        sum_less_penalties([(1.0, &goal)], avoids.iter().copied(), 1.0, &mut one);
+        for (&a, &b) in one.values().iter().zip(summed.values()) {
+            assert!((a - (b - 11.0 * 0.6 * 100.0)).abs() < 1e-3, "{a} against {b}");
+        }
     }
 }

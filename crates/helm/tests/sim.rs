@@ -276,6 +276,18 @@ fn fields_of_30_random_buoys_are_crossed_without_contact() {
     assert!(good >= 98, "{good} of 100: {bad:?}");
 }
 
+/// The README's figures on seeds the avoidance parameters were not tuned on: 97 of 100 on
+/// seeds 100-199 and 97 of 100 on 300-399.
+#[test]
+fn fields_on_untuned_seeds_are_crossed_as_the_readme_says() {
+    for seed0 in [100, 300] {
+        let results = cross_fields(seed0, 100, |_| {});
+        let good = results.iter().filter(|r| r.1 == 0 && r.2).count();
+        let bad: Vec<_> = results.iter().filter(|r| !(r.1 == 0 && r.2)).collect();
+        assert!(good >= 97, "seeds {seed0}..: {good} of 100: {bad:?}");
+    }
+}
+
 #[test]
 fn station_keeping_holds_within_a_metre_in_the_default_wind() {
     // `robotx sim`'s default weather: 3 m/s, gusts 0.9 m/s; the point 20 m off.
