@@ -96,10 +96,18 @@ pub fn pin_to_one_core() {
 /// A global allocator that counts allocations (`alloc`, `alloc_zeroed` and `realloc`; frees
 /// are not counted), for the tests that a steady-state step allocates nothing. A test binary
 /// installs it with `#[global_allocator] static A: CountingAlloc = CountingAlloc::new();` and
-/// compares [`CountingAlloc::allocations`] before and after. Counts are process-wide, so such
-/// a test binary holds one test.
+/// compares [`CountingAlloc::allocations`] before and after, on the thread that runs the step.
+/// The count is that thread's: the test harness's own thread allocates now and then while a
+/// test runs (more so on a loaded machine), and a process-wide count failed a no-allocation
+/// test that way. [`CountingAlloc::allocations_all`] is the process-wide count.
 pub struct CountingAlloc {
     count: std::sync::atomic::AtomicUsize,
+}
+
+std::thread_local! {
+    // A const-initialised `Cell` needs no lazy set-up and no destructor, so reading it inside
+    // the allocator allocates nothing and cannot recurse.
+    static THIS_THREAD: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
 }
 
 impl CountingAlloc {
@@ -108,9 +116,20 @@ impl CountingAlloc {
         Self { count: std::sync::atomic::AtomicUsize::new(0) }
     }
 
-    /// Allocations so far.
+    /// Allocations so far on the calling thread.
     pub fn allocations(&self) -> usize {
+        THIS_THREAD.with(|c| c.get())
+    }
+
+    /// Allocations so far on every thread.
+    pub fn allocations_all(&self) -> usize {
         self.count.load(std::sync::atomic::Ordering::Relaxed)
+    }
+
+    fn count_one(&self) {
+        self.count.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        // During thread teardown the slot may be gone; the process-wide count still has it.
+        let _ = THIS_THREAD.try_with(|c| c.set(c.get() + 1));
     }
 }
 
@@ -123,7 +142,7 @@ impl Default for CountingAlloc {
 // SAFETY: every call is forwarded unchanged to the system allocator; only a counter is added.
 unsafe impl std::alloc::GlobalAlloc for CountingAlloc {
     unsafe fn alloc(&self, l: std::alloc::Layout) -> *mut u8 {
-        self.count.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        self.count_one();
         // SAFETY: the caller's contract is the system allocator's.
         unsafe { std::alloc::System.alloc(l) }
     }
@@ -132,12 +151,12 @@ unsafe impl std::alloc::GlobalAlloc for CountingAlloc {
         unsafe { std::alloc::System.dealloc(p, l) }
     }
     unsafe fn alloc_zeroed(&self, l: std::alloc::Layout) -> *mut u8 {
-        self.count.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        self.count_one();
         // SAFETY: as above.
         unsafe { std::alloc::System.alloc_zeroed(l) }
     }
     unsafe fn realloc(&self, p: *mut u8, l: std::alloc::Layout, n: usize) -> *mut u8 {
-        self.count.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        self.count_one();
         // SAFETY: as above.
         unsafe { std::alloc::System.realloc(p, l, n) }
     }

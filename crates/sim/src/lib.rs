@@ -50,7 +50,7 @@ pub use catalogue::{Catalogue, CatalogueError, Class, Flat, Mooring, ObjectKind,
 pub use course::{Course, CourseError, Placed, WAMV_BEAM_M};
 pub use environment::{Environment, EnvironmentError, Wind};
 pub use helmsman::Helmsman;
-pub use judge::{ContactEvent, Judge, JudgeConfig, JudgeError, Scorecard, TaskScore};
+pub use judge::{ContactEvent, ContactHow, Judge, JudgeConfig, JudgeError, Scorecard, TaskScore};
 pub use node::{JudgesLog, SimHandle, SimNode, SimNodeError};
 pub use spans::ParseFailure;
 pub use truth::TruthFeed;

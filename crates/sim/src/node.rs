@@ -6,7 +6,7 @@
 //! newest `control/thrust` command, then advances the world from `t - dt` to `t`, so everything
 //! it publishes is stamped with the time it describes.
 
-use crate::judge::{ContactEvent, Judge, JudgeConfig, JudgeError, Scorecard};
+use crate::judge::{ContactEvent, ContactHow, Judge, JudgeConfig, JudgeError, Scorecard};
 use crate::sensors::config::SensorConfig;
 use crate::sensors::suite::{SensorError, SensorSink, SensorSuite};
 use crate::world::{SimWorld, WorldError};
@@ -323,12 +323,14 @@ impl Node for SimNode {
         ctx.read(&status, |s| judge.status(s.task, s.state, s.stamp.secs_f64()));
         ctx.read(&reports, |r| judge.report(t, r));
         let touched = self.world.drain_contacts();
+        let (pose, motion) = (self.world.boat().pose(), self.world.boat().body_velocity());
         let events: Vec<ContactEvent> = touched
             .iter()
             .map(|c| ContactEvent {
                 time_s: c.time_s,
                 object: c.object,
                 in_task: self.task_of.get(c.object).copied().flatten(),
+                how: Some(ContactHow::new(pose, c.position, motion.u, motion.r)),
             })
             .collect();
         judge.observe(t, self.world.boat().pose(), &events);

@@ -75,6 +75,55 @@ pub struct ContactEvent {
     pub object: usize,
     /// The task it counts against; `None` (or `TaskId::None`): no task, not scored.
     pub in_task: Option<TaskId>,
+    /// Where on the hull and how the boat was moving, for the note (what a team needs to
+    /// tell a late turn from a stern swinging into a buoy).
+    pub how: Option<ContactHow>,
+}
+
+/// The boat at a contact: the object's centre in the boat's frame and the boat's motion.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactHow {
+    /// The object's centre ahead of the boat's centre, m (negative: astern).
+    pub ahead_m: f64,
+    /// The object's centre to port of the centre line, m (negative: starboard).
+    pub port_m: f64,
+    /// Speed ahead through the body frame, m/s.
+    pub surge_m_s: f64,
+    /// Yaw rate, counter-clockwise, rad/s.
+    pub yaw_rate: f64,
+}
+
+impl ContactHow {
+    /// The object at `object` (ENU m) from the boat at `boat` moving at `surge_m_s` and
+    /// turning at `yaw_rate`.
+    pub fn new(boat: BoatPose, object: [f64; 2], surge_m_s: f64, yaw_rate: f64) -> Self {
+        let (dx, dy) = (object[0] - boat.x, object[1] - boat.y);
+        let (s, c) = boat.yaw.sin_cos();
+        ContactHow { ahead_m: c * dx + s * dy, port_m: -s * dx + c * dy, surge_m_s, yaw_rate }
+    }
+}
+
+impl std::fmt::Display for ContactHow {
+    /// `stern, port side, 0.69 m/s ahead, turning to starboard at 18 deg/s`: the hull's thirds
+    /// split 1.2 m either side of the centre (the WAM-V is 4.9 m long).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let part = if self.ahead_m > 1.2 {
+            "bow"
+        } else if self.ahead_m < -1.2 {
+            "stern"
+        } else {
+            "amidships"
+        };
+        let side = if self.port_m >= 0.0 { "port" } else { "starboard" };
+        let rate = self.yaw_rate.to_degrees();
+        write!(f, "{part}, {side} side, {:.2} m/s ahead, ", self.surge_m_s)?;
+        if rate.abs() < 3.0 {
+            write!(f, "steady")
+        } else {
+            let way = if rate > 0.0 { "port" } else { "starboard" };
+            write!(f, "turning to {way} at {:.0} deg/s", rate.abs())
+        }
+    }
 }
 
 /// Scores one run of a course. Feed it every step with [`Judge::observe`] and every report with
@@ -176,7 +225,7 @@ impl Judge {
     pub fn observe(&mut self, time_s: f64, boat: BoatPose, contacts: &[ContactEvent]) {
         for c in contacts {
             if let Some(b) = c.in_task.and_then(|t| self.base_mut(t)) {
-                b.contact(c.time_s, c.object);
+                b.contact(c.time_s, c.object, c.how);
             }
         }
         if !(time_s.is_finite() && boat.x.is_finite() && boat.y.is_finite() && boat.yaw.is_finite()) {

@@ -55,10 +55,13 @@ impl Base {
     }
 
     /// Counts a contact at `t_s` if inside the window.
-    pub(crate) fn contact(&mut self, t_s: f64, object: usize) {
+    pub(crate) fn contact(&mut self, t_s: f64, object: usize, how: Option<super::ContactHow>) {
         if self.window.contains(t_s) {
             self.contacts += 1;
-            self.notes.push(format!("contact with object {object} at {t_s:.2} s"));
+            match how {
+                Some(h) => self.notes.push(format!("contact with object {object} at {t_s:.2} s ({h})")),
+                None => self.notes.push(format!("contact with object {object} at {t_s:.2} s")),
+            }
         }
     }
 

@@ -35,7 +35,8 @@ fn hold(j: &mut Judge, t0: f64, p: [f64; 2], yaw: f64, dur_s: f64) -> f64 {
 }
 
 fn contacts(j: &mut Judge, t_s: f64, task: TaskId, n: usize) {
-    let c: Vec<_> = (0..n).map(|i| ContactEvent { time_s: t_s + i as f64, object: i, in_task: Some(task) }).collect();
+    let c: Vec<_> =
+        (0..n).map(|i| ContactEvent { time_s: t_s + i as f64, object: i, in_task: Some(task), how: None }).collect();
     j.observe(t_s, BoatPose { x: f64::NAN, y: 0.0, yaw: 0.0 }, &c);
 }
 
@@ -317,4 +318,28 @@ fn only_the_change_to_active_starts_a_task_not_the_status_repeated_every_second(
         },
     );
     assert_eq!(score(&j, TaskId::LightBuoy).score, 10.0);
+}
+
+#[test]
+fn a_contact_note_says_where_on_the_hull_and_how_the_boat_moved() {
+    // Heading north; the buoy 2.15 m astern and 1.59 m to port (west), turning right.
+    let boat = BoatPose { x: 10.0, y: 20.0, yaw: std::f64::consts::FRAC_PI_2 };
+    let how = super::ContactHow::new(boat, [10.0 - 1.59, 20.0 - 2.15], 0.69, (-18.5f64).to_radians());
+    assert!((how.ahead_m + 2.15).abs() < 1e-9 && (how.port_m - 1.59).abs() < 1e-9, "{how:?}");
+    assert_eq!(how.to_string(), "stern, port side, 0.69 m/s ahead, turning to starboard at 18 deg/s");
+    let bow = super::ContactHow::new(BoatPose { x: 0.0, y: 0.0, yaw: 0.0 }, [2.0, -0.5], 1.2, 0.01);
+    assert_eq!(bow.to_string(), "bow, starboard side, 1.20 m/s ahead, steady");
+    // In the task's notes, after the time.
+    let mut j = Judge::new(&Course::robotx2014().unwrap(), JudgeConfig::default()).unwrap();
+    j.start_task(TaskId::Obstacles, 0.0);
+    let c = ContactEvent { time_s: 5.0, object: 7, in_task: Some(TaskId::Obstacles), how: Some(how) };
+    j.observe(5.0, boat, &[c]);
+    let s = score(&j, TaskId::Obstacles);
+    assert_eq!(s.contacts, 1);
+    assert!(
+        s.notes.iter().any(|n| n
+            == "contact with object 7 at 5.00 s (stern, port side, 0.69 m/s ahead, turning to starboard at 18 deg/s)"),
+        "{:?}",
+        s.notes
+    );
 }
