@@ -103,16 +103,18 @@ impl ContactHow {
     }
 }
 
+/// Within this of the boat's centre, fore or aft, a contact is amidships, m: the middle half
+/// of the WAM-V's 4.9 m hull.
+pub const AMIDSHIPS_M: f64 = 1.2;
+
 impl std::fmt::Display for ContactHow {
-    /// `stern, port side, 0.69 m/s ahead, turning to starboard at 18 deg/s`: the hull's thirds
-    /// split 1.2 m either side of the centre (the WAM-V is 4.9 m long).
+    /// `stern, port side, 0.69 m/s ahead, turning to starboard at 18 deg/s`; bow and stern lie
+    /// beyond [`AMIDSHIPS_M`], and under 3 deg/s the boat is steady.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let part = if self.ahead_m > 1.2 {
-            "bow"
-        } else if self.ahead_m < -1.2 {
-            "stern"
-        } else {
-            "amidships"
+        let part = match self.ahead_m {
+            a if a > AMIDSHIPS_M => "bow",
+            a if a < -AMIDSHIPS_M => "stern",
+            _ => "amidships",
         };
         let side = if self.port_m >= 0.0 { "port" } else { "starboard" };
         let rate = self.yaw_rate.to_degrees();

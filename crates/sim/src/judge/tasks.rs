@@ -58,10 +58,8 @@ impl Base {
     pub(crate) fn contact(&mut self, t_s: f64, object: usize, how: Option<super::ContactHow>) {
         if self.window.contains(t_s) {
             self.contacts += 1;
-            match how {
-                Some(h) => self.notes.push(format!("contact with object {object} at {t_s:.2} s ({h})")),
-                None => self.notes.push(format!("contact with object {object} at {t_s:.2} s")),
-            }
+            let how = how.map(|h| format!(" ({h})")).unwrap_or_default();
+            self.notes.push(format!("contact with object {object} at {t_s:.2} s{how}"));
         }
     }
 
