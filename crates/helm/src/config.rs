@@ -123,6 +123,7 @@ impl HelmConfig {
             ("persistence_weight", self.persistence_weight),
             ("avoid.bow_m", self.avoid.bow_m),
             ("avoid.sweep_m", self.avoid.sweep_m),
+            ("avoid.sweep_core_m", self.avoid.sweep_core_m),
             ("route.margin_m", self.route.margin_m),
             ("route.clearance_m", self.route.clearance_m),
             ("dock.hold_kd", self.dock.hold_kd),

@@ -277,14 +277,14 @@ fn fields_of_30_random_buoys_are_crossed_without_contact() {
 }
 
 /// The README's figures on seeds the avoidance parameters were not tuned on: 97 of 100 on
-/// seeds 100-199 and 97 of 100 on 300-399.
+/// seeds 100-199 and 99 of 100 on 300-399.
 #[test]
 fn fields_on_untuned_seeds_are_crossed_as_the_readme_says() {
-    for seed0 in [100, 300] {
+    for (seed0, least) in [(100, 97), (300, 99)] {
         let results = cross_fields(seed0, 100, |_| {});
         let good = results.iter().filter(|r| r.1 == 0 && r.2).count();
         let bad: Vec<_> = results.iter().filter(|r| !(r.1 == 0 && r.2)).collect();
-        assert!(good >= 97, "seeds {seed0}..: {good} of 100: {bad:?}");
+        assert!(good >= least, "seeds {seed0}..: {good} of 100: {bad:?}");
     }
 }
 

@@ -117,7 +117,9 @@ pub struct Obstacle {
     pub feature_id: u32,
     /// Counter-clockwise polygon vertices (hull plus buffer), ENU m.
     pub polygon: FixedVec<Point2, MAX_POLYGON>,
-    /// The buffer that was applied, m (smaller than configured where a passage had to stay open).
+    /// How far the track's hull was grown: the object's half-size plus the buffer, m (the
+    /// buffer smaller than configured where a passage had to stay open). The helm's sweep check
+    /// draws the polygon back in by it to find the object.
     pub buffer_m: f32,
     /// Colour of the feature.
     pub colour: Colour,

@@ -26,9 +26,12 @@
 //! **The hull's sweep.** The path above is the boat's centre with a beam; a hard turn beside a
 //! buoy swings the stern (2.5 m aft) and the bow across it. Within `sweep_m` of the polygon the
 //! hull, a `hull_m` rectangle about the centre, is turned by `theta = 0, +-3, +-6 deg...` until
-//! it first overlaps the polygon, on the left at `theta_l` and on the right at `theta_r`; a
-//! course that needs a turn past either is vetoed (a turn passes through every heading
-//! between).
+//! it first overlaps the obstacle's core, on the left at `theta_l` and on the right at
+//! `theta_r`; a course that needs a turn past either is vetoed (a turn passes through every
+//! heading between). The core is the polygon drawn in by its buffer less `sweep_core_m`: each
+//! vertex `v` moves to `c + (v - c) max(|v - c| - (buffer - core), 0) / |v - c|` about the
+//! centroid `c`. Against the full buffered polygon every turn beside a buoy sweeps something
+//! and the boat is left with no way on; the core is the object and a little more.
 
 use super::Situation;
 use crate::domain::Grid;
@@ -59,8 +62,11 @@ pub struct AvoidParams {
     pub weight: f64,
     /// The hull's length and beam with a margin, for the sweep of a turn, m.
     pub hull_m: [f64; 2],
-    /// The sweep is checked within this of the polygon, m.
+    /// The sweep is checked within this of the polygon, m (0: off).
     pub sweep_m: f64,
+    /// The sweep is checked against the polygon drawn in to this much more than the tracked
+    /// object, m: the obstacle's buffer less this is taken off (see the module's doc).
+    pub sweep_core_m: f64,
     /// How much the behaviors other than the worst threat count, 0..=1: the penalty a course
     /// gets is `max_k p_k + others_share * (sum_k p_k - max_k p_k)`, with `p_k = w_k (100 - a_k)`
     /// the k-th behavior's weight and function. 1 is the 2014 helm's plain sum, under which a
@@ -86,11 +92,13 @@ impl Default for AvoidParams {
             inner_m: 10.0,
             outer_m: 40.0,
             weight: 60.0,
-            // The WAM-V's 5.0 x 2.49 m with 0.2 m all round. The sweep check is off by default:
-            // on the tuning courses it did not cut the contacts and left the boat stuck where
-            // every turn swept something; `sweep_m = 3.5` turns it on.
+            // The WAM-V's 5.0 x 2.49 m with 0.2 m all round, turned within 4 m of a polygon
+            // against its core, 0.3 m round the object (a buoy's track is within 0.3 m of it).
+            // Against the whole buffered polygon the check left the boat stuck where every turn
+            // swept something (helm README).
             hull_m: [5.4, 2.9],
-            sweep_m: 0.0,
+            sweep_m: 4.0,
+            sweep_core_m: 0.3,
             others_share: 0.5,
         }
     }
@@ -107,6 +115,7 @@ pub struct AvoidObstacle {
     len: usize,
     centre: [f64; 2],
     radius: f64,
+    buffer: f64,
     /// When the obstacle manager last reported it.
     pub updated: Stamp,
     /// Range from the boat to the polygon at the last build, m (negative inside).
@@ -124,6 +133,7 @@ impl AvoidObstacle {
             len: 0,
             centre: [0.0; 2],
             radius: 0.0,
+            buffer: 0.0,
             updated: stamp,
             range_m: f64::INFINITY,
         };
@@ -143,6 +153,7 @@ impl AvoidObstacle {
         self.centre = [poly.iter().map(|p| p[0]).sum::<f64>() / n, poly.iter().map(|p| p[1]).sum::<f64>() / n];
         let c = self.centre;
         self.radius = poly.iter().map(|p| (p[0] - c[0]).hypot(p[1] - c[1])).fold(0.0, f64::max);
+        self.buffer = if o.buffer_m.is_finite() { f64::from(o.buffer_m).max(0.0) } else { 0.0 };
         self.updated = stamp;
     }
 
@@ -283,20 +294,21 @@ impl AvoidObstacle {
     /// circle does.
     fn sweep_limits(&self, p: &AvoidParams, s: &Situation<'_>) -> (f64, f64) {
         let (hx, hy) = (0.5 * p.hull_m[0], 0.5 * p.hull_m[1]);
-        let poly = self.polygon();
+        let mut core = [[0.0; 2]; MAX_POLYGON];
+        let core = self.core(p, &mut core);
         let overlaps = |yaw: f64| {
             let (sn, cs) = yaw.sin_cos();
             // A vertex inside the hull.
-            let vertex_in = poly.iter().any(|q| {
+            let vertex_in = core.iter().any(|q| {
                 let (dx, dy) = (q[0] - s.position[0], q[1] - s.position[1]);
                 let (bx, by) = (cs * dx + sn * dy, -sn * dx + cs * dy);
                 bx.abs() <= hx && by.abs() <= hy
             });
-            // A hull corner inside the polygon.
+            // A hull corner inside the core.
             vertex_in
                 || [[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]].iter().any(|c| {
                     let w = [s.position[0] + cs * c[0] - sn * c[1], s.position[1] + sn * c[0] + cs * c[1]];
-                    self.signed_distance(w) <= 0.0
+                    inside_convex(core, w)
                 })
         };
         if overlaps(s.yaw) {
@@ -310,6 +322,29 @@ impl AvoidObstacle {
         };
         (first(1.0), first(-1.0))
     }
+
+    /// The polygon drawn in toward its centroid by its buffer less `sweep_core_m`, into `out`.
+    fn core<'a>(&self, p: &AvoidParams, out: &'a mut [[f64; 2]; MAX_POLYGON]) -> &'a [[f64; 2]] {
+        let by = (self.buffer - p.sweep_core_m.max(0.0)).max(0.0);
+        let c = self.centre;
+        for (o, v) in out.iter_mut().zip(self.polygon()) {
+            let (dx, dy) = (v[0] - c[0], v[1] - c[1]);
+            let r = dx.hypot(dy);
+            let k = if r > 0.0 { (r - by).max(0.0) / r } else { 0.0 };
+            *o = [c[0] + k * dx, c[1] + k * dy];
+        }
+        &out[..self.len]
+    }
+}
+
+/// Whether `x` is inside (or on) the counter-clockwise convex polygon `poly` of at least three
+/// vertices: left of every edge.
+fn inside_convex(poly: &[[f64; 2]], x: [f64; 2]) -> bool {
+    poly.len() >= 3
+        && (0..poly.len()).all(|k| {
+            let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
+            (b[0] - a[0]) * (x[1] - a[1]) - (b[1] - a[1]) * (x[0] - a[0]) >= 0.0
+        })
 }
 
 /// The sweep's step, rad (3 deg).
@@ -443,5 +478,36 @@ mod tests {
         let mut g2 = Grid::new(&d);
         a.build(&AvoidParams { sweep_m: 0.0, ..p }, &s, &mut g2).unwrap();
         assert!(g2.at(300, 3) > 0.0, "{}", g2.at(300, 3));
+    }
+
+    #[test]
+    fn the_sweep_is_checked_against_the_core_not_the_buffer() {
+        let d = Domain::default();
+        let mut t = TurnTable::new(&d);
+        t.update(&d, 0.0, 0.5, &TurnParams::default());
+        let s = Situation { position: [0.0, 0.0], yaw: 0.0, speed: 0.5, domain: &d, turn: &t };
+        // A buoy 3.2 m to port of the stern with a 1.3 m buffer: its buffered square (half-side
+        // 1.6) reaches 1.6 m off the boat's side, inside the hull's swing, while its core
+        // (drawn in by 1.3 - 0.3 = 1.0 m toward the centre) stays outside it.
+        let mut o = square(4, [-1.5, 3.2], 1.6);
+        o.buffer_m = 1.3;
+        let a = AvoidObstacle::new(&o, Stamp::ZERO);
+        let p = AvoidParams::default();
+        assert_eq!(p.sweep_m, 4.0);
+        let (_, right) = a.sweep_limits(&p, &s);
+        // The stern's port corner (-2.7, 1.45) rises to the core's edge (y 2.31) after a turn
+        // of about 21 deg to starboard, and to the buffered square's (y 1.6) after 6 deg.
+        assert!((0.3..0.4).contains(&right), "the core is reached after about 21 deg: {right}");
+        let whole = AvoidParams { sweep_core_m: 10.0, ..p };
+        let (_, right_whole) = a.sweep_limits(&whole, &s);
+        assert!(right_whole < 0.15, "the whole polygon after about 6 deg: {right_whole}");
+        // The core vertices sit 1.0 m nearer the centre than the polygon's (f32 vertices).
+        let mut buf = [[0.0; 2]; MAX_POLYGON];
+        let core = a.core(&p, &mut buf);
+        let r = |v: &[f64; 2]| (v[0] + 1.5).hypot(v[1] - 3.2);
+        for (v, w) in core.iter().zip(a.polygon()) {
+            assert!((r(w) - r(v) - 1.0).abs() < 1e-5, "{v:?} {w:?}");
+        }
+        assert!(inside_convex(core, [-1.5, 3.2]) && !inside_convex(core, [-1.5, 1.6]));
     }
 }
