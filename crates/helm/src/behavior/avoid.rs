@@ -30,8 +30,11 @@
 //! `theta_r`; a course that needs a turn past either is vetoed (a turn passes through every
 //! heading between). The core is the polygon drawn in by its buffer less `sweep_core_m`: each
 //! vertex `v` moves to `c + (v - c) max(|v - c| - (buffer - core), 0) / |v - c|` about the
-//! centroid `c`. Against the full buffered polygon every turn beside a buoy sweeps something
-//! and the boat is left with no way on; the core is the object and a little more.
+//! centroid `c`. The obstacle manager's buffer is the object's half-size and its margin, so the
+//! core is the track's recent positions grown by `sweep_core_m`: about a marker buoy (0.33 m
+//! radius); the course's buoys are 0.22-0.50 m, and the hull's own 0.2 m margin covers the
+//! larger ones but for 0.0-0.2 m. Against the full buffered polygon every turn beside a buoy
+//! sweeps something and the boat is left with no way on.
 
 use super::Situation;
 use crate::domain::Grid;
@@ -64,8 +67,8 @@ pub struct AvoidParams {
     pub hull_m: [f64; 2],
     /// The sweep is checked within this of the polygon, m (0: off).
     pub sweep_m: f64,
-    /// The sweep is checked against the polygon drawn in to this much more than the tracked
-    /// object, m: the obstacle's buffer less this is taken off (see the module's doc).
+    /// The sweep is checked against the polygon drawn in to this far round the track's
+    /// positions, m: the obstacle's buffer less this is taken off (see the module's doc).
     pub sweep_core_m: f64,
     /// How much the behaviors other than the worst threat count, 0..=1: the penalty a course
     /// gets is `max_k p_k + others_share * (sum_k p_k - max_k p_k)`, with `p_k = w_k (100 - a_k)`
@@ -93,7 +96,7 @@ impl Default for AvoidParams {
             outer_m: 40.0,
             weight: 60.0,
             // The WAM-V's 5.0 x 2.49 m with 0.2 m all round, turned within 4 m of a polygon
-            // against its core, 0.3 m round the object (a buoy's track is within 0.3 m of it).
+            // against its core, 0.3 m round the track's positions (a marker buoy's radius).
             // Against the whole buffered polygon the check left the boat stuck where every turn
             // swept something (helm README).
             hull_m: [5.4, 2.9],
