@@ -262,6 +262,7 @@ fn cross_fields(seed0: u64, n: u64, tune: impl Fn(&mut Setting) + Sync) -> Vec<(
     })
 }
 
+/// The README's figure on the tuning seeds 0-99: all 100 crossed (the target is 98).
 #[test]
 fn fields_of_30_random_buoys_are_crossed_without_contact() {
     let results = cross_fields(0, 100, |_| {});
@@ -273,7 +274,7 @@ fn fields_of_30_random_buoys_are_crossed_without_contact() {
         "{good} of 100 fields crossed without contact, mean {mean_t:.0} s, slowest {slowest:.0} s; the rest: {bad:?}"
     );
     assert_eq!(results.len(), 100);
-    assert!(good >= 98, "{good} of 100: {bad:?}");
+    assert!(good >= 100, "{good} of 100: {bad:?}");
 }
 
 /// The README's figures on seeds the avoidance parameters were not tuned on: 97 of 100 on

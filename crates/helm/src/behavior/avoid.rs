@@ -173,21 +173,7 @@ impl AvoidObstacle {
     /// Signed distance from `x` to the polygon: positive outside, negative inside (then the
     /// depth to the nearest edge).
     pub fn signed_distance(&self, x: [f64; 2]) -> f64 {
-        let poly = self.polygon();
-        if poly.is_empty() {
-            return f64::INFINITY;
-        }
-        let (mut best, mut inside) = (f64::INFINITY, poly.len() >= 3);
-        for k in 0..poly.len() {
-            let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
-            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-            let cross = dx * (x[1] - a[1]) - dy * (x[0] - a[0]);
-            inside &= cross >= 0.0;
-            let l2 = dx * dx + dy * dy;
-            let t = if l2 > 0.0 { (((x[0] - a[0]) * dx + (x[1] - a[1]) * dy) / l2).clamp(0.0, 1.0) } else { 0.0 };
-            best = best.min((x[0] - a[0] - t * dx).hypot(x[1] - a[1] - t * dy));
-        }
-        if inside { -best } else { best }
+        signed_distance(self.polygon(), x)
     }
 
     /// Builds the function into `grid`; the weight (the priority times the relevance), or
@@ -311,7 +297,7 @@ impl AvoidObstacle {
             vertex_in
                 || [[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]].iter().any(|c| {
                     let w = [s.position[0] + cs * c[0] - sn * c[1], s.position[1] + sn * c[0] + cs * c[1]];
-                    inside_convex(core, w)
+                    signed_distance(core, w) <= 0.0
                 })
         };
         if overlaps(s.yaw) {
@@ -340,14 +326,25 @@ impl AvoidObstacle {
     }
 }
 
-/// Whether `x` is inside (or on) the counter-clockwise convex polygon `poly` of at least three
-/// vertices: left of every edge.
-fn inside_convex(poly: &[[f64; 2]], x: [f64; 2]) -> bool {
-    poly.len() >= 3
-        && (0..poly.len()).all(|k| {
-            let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
-            (b[0] - a[0]) * (x[1] - a[1]) - (b[1] - a[1]) * (x[0] - a[0]) >= 0.0
-        })
+/// Signed distance from `x` to the counter-clockwise convex polygon `poly`: positive outside,
+/// negative inside. A polygon of no area (fewer than three vertices, or drawn in to a point or
+/// a line) has no inside: every point is its distance from it.
+fn signed_distance(poly: &[[f64; 2]], x: [f64; 2]) -> f64 {
+    if poly.is_empty() {
+        return f64::INFINITY;
+    }
+    let (mut best, mut inside, mut twice_area) = (f64::INFINITY, true, 0.0);
+    for k in 0..poly.len() {
+        let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let cross = dx * (x[1] - a[1]) - dy * (x[0] - a[0]);
+        inside &= cross >= 0.0;
+        twice_area += a[0] * b[1] - b[0] * a[1];
+        let l2 = dx * dx + dy * dy;
+        let t = if l2 > 0.0 { (((x[0] - a[0]) * dx + (x[1] - a[1]) * dy) / l2).clamp(0.0, 1.0) } else { 0.0 };
+        best = best.min((x[0] - a[0] - t * dx).hypot(x[1] - a[1] - t * dy));
+    }
+    if inside && twice_area > 1e-9 { -best } else { best }
 }
 
 /// The sweep's step, rad (3 deg).
@@ -511,6 +508,28 @@ mod tests {
         for (v, w) in core.iter().zip(a.polygon()) {
             assert!((r(w) - r(v) - 1.0).abs() < 1e-5, "{v:?} {w:?}");
         }
-        assert!(inside_convex(core, [-1.5, 3.2]) && !inside_convex(core, [-1.5, 1.6]));
+        assert!(signed_distance(core, [-1.5, 3.2]) < 0.0 && signed_distance(core, [-1.5, 1.6]) > 0.0);
+    }
+
+    #[test]
+    fn a_core_drawn_in_to_a_point_is_still_swept_not_everywhere() {
+        let d = Domain::default();
+        let mut t = TurnTable::new(&d);
+        t.update(&d, 0.0, 0.5, &TurnParams::default());
+        let s = Situation { position: [0.0, 0.0], yaw: 0.0, speed: 0.5, domain: &d, turn: &t };
+        // A single-position track with no allowance round it: the core is the centre alone,
+        // 2.2 m to port of a point 1.5 m aft. A point has no inside, so the hull is clear of it
+        // now (the check stays on) and a turn to starboard swings the stern's side onto it.
+        let mut o = square(5, [-1.5, 2.2], 0.5);
+        o.buffer_m = 0.75;
+        let a = AvoidObstacle::new(&o, Stamp::ZERO);
+        let p = AvoidParams { sweep_core_m: 0.0, ..AvoidParams::default() };
+        let mut buf = [[0.0; 2]; MAX_POLYGON];
+        assert!(a.core(&p, &mut buf).iter().all(|v| (v[0] + 1.5).abs() < 1e-6 && (v[1] - 2.2).abs() < 1e-6));
+        let (left, right) = a.sweep_limits(&p, &s);
+        assert!(right < 0.6, "a turn to starboard reaches it: {right}");
+        assert!(left.is_infinite() || left > right, "{left} {right}");
+        assert!(signed_distance(&[[1.0, 1.0]; 4], [1.0, 1.0]) == 0.0);
+        assert!(signed_distance(&[[1.0, 1.0]; 4], [4.0, 5.0]) == 5.0);
     }
 }
