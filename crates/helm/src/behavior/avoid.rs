@@ -21,7 +21,7 @@
 //! (speed 0) is worth the clearance the boat has where it is. The priority is the
 //! weight times the relevance: 1 within `inner_m` of the polygon, falling to 0 at `outer_m`,
 //! where the behavior falls silent. From inside the polygon, the function points out of it,
-//! away from its centre.
+//! away from its centre, and the sweep's vetoes below apply there too.
 //!
 //! **The hull's sweep.** The path above is the boat's centre with a beam; a hard turn beside a
 //! buoy swings the stern (2.5 m aft) and the bow across it. Within `sweep_m` of the polygon the
@@ -190,14 +190,18 @@ impl AvoidObstacle {
         let relevance = ((p.outer_m - range) / (p.outer_m - p.inner_m).max(1e-6)).clamp(0.0, 1.0);
         let d = s.domain;
         if range < 0.0 {
-            // Inside: out, away from the centre, slowly.
+            // Inside: out, away from the centre, slowly, and by no turn that swings the hull
+            // onto the core (inside the buffer is where the hull's ends are nearest it).
             let away = (s.position[1] - self.centre[1]).atan2(s.position[0] - self.centre[0]);
+            let sweep = if p.sweep_m > 0.0 { self.sweep_limits(p, s) } else { (f64::INFINITY, f64::INFINITY) };
             for i in 0..d.courses {
                 let u = 50.0 * (1.0 + (d.course(i) - away).cos());
+                let turn_by = robotx_msgs::wrap_pi(d.course(i) - s.yaw);
+                let swept = turn_by > sweep.0 || -turn_by > sweep.1;
                 let row = grid.row_mut(i);
                 row[0] = 0.0;
                 for (j, cell) in row.iter_mut().enumerate().skip(1) {
-                    *cell = (u * (1.0 - 0.5 * d.speed(j) / d.speed_max)) as f32;
+                    *cell = if swept { 0.0 } else { (u * (1.0 - 0.5 * d.speed(j) / d.speed_max)) as f32 };
                 }
             }
             grid.normalise();
@@ -478,6 +482,42 @@ mod tests {
         let mut g2 = Grid::new(&d);
         a.build(&AvoidParams { sweep_m: 0.0, ..p }, &s, &mut g2).unwrap();
         assert!(g2.at(300, 3) > 0.0, "{}", g2.at(300, 3));
+    }
+
+    #[test]
+    fn from_inside_the_buffer_the_way_out_does_not_swing_the_stern_onto_the_buoy() {
+        let d = Domain::default();
+        let mut t = TurnTable::new(&d);
+        t.update(&d, 0.0, 0.5, &TurnParams::default());
+        let s = Situation { position: [0.0, 0.0], yaw: 0.0, speed: 0.5, domain: &d, turn: &t };
+        // Heading east inside a buoy's buffered circle (a 16-gon of radius 3 about (-1.5, 2.2),
+        // the buoy 2.66 m away, a 3 m buffer): the core, 0.3 m round the buoy, is 0.45 m clear
+        // of the hull's port side. Straight away from the buoy is about 56 deg to starboard, a
+        // turn that swings the stern's port corner onto it.
+        let mut o = Obstacle { id: 6, buffer_m: 3.0, ..Default::default() };
+        for k in 0..16 {
+            let a = k as f64 * std::f64::consts::TAU / 16.0;
+            o.polygon.push(Point2 { x: -1.5 + 3.0 * a.cos(), y: 2.2 + 3.0 * a.sin() }).unwrap();
+        }
+        let mut a = AvoidObstacle::new(&o, Stamp::ZERO);
+        let p = AvoidParams::default();
+        let (_, right) = a.sweep_limits(&p, &s);
+        assert!(right < 0.5, "a turn to starboard reaches the core soon: {right}");
+        let best = |g: &Grid| {
+            let i = (0..d.cells()).max_by(|&x, &y| g.values()[x].total_cmp(&g.values()[y])).unwrap_or(0);
+            robotx_msgs::wrap_pi((i / d.speeds) as f64 * std::f64::consts::PI / 180.0)
+        };
+        let mut g = Grid::new(&d);
+        a.build(&p, &s, &mut g).unwrap();
+        assert!(a.range_m < 0.0);
+        assert_eq!(g.at(304, 3), 0.0, "straight away from the buoy is vetoed");
+        let b = best(&g);
+        assert!(b <= 0.0 && -b <= right, "the best way out turns no further than the sweep allows: {b}");
+        // Without the sweep check the way out is the turn that sweeps the buoy.
+        let mut g2 = Grid::new(&d);
+        a.build(&AvoidParams { sweep_m: 0.0, ..p }, &s, &mut g2).unwrap();
+        assert!(g2.at(304, 3) > 90.0, "{}", g2.at(304, 3));
+        assert!(-best(&g2) > right, "{}", best(&g2));
     }
 
     #[test]
