@@ -127,8 +127,6 @@ impl HelmConfig {
             ("route.margin_m", self.route.margin_m),
             ("route.clearance_m", self.route.clearance_m),
             ("dock.hold_kd", self.dock.hold_kd),
-            ("dock.integral_gain", self.dock.integral_gain),
-            ("dock.max_crab", self.dock.max_crab),
         ];
         for &(field, value) in non_negative {
             if !(value.is_finite() && value >= 0.0) {

@@ -6,13 +6,8 @@
 //! the berth `B` and the boat at `p`: the along-track offset `s = (p - B) . u` (negative short
 //! of the berth) and the cross-track offset `e = (p - B) . n`.
 //!
-//! - **Enter**: steer at a point `lookahead_m` ahead on the axis with integral action (integral
-//!   line-of-sight, Borhaug, Pavlov and Pettersen 2008), `psi_d = psi_u - atan((e + sigma y) / L)`,
-//!   `dy/dt = L e / ((e + sigma y)^2 + L^2)`, at a speed that falls with the distance left,
-//!   `v_d = clamp(k (-s), v_min, v_enter)`. The wind and the current push a slow boat sideways:
-//!   plain line of sight settles where its correction balances the drift, a quarter of a metre
-//!   off the axis at the bay's mouth; the integral `y` grows a crab angle instead
-//!   (`sigma y / L <= tan(max_crab)`), and the boat enters on the axis.
+//! - **Enter**: steer at a point `lookahead_m` ahead on the axis, `psi_d = psi_u - atan(e / L)`,
+//!   at a speed that falls with the distance left, `v_d = clamp(k (-s), v_min, v_enter)`.
 //! - **Hold**: within `hold_m` of the berth the surge force is a PD on the along-track offset,
 //!   `X = -k_p s - k_d v_u` (it backs as readily as it pushes), and the heading holds the axis.
 //!   While the boat still moves ahead it steers a little toward the axis,
@@ -20,8 +15,7 @@
 //!   since a catamaran cannot push sideways and every turn swings its bow and stern across the
 //!   bay (2.5 m times the sine of the turn).
 //! - **Back out**: astern along the axis to the given point at `v_astern`. The stern leads, so
-//!   the correction toward the line turns the other way, `psi_d = psi_u + atan((e + sigma y) / L)`,
-//!   with its own integral; while
+//!   the correction toward the line turns the other way, `psi_d = psi_u + atan(e / L)`; while
 //!   the bow may still be between the fingers (further than `astern_straight_m` from the point)
 //!   it is held to `max_correction`, since the turn swings the bow `2.5 sin(delta)` toward the
 //!   finger the boat is drifting to. The wind drifts a boat in the bay a few centimetres a
@@ -67,10 +61,6 @@ pub struct DockParams {
     pub astern_speed: f64,
     /// Backing, the heading holds the axis until this close to the point, m.
     pub astern_straight_m: f64,
-    /// The line of sight's integral gain `sigma` (0: plain line of sight).
-    pub integral_gain: f64,
-    /// The largest crab angle the integral may build, rad.
-    pub max_crab: f64,
 }
 
 impl Default for DockParams {
@@ -94,8 +84,6 @@ impl Default for DockParams {
             heading_tolerance: 3f64.to_radians(),
             astern_speed: 0.5,
             astern_straight_m: 6.0,
-            integral_gain: 1.0,
-            max_crab: 8f64.to_radians(),
         }
     }
 }
@@ -136,38 +124,22 @@ pub struct DockManoeuvre {
     /// The bay's axis, pointing into the bay, ENU yaw rad.
     pub axis: f64,
     phase: DockPhase,
-    /// The line of sight's integral state `y`, m.
-    integral: f64,
 }
 
 impl DockManoeuvre {
     /// Entering to `berth` along `axis`.
     pub fn enter(params: DockParams, berth: [f64; 2], axis: f64) -> Self {
-        Self { params, point: berth, axis, phase: DockPhase::Enter, integral: 0.0 }
+        Self { params, point: berth, axis, phase: DockPhase::Enter }
     }
 
     /// Backing out along `axis` to `point`.
     pub fn astern(params: DockParams, point: [f64; 2], axis: f64) -> Self {
-        Self { params, point, axis, phase: DockPhase::Astern, integral: 0.0 }
+        Self { params, point, axis, phase: DockPhase::Astern }
     }
 
     /// The phase now.
     pub fn phase(&self) -> DockPhase {
         self.phase
-    }
-
-    /// The integral line of sight's correction for cross-track offset `e`, `atan((e + sigma y) / L)`,
-    /// after integrating `y` over `dt`.
-    fn los(&mut self, e: f64, dt: f64) -> f64 {
-        let k = self.params;
-        let l = k.lookahead_m.max(1e-3);
-        let sigma = k.integral_gain.max(0.0);
-        if sigma > 0.0 && dt.is_finite() && dt > 0.0 && e.is_finite() {
-            let q = e + sigma * self.integral;
-            let bound = l * k.max_crab.clamp(0.0, 1.5).tan() / sigma;
-            self.integral = (self.integral + dt * l * e / (q * q + l * l)).clamp(-bound, bound);
-        }
-        ((e + sigma * self.integral) / l).atan()
     }
 
     /// Along-track and cross-track offsets of `p` from the point, m.
@@ -187,7 +159,7 @@ impl DockManoeuvre {
         let v_body = v[0] * psi.cos() + v[1] * psi.sin();
         match self.phase {
             DockPhase::Enter if s < -k.hold_m => {
-                let heading = wrap_pi(self.axis - self.los(e, dt));
+                let heading = wrap_pi(self.axis - (e / k.lookahead_m).atan());
                 let speed = (k.speed_gain * -s).clamp(k.min_speed, k.enter_speed);
                 let thrust = c.track(heading, speed, psi, r, v_body, dt);
                 DockStep { thrust, heading, speed, reached: false, phase: DockPhase::Enter }
@@ -220,7 +192,7 @@ impl DockManoeuvre {
                         phase: DockPhase::Astern,
                     };
                 }
-                let corr = self.los(e, dt);
+                let corr = (e / k.lookahead_m).atan();
                 let corr = if s > k.astern_straight_m { corr.clamp(-k.max_correction, k.max_correction) } else { corr };
                 let heading = wrap_pi(self.axis + corr);
                 let thrust = c.track(heading, -k.astern_speed, psi, r, v_body, dt);
@@ -262,36 +234,6 @@ mod tests {
         let st = m.step(&mut c, [0.5, 0.0], 0.0, 0.0, [0.2, 0.0], 0.1);
         assert!(st.thrust.0 < 0.0 && st.thrust.1 < 0.0, "{st:?}");
         assert!(!st.reached || st.thrust.0 < 0.0);
-    }
-
-    /// The cross-track offset at 2 m short of the berth of a boat that flies the commanded heading
-    /// and speed exactly from 20 m out on the axis, pushed 3 cm/s to the left the whole way.
-    fn offset_at_the_mouth(integral_gain: f64) -> f64 {
-        let params = DockParams { integral_gain, ..DockParams::default() };
-        let mut c = Controller::new(ControlParams::default());
-        let mut m = DockManoeuvre::enter(params, [0.0, 0.0], 0.0);
-        let (mut p, mut psi, mut v) = ([-20.0, 0.0], 0.0, [0.0, 0.0]);
-        let dt = 0.1;
-        for _ in 0..3000 {
-            let st = m.step(&mut c, p, psi, 0.0, v, dt);
-            psi = st.heading;
-            v = [st.speed * psi.cos(), st.speed * psi.sin() + 0.03];
-            p = [p[0] + v[0] * dt, p[1] + v[1] * dt];
-            if p[0] >= -2.0 {
-                return p[1];
-            }
-        }
-        f64::NAN
-    }
-
-    #[test]
-    fn the_integral_takes_out_the_offset_a_steady_drift_leaves() {
-        // Plain line of sight settles where its correction balances the drift: at 0.4 m/s,
-        // sin(atan(e / 3)) = 0.03 / 0.4, e = 0.23 m, and more as the boat slows.
-        let plain = offset_at_the_mouth(0.0);
-        assert!(plain > 0.2, "{plain}");
-        let integral = offset_at_the_mouth(DockParams::default().integral_gain);
-        assert!(integral.abs() < 0.08, "{integral}");
     }
 
     #[test]
