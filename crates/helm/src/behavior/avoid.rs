@@ -189,15 +189,20 @@ impl AvoidObstacle {
         }
         let relevance = ((p.outer_m - range) / (p.outer_m - p.inner_m).max(1e-6)).clamp(0.0, 1.0);
         let d = s.domain;
+        // The turns past which the hull meets the core, inside the polygon as well as near it.
+        let sweep =
+            if p.sweep_m > 0.0 && range < p.sweep_m { self.sweep_limits(p, s) } else { (f64::INFINITY, f64::INFINITY) };
+        let swept = |i: usize| {
+            let turn_by = robotx_msgs::wrap_pi(d.course(i) - s.yaw);
+            turn_by > sweep.0 || -turn_by > sweep.1
+        };
         if range < 0.0 {
             // Inside: out, away from the centre, slowly, and by no turn that swings the hull
             // onto the core (inside the buffer is where the hull's ends are nearest it).
             let away = (s.position[1] - self.centre[1]).atan2(s.position[0] - self.centre[0]);
-            let sweep = if p.sweep_m > 0.0 { self.sweep_limits(p, s) } else { (f64::INFINITY, f64::INFINITY) };
             for i in 0..d.courses {
                 let u = 50.0 * (1.0 + (d.course(i) - away).cos());
-                let turn_by = robotx_msgs::wrap_pi(d.course(i) - s.yaw);
-                let swept = turn_by > sweep.0 || -turn_by > sweep.1;
+                let swept = swept(i);
                 let row = grid.row_mut(i);
                 row[0] = 0.0;
                 for (j, cell) in row.iter_mut().enumerate().skip(1) {
@@ -207,7 +212,6 @@ impl AvoidObstacle {
             grid.normalise();
             return Some(p.weight as f32);
         }
-        let sweep = if range < p.sweep_m { self.sweep_limits(p, s) } else { (f64::INFINITY, f64::INFINITY) };
         // Vertices relative to the boat, in f32 (metres from the boat: plenty of precision).
         let mut vx = [0f32; MAX_POLYGON];
         let mut vy = [0f32; MAX_POLYGON];
@@ -251,8 +255,7 @@ impl AvoidObstacle {
                     segment_point_distance([0.0, 0.0], t.mid[i], c).min(segment_point_distance(t.mid[i], t.end[i], c));
                 nearest < r && nearest < c[0].hypot(c[1]) - 0.05
             };
-            let turn_by = robotx_msgs::wrap_pi(d.course(i) - s.yaw);
-            let swept = turn_by > sweep.0 || -turn_by > sweep.1;
+            let swept = swept(i);
             let row = grid.row_mut(i);
             row[0] = stay;
             if arc_hit || swept {
@@ -393,6 +396,14 @@ mod tests {
     use crate::domain::Domain;
     use robotx_msgs::Point2;
 
+    /// The boat at the origin heading east at `speed`, with the turn table for it.
+    fn heading_east(speed: f64) -> (Domain, TurnTable) {
+        let d = Domain::default();
+        let mut t = TurnTable::new(&d);
+        t.update(&d, 0.0, speed, &TurnParams::default());
+        (d, t)
+    }
+
     /// A square obstacle of half-side `h` at `c`.
     fn square(id: u32, c: [f64; 2], h: f64) -> Obstacle {
         let mut o = Obstacle { id, ..Default::default() };
@@ -486,9 +497,7 @@ mod tests {
 
     #[test]
     fn from_inside_the_buffer_the_way_out_does_not_swing_the_stern_onto_the_buoy() {
-        let d = Domain::default();
-        let mut t = TurnTable::new(&d);
-        t.update(&d, 0.0, 0.5, &TurnParams::default());
+        let (d, t) = heading_east(0.5);
         let s = Situation { position: [0.0, 0.0], yaw: 0.0, speed: 0.5, domain: &d, turn: &t };
         // Heading east inside a buoy's buffered circle (a 16-gon of radius 3 about (-1.5, 2.2),
         // the buoy 2.66 m away, a 3 m buffer): the core, 0.3 m round the buoy, is 0.45 m clear
@@ -522,9 +531,7 @@ mod tests {
 
     #[test]
     fn the_sweep_is_checked_against_the_core_not_the_buffer() {
-        let d = Domain::default();
-        let mut t = TurnTable::new(&d);
-        t.update(&d, 0.0, 0.5, &TurnParams::default());
+        let (d, t) = heading_east(0.5);
         let s = Situation { position: [0.0, 0.0], yaw: 0.0, speed: 0.5, domain: &d, turn: &t };
         // A buoy 3.2 m to port of the stern with a 1.3 m buffer: its buffered square (half-side
         // 1.6) reaches 1.6 m off the boat's side, inside the hull's swing, while its core
@@ -553,9 +560,7 @@ mod tests {
 
     #[test]
     fn a_core_drawn_in_to_a_point_is_still_swept_not_everywhere() {
-        let d = Domain::default();
-        let mut t = TurnTable::new(&d);
-        t.update(&d, 0.0, 0.5, &TurnParams::default());
+        let (d, t) = heading_east(0.5);
         let s = Situation { position: [0.0, 0.0], yaw: 0.0, speed: 0.5, domain: &d, turn: &t };
         // A single-position track with no allowance round it: the core is the centre alone,
         // 2.2 m to port of a point 1.5 m aft. A point has no inside, so the hull is clear of it
