@@ -118,7 +118,17 @@ impl BoatState {
         let (s, c) = self.yaw.sin_cos();
         self.velocity[0] * c + self.velocity[1] * s
     }
+
+    /// Speed across the heading, to the left, m/s: the skid.
+    pub fn sway(&self) -> f64 {
+        let (s, c) = self.yaw.sin_cos();
+        self.velocity[1] * c - self.velocity[0] * s
+    }
 }
+
+/// The largest astern force when braking to an all stop, N (both thrusters at full astern
+/// give 200).
+const BRAKE_FORCE_N: f64 = 200.0;
 
 /// The goal being pursued.
 #[derive(Clone, Debug)]
@@ -523,7 +533,7 @@ impl Helm {
         }
         // Every function of this tick.
         let dom = self.cfg.domain;
-        self.turn.update(&dom, b.yaw, b.speed(), &self.cfg.turn);
+        self.turn.update(&dom, b.yaw, b.speed(), b.sway(), &self.cfg.turn);
         let s = Situation { position: b.position, yaw: b.yaw, speed: b.speed(), domain: &dom, turn: &self.turn };
         if let Goal::Gate(g) = &mut self.goal
             && g.gate_id != 0
@@ -658,7 +668,16 @@ impl Helm {
                 ),
                 None => "no safe course".to_string(),
             };
-            return self.stop(HelmMode::AllStop, &why);
+            // Brake rather than coast: at half a metre a second the WAM-V glides two metres on
+            // its drag alone, onto what it stopped for; astern it stops in a tenth of that.
+            // The heading is held, so the hull does not swing while it stops.
+            let ahead = b.speed();
+            let force = -(self.cfg.control.speed.kp * ahead).clamp(0.0, BRAKE_FORCE_N);
+            let (left, right) =
+                if ahead > 0.05 { self.controller.hold(b.yaw, force, b.yaw, b.yaw_rate, dt) } else { (0.0, 0.0) };
+            let out = self.stop(HelmMode::AllStop, &why);
+            let thrust = ThrustCommand { left, right, ..out.thrust };
+            return TickOutput { thrust, ..out };
         }
         let c = crate::solver::argmax(&dom, &self.combined, b.yaw);
         let (course, speed) = (dom.course(c.course), dom.speed(c.speed));
@@ -784,9 +803,16 @@ mod tests {
         }
         h.on_obstacles(&list, t);
         let out = h.tick(t, Some(&boat(t)));
-        assert_eq!((out.decision.mode, out.thrust.left, out.thrust.right), (HelmMode::AllStop, 0.0, 0.0));
+        // Moving ahead at 1.4 m/s: it brakes, both thrusters astern alike (full astern is
+        // 200 N of the speed loop's 420), rather than coasting on.
+        assert_eq!(out.decision.mode, HelmMode::AllStop);
+        assert!(out.thrust.left == -1.0 && out.thrust.right == -1.0, "{:?}", out.thrust);
         assert!(out.decision.reason.as_str().starts_with("no safe course"), "{}", out.decision.reason.as_str());
         assert!(out.decision.reason.as_str().contains("avoid_"), "{}", out.decision.reason.as_str());
+        // Stopped: no thrust.
+        let still = BoatState { velocity: [0.0, 0.0], ..boat(t) };
+        let out = h.tick(t, Some(&still));
+        assert_eq!((out.decision.mode, out.thrust.left, out.thrust.right), (HelmMode::AllStop, 0.0, 0.0));
         // Navigation 1 s old: all stop.
         let old = boat(Stamp::from_secs_f64(9.0));
         let out = h.tick(t, Some(&old));

@@ -397,10 +397,13 @@ mod tests {
     use robotx_msgs::Point2;
 
     /// The boat at the origin heading east at `speed`, with the turn table for it.
+    /// The turn as an arc (no skid): these tests are about the avoidance's geometry.
+    const ARC: TurnParams = TurnParams { rate: 0.25, mass_kg: 0.0, y_v: 100.0, y_vv: 100.0 };
+
     fn heading_east(speed: f64) -> (Domain, TurnTable) {
         let d = Domain::default();
         let mut t = TurnTable::new(&d);
-        t.update(&d, 0.0, speed, &TurnParams::default());
+        t.update(&d, 0.0, speed, 0.0, &ARC);
         (d, t)
     }
 
@@ -418,7 +421,7 @@ mod tests {
         let d = Domain::default();
         let mut t = TurnTable::new(&d);
         // Heading east at 2 m/s; a 2 m square 15 m ahead.
-        t.update(&d, 0.0, 2.0, &TurnParams::default());
+        t.update(&d, 0.0, 2.0, 0.0, &ARC);
         let s = Situation { position: [0.0, 0.0], yaw: 0.0, speed: 2.0, domain: &d, turn: &t };
         let mut a = AvoidObstacle::new(&square(7, [15.0, 0.0], 1.0), Stamp::ZERO);
         assert_eq!(a.name.as_str(), "avoid_7");
@@ -452,7 +455,7 @@ mod tests {
         let mut t = TurnTable::new(&d);
         // Heading north at 2 m/s (R = 8 m): a hard left turn (onto west) runs along the circle
         // about (-8, 0) through (-4, 6.9), where the obstacle is; a right turn does not.
-        t.update(&d, std::f64::consts::FRAC_PI_2, 2.0, &TurnParams::default());
+        t.update(&d, std::f64::consts::FRAC_PI_2, 2.0, 0.0, &ARC);
         let s = Situation { position: [0.0, 0.0], yaw: std::f64::consts::FRAC_PI_2, speed: 2.0, domain: &d, turn: &t };
         let mut a = AvoidObstacle::new(&square(1, [-4.0, 6.9], 0.5), Stamp::ZERO);
         let mut g = Grid::new(&d);
@@ -476,7 +479,7 @@ mod tests {
         // Heading east, slow; a 0.5 m buoy 2.2 m to port of the stern (1.5 m aft, 2.2 m
         // north). Turning to starboard swings the stern to port, into it; turning to port
         // swings it away.
-        t.update(&d, 0.0, 0.5, &TurnParams::default());
+        t.update(&d, 0.0, 0.5, 0.0, &ARC);
         let s = Situation { position: [0.0, 0.0], yaw: 0.0, speed: 0.5, domain: &d, turn: &t };
         let mut a = AvoidObstacle::new(&square(3, [-1.5, 2.2], 0.5), Stamp::ZERO);
         let p = AvoidParams { sweep_m: 3.5, ..AvoidParams::default() };

@@ -22,6 +22,9 @@ const WIDTH_M: [f64; 2] = [5.0, 12.0];
 const MAX_SKEW: f64 = 0.6;
 /// A buoy may be this far outside its region, m.
 const AREA_MARGIN_M: f64 = 2.0;
+/// How many times a leg to the looking point is sent again when the helm counts it reached
+/// short of the point (its detours round the buoys end a leg within its slip radius).
+const MAX_LEGS: u64 = 3;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Phase {
@@ -48,11 +51,13 @@ pub struct Obstacles {
     tries: u64,
     /// Where the boat came into the field.
     entered: Option<[f64; 2]>,
+    /// The legs to the looking point sent again in this phase.
+    legs: u64,
 }
 
 impl Default for Obstacles {
     fn default() -> Self {
-        Self { phase: Phase::Stage, target: None, looked_since: None, tries: 0, entered: None }
+        Self { phase: Phase::Stage, target: None, looked_since: None, tries: 0, entered: None, legs: 0 }
     }
 }
 
@@ -123,6 +128,7 @@ impl TaskMachine for Obstacles {
                     self.target = Some(Target { id: g.id, centre, buoys, crossing });
                     self.phase = if self.phase == Phase::Stage { Phase::Enter } else { Phase::Exit };
                     self.looked_since = None;
+                    self.legs = 0;
                     tracing::info!(gate = g.id, ?colour, "obstacle field gate found");
                     return Progress::Running;
                 }
@@ -132,7 +138,24 @@ impl TaskMachine for Obstacles {
                     inside(&c.boundary(), add(centre, unit(d), -8.0), 5.0)
                 };
                 let n = if self.phase == Phase::Stage { 0 } else { 1 };
-                if dist(p, stage) > 4.0 && self.looked_since.is_none() {
+                let far = dist(p, stage) > 4.0;
+                // The helm counted the leg reached short of the point: the boat would wait
+                // there, idle, drifting among the buoys. Send it again from here, a few times,
+                // then look from where it is.
+                if far && self.looked_since.is_none() && c.reached(key(20 + n, self.tries | (self.legs << 24))) {
+                    if self.legs < MAX_LEGS {
+                        self.legs += 1;
+                        tracing::info!(
+                            legs = self.legs,
+                            off_m = dist(p, stage),
+                            "obstacle field leg ended short: again"
+                        );
+                    } else {
+                        self.looked_since = Some(c.elapsed_s);
+                        tracing::info!(off_m = dist(p, stage), "obstacle field leg ended short: looking from here");
+                    }
+                }
+                if far && self.looked_since.is_none() {
                     // Across the field by points 8 m apart on the line from where the boat
                     // came in, so the helm's detours stay local and the boat stays in the field.
                     let mut pts = Vec::new();
@@ -142,14 +165,18 @@ impl TaskMachine for Obstacles {
                         let steps = (span / 8.0).floor() as usize;
                         for k in 1..steps {
                             let f = k as f64 / steps as f64;
-                            pts.push([
+                            let q = [
                                 from[0] + f * (span * d.cos() + across[0]),
                                 from[1] + f * (span * d.sin() + across[1]),
-                            ]);
+                            ];
+                            // Sent again from part way: only the points still ahead.
+                            if self.legs == 0 || along_across(p, d, q).0 > 2.0 {
+                                pts.push(q);
+                            }
                         }
                     }
                     pts.push(stage);
-                    out.helm = Some(order::waypoints(key(20 + n, self.tries), &pts, speed));
+                    out.helm = Some(order::waypoints(key(20 + n, self.tries | (self.legs << 24)), &pts, speed));
                     out.detail = format!("to the {} gates", if n == 0 { "entry" } else { "exit" });
                 } else {
                     // Face the row and look; sweep a little if nothing shows.
@@ -171,6 +198,7 @@ impl TaskMachine for Obstacles {
                     tracing::info!(gate = t.id, phase = ?self.phase, "obstacle field gate passed");
                     self.entered = Some(t.centre);
                     self.target = None;
+                    self.legs = 0;
                     if self.phase == Phase::Exit {
                         return Progress::Done("in by the entry gate and out by the exit gate".into());
                     }
@@ -185,6 +213,7 @@ impl TaskMachine for Obstacles {
                     tracing::warn!(gate = t.id, "obstacle field gate missed: trying again");
                     self.target = None;
                     self.tries += 1;
+                    self.legs = 0;
                     self.phase = if n == 0 { Phase::Stage } else { Phase::Cross };
                     return Progress::Running;
                 }
@@ -200,5 +229,63 @@ impl TaskMachine for Obstacles {
 
     fn fallback(&mut self, _c: &Ctx<'_>) -> Option<TaskReport> {
         None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::World;
+    use robotx_msgs::{Briefing, GeoOrigin, HelmGoal};
+    use robotx_nav::{NavPose, NavSource};
+
+    fn square(c: [f64; 2], h: f64) -> Region {
+        Region::from_corners(&[[c[0] - h, c[1] - h], [c[0] + h, c[1] - h], [c[0] + h, c[1] + h], [c[0] - h, c[1] + h]])
+    }
+
+    #[test]
+    fn a_leg_the_helm_ends_short_of_the_point_is_sent_again_then_the_boat_looks_from_there() {
+        // Entry gates round (0, 0), exit gates round (50, 0): across the field eastward.
+        let mut brief =
+            Briefing { entry_area: square([0.0, 0.0], 8.0), exit_area: square([50.0, 0.0], 8.0), ..Default::default() };
+        for c in [[-100.0, -100.0], [100.0, -100.0], [100.0, 100.0], [-100.0, 100.0]] {
+            brief.boundary.push(robotx_msgs::Point2 { x: c[0], y: c[1] }).unwrap();
+        }
+        let world = World::new(NavSource::new(GeoOrigin::default()));
+        let plan = crate::plan::MissionPlan::default();
+        // In the field, crossing: 20 m short of the exit gates' looking point (42, 0), 12 m
+        // off the line, where a detour round a buoy left the boat.
+        let mut m = Obstacles { phase: Phase::Cross, entered: Some([0.0, 0.0]), ..Obstacles::new() };
+        let pose = NavPose { x: 22.0, y: 12.0, ..Default::default() };
+        let step = |m: &mut Obstacles, reached_key: Option<u64>| {
+            let c = Ctx { elapsed_s: 100.0, world: &world, pose, brief: &brief, plan: &plan, reached_key };
+            let mut out = Orders::default();
+            assert_eq!(m.step(&c, &mut out), Progress::Running);
+            out.helm
+        };
+        let first = step(&mut m, None).expect("a leg");
+        assert_eq!(first.cmd.goal, HelmGoal::Waypoints);
+        // Not reached: the same order again.
+        assert_eq!(step(&mut m, None).map(|o| o.key), Some(first.key));
+        // The helm says it is reached, 20 m short: a new leg from here, holding only the
+        // points still ahead of the boat and the looking point last.
+        let again = step(&mut m, Some(first.key)).expect("a leg again");
+        assert_ne!(again.key, first.key);
+        assert_eq!(again.cmd.goal, HelmGoal::Waypoints);
+        let pts: Vec<_> = again.cmd.waypoints.iter().map(|q| [q.x, q.y]).collect();
+        assert!(pts.iter().all(|q| q[0] > 22.0), "{pts:?}");
+        assert_eq!(pts.last().copied(), Some([42.0, 0.0]));
+        // Ended short every time: after MAX_LEGS tries it looks from where it is, facing
+        // along the crossing, rather than waiting idle.
+        let mut k = again.key;
+        for _ in 1..MAX_LEGS {
+            let o = step(&mut m, Some(k)).expect("a leg");
+            assert_eq!(o.cmd.goal, HelmGoal::Waypoints);
+            assert_ne!(o.key, k);
+            k = o.key;
+        }
+        let look = step(&mut m, Some(k)).expect("an order");
+        assert_eq!(look.cmd.goal, HelmGoal::Observe);
+        assert!(look.cmd.heading.abs() < 1e-6, "faces east: {}", look.cmd.heading);
     }
 }
