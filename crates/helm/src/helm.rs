@@ -126,10 +126,6 @@ impl BoatState {
     }
 }
 
-/// The largest astern force when braking to an all stop, N (both thrusters at full astern
-/// give 200).
-const BRAKE_FORCE_N: f64 = 200.0;
-
 /// The goal being pursued.
 #[derive(Clone, Debug)]
 enum Goal {
@@ -668,16 +664,7 @@ impl Helm {
                 ),
                 None => "no safe course".to_string(),
             };
-            // Brake rather than coast: at half a metre a second the WAM-V glides two metres on
-            // its drag alone, onto what it stopped for; astern it stops in a tenth of that.
-            // The heading is held, so the hull does not swing while it stops.
-            let ahead = b.speed();
-            let force = -(self.cfg.control.speed.kp * ahead).clamp(0.0, BRAKE_FORCE_N);
-            let (left, right) =
-                if ahead > 0.05 { self.controller.hold(b.yaw, force, b.yaw, b.yaw_rate, dt) } else { (0.0, 0.0) };
-            let out = self.stop(HelmMode::AllStop, &why);
-            let thrust = ThrustCommand { left, right, ..out.thrust };
-            return TickOutput { thrust, ..out };
+            return self.stop(HelmMode::AllStop, &why);
         }
         let c = crate::solver::argmax(&dom, &self.combined, b.yaw);
         let (course, speed) = (dom.course(c.course), dom.speed(c.speed));
@@ -803,16 +790,9 @@ mod tests {
         }
         h.on_obstacles(&list, t);
         let out = h.tick(t, Some(&boat(t)));
-        // Moving ahead at 1.4 m/s: it brakes, both thrusters astern alike (full astern is
-        // 200 N of the speed loop's 420), rather than coasting on.
-        assert_eq!(out.decision.mode, HelmMode::AllStop);
-        assert!(out.thrust.left == -1.0 && out.thrust.right == -1.0, "{:?}", out.thrust);
+        assert_eq!((out.decision.mode, out.thrust.left, out.thrust.right), (HelmMode::AllStop, 0.0, 0.0));
         assert!(out.decision.reason.as_str().starts_with("no safe course"), "{}", out.decision.reason.as_str());
         assert!(out.decision.reason.as_str().contains("avoid_"), "{}", out.decision.reason.as_str());
-        // Stopped: no thrust.
-        let still = BoatState { velocity: [0.0, 0.0], ..boat(t) };
-        let out = h.tick(t, Some(&still));
-        assert_eq!((out.decision.mode, out.thrust.left, out.thrust.right), (HelmMode::AllStop, 0.0, 0.0));
         // Navigation 1 s old: all stop.
         let old = boat(Stamp::from_secs_f64(9.0));
         let out = h.tick(t, Some(&old));

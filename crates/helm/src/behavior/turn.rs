@@ -222,8 +222,9 @@ mod tests {
         // The arc ends 4 m ahead and 4 m to the left. The skid is outward, to the right of
         // the turn: it ends further east (it went on east longer) and less far north
         // (after the turn, heading north, the skid left carries it on east).
-        assert!(s[0] > a[0] + 0.5, "outward: {s:?} against {a:?}");
-        assert!(s[1] < a[1] - 0.2, "less far round: {s:?} against {a:?}");
+        // 1.8 m further on and 1.0 m less far round (2.0 m from the arc's end).
+        assert!((1.7..1.85).contains(&(s[0] - a[0])), "outward: {s:?} against {a:?}");
+        assert!((0.9..1.05).contains(&(a[1] - s[1])), "less far round: {s:?} against {a:?}");
         // The sway there is outward and near its steady value m u r / (Y_v + Y_vv |v|):
         // 180 * 0.25 / (100 + 100 v) at v = 0.32 m/s.
         let v = skid.tracks[0].at(90.0).1;
