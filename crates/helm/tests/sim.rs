@@ -356,3 +356,20 @@ fn field_sweep() {
     let bad: Vec<_> = results.iter().filter(|r| !(r.1 == 0 && r.2)).collect();
     println!("SWEEP {good}/{} {bad:?}", results.len());
 }
+
+/// The turn model's skid against the simulated WAM-V: thrust held for a hard left turn in
+/// calm water until the turn is steady, the sway the hull settles at is the model's
+/// `m u r = -(Y_v + Y_vv |v|) v` (about 0.3 m/s outward at 0.7 m/s and 19 deg/s).
+#[test]
+fn the_simulated_wamv_skids_in_a_hard_turn_as_the_turn_model_says() {
+    let mut boat = BoatWorld::wamv(Environment::CALM).unwrap();
+    for _ in 0..(40.0 / boat.dt()) as usize {
+        boat.set_command(0.1, 1.0);
+        boat.step();
+    }
+    let b = boat.body_velocity();
+    let model = robotx_helm::behavior::turn::TurnParams::default().steady_sway(b.u, b.r);
+    assert!(b.r > 0.2 && b.u > 0.3, "a hard left turn under way: {b:?}");
+    assert!(b.v < -0.2, "skids to starboard, outward: {b:?}");
+    assert!((b.v - model).abs() < 0.1 * model.abs(), "simulated {b:?}, model {model}");
+}

@@ -57,6 +57,21 @@ struct Track {
 }
 
 impl TurnParams {
+    /// The skid a steady turn at surge `u` and yaw rate `r` settles at, m/s (to the left;
+    /// outward of the turn): `m u r = -(Y_v + Y_vv |v|) v` solved for `v`.
+    pub fn steady_sway(&self, u: f64, r: f64) -> f64 {
+        if self.mass_kg <= 0.0 || self.y_v <= 0.0 {
+            return 0.0;
+        }
+        let f = self.mass_kg * u * r.abs();
+        let v = if self.y_vv > 0.0 {
+            (-self.y_v + (self.y_v * self.y_v + 4.0 * self.y_vv * f).sqrt()) / (2.0 * self.y_vv)
+        } else {
+            f / self.y_v
+        };
+        -v.copysign(u * r)
+    }
+
     /// How far a sway `v` carries the boat sideways while the drag takes it out, m (signed).
     fn decay_drift(&self, v: f64) -> f64 {
         if self.mass_kg <= 0.0 || self.y_v <= 0.0 {
@@ -94,7 +109,7 @@ impl TurnTable {
     pub fn new(domain: &Domain) -> Self {
         let n = domain.courses;
         let dir = (0..n).map(|i| domain.course(i).sin_cos()).map(|(s, c)| [c as f32, s as f32]).collect();
-        let track = || Track { pos: Vec::with_capacity(n / 2 + 2), sway: Vec::with_capacity(n / 2 + 2) };
+        let track = || Track { pos: Vec::with_capacity(n / 2 + 3), sway: Vec::with_capacity(n / 2 + 3) };
         Self {
             end: vec![[0.0; 2]; n],
             mid: vec![[0.0; 2]; n],
@@ -116,9 +131,8 @@ impl TurnTable {
             return;
         }
         let step = std::f64::consts::TAU / domain.courses as f64;
-        let samples = domain.courses / 2 + 2;
         for (k, sign) in [(0, 1.0), (1, -1.0)] {
-            self.tracks[k].integrate(yaw, u, v0, sign * omega, step, samples, p);
+            self.tracks[k].integrate(yaw, u, v0, sign * omega, step, p);
         }
         for i in 0..n {
             let d = wrap_pi(domain.course(i) - yaw);
@@ -138,9 +152,9 @@ impl TurnTable {
 
 impl Track {
     /// Integrates a turn at the yaw rate `r` (rad/s, signed) from heading `yaw`, surge `u`
-    /// and sway `v`, storing `samples` points a heading `step` apart.
-    #[allow(clippy::too_many_arguments)]
-    fn integrate(&mut self, yaw: f64, u: f64, v: f64, r: f64, step: f64, samples: usize, p: &TurnParams) {
+    /// and sway `v`, storing a point every heading `step` to just past half a circle.
+    fn integrate(&mut self, yaw: f64, u: f64, v: f64, r: f64, step: f64, p: &TurnParams) {
+        let samples = (std::f64::consts::PI / step).ceil() as usize + 2;
         self.pos.clear();
         self.sway.clear();
         let dt = step / r.abs() / TURN_SUBSTEPS as f64;
@@ -229,6 +243,8 @@ mod tests {
         // 180 * 0.25 / (100 + 100 v) at v = 0.32 m/s.
         let v = skid.tracks[0].at(90.0).1;
         assert!((-0.36..-0.25).contains(&v), "{v}");
+        let steady = TurnParams::default().steady_sway(1.0, 0.25);
+        assert!((v - steady).abs() < 0.02, "{v} against the steady {steady}");
         // The same with the boat's present skid: a boat already sliding right ends further
         // right on the straight course.
         skid.update(&d, 0.0, 1.0, -0.3, &TurnParams::default());

@@ -66,6 +66,12 @@ impl Obstacles {
     pub fn new() -> Self {
         Self::default()
     }
+
+    /// The key of the leg to the looking point of stage `n` (0 entry, 1 exit): a new one per
+    /// try at the gate and per leg sent again.
+    fn leg_key(&self, n: u32) -> u64 {
+        key(20 + n, self.tries | (self.legs << 24))
+    }
 }
 
 /// The gate of `colour` in `region` that crosses `d`, nearest `near`.
@@ -142,7 +148,7 @@ impl TaskMachine for Obstacles {
                 // The helm counted the leg reached short of the point: the boat would wait
                 // there, idle, drifting among the buoys. Send it again from here, a few times,
                 // then look from where it is.
-                if far && self.looked_since.is_none() && c.reached(key(20 + n, self.tries | (self.legs << 24))) {
+                if far && self.looked_since.is_none() && c.reached(self.leg_key(n)) {
                     if self.legs < MAX_LEGS {
                         self.legs += 1;
                         tracing::info!(
@@ -176,7 +182,7 @@ impl TaskMachine for Obstacles {
                         }
                     }
                     pts.push(stage);
-                    out.helm = Some(order::waypoints(key(20 + n, self.tries | (self.legs << 24)), &pts, speed));
+                    out.helm = Some(order::waypoints(self.leg_key(n), &pts, speed));
                     out.detail = format!("to the {} gates", if n == 0 { "entry" } else { "exit" });
                 } else {
                     // Face the row and look; sweep a little if nothing shows.
