@@ -94,6 +94,10 @@ impl Default for HelmConfig {
     }
 }
 
+/// The tight tier's retry (no safe course at the usual half-width) is for a boat no faster
+/// than the tight speed and this, m/s.
+const TIGHT_SPEED_SLACK: f64 = 0.2;
+
 /// A station is reached within this distance, m.
 const STATION_REACHED_M: f64 = 1.5;
 
@@ -197,6 +201,8 @@ pub struct Helm {
     last_tick: Option<Stamp>,
     decision: HelmDecision,
     choice: Option<Choice>,
+    /// The last tick that needed the tight tier (a tight route, or nothing safe without it).
+    tight_at: Option<Stamp>,
 }
 
 /// The helm's output of one tick.
@@ -238,6 +244,7 @@ impl Helm {
             safe: Grid::new(&d),
             controller: Controller::new(cfg.control),
             last_tick: None,
+            tight_at: None,
             decision: HelmDecision::default(),
             choice: None,
         })
@@ -564,7 +571,11 @@ impl Helm {
                         .iter()
                         .map(|s| &s.behavior)
                         .filter(|o| o.signed_distance(b.position) < self.cfg.route.horizon_m && !own(o));
-                    self.router.steer(b.position, to, near, self.cfg.route.clearance_m)
+                    let q = self.router.steer(b.position, to, near, self.cfg.route.clearance_m);
+                    if self.router.tight() {
+                        self.tight_at = Some(now);
+                    }
+                    q
                 }
                 _ => None,
             };
@@ -591,24 +602,8 @@ impl Helm {
         }
         self.goal_grid.normalise();
         self.goal_weight = w;
-        let avoid = self.cfg.avoid;
-        let mut any_avoid = false;
-        self.safe.fill(100.0);
-        for slot in &mut self.slots {
-            slot.veto_only = gate_buoys.is_some_and(|g| {
-                let (c, r) = slot.behavior.bounds();
-                g.iter().any(|q| (q[0] - c[0]).hypot(q[1] - c[1]) < r + 0.5)
-            });
-            slot.weight =
-                if self.avoiding { slot.behavior.build(&avoid, &s, &mut slot.grid).unwrap_or(0.0) } else { 0.0 };
-            if slot.weight > 0.0 {
-                slot.grid.normalise();
-                any_avoid = true;
-                for (m, &u) in self.safe.values_mut().iter_mut().zip(slot.grid.values()) {
-                    *m = m.min(u);
-                }
-            }
-        }
+        // The avoidance, and when no moving course is safe, again at the tight half-width (a
+        // gap the usual margins close may be the way on): while tight, slower too.
         let persist = match self.last_course {
             Some(last) if self.cfg.persistence_weight > 0.0 => {
                 crate::behavior::course_profile(&dom, last, std::f64::consts::FRAC_PI_2, &mut self.persist_course);
@@ -619,32 +614,80 @@ impl Helm {
             }
             _ => 0.0,
         };
-        let parts = std::iter::once((self.goal_weight, &self.goal_grid))
-            .chain((persist > 0.0).then_some((persist, &self.persist_grid)));
-        let avoids = self.slots.iter().filter(|s| s.weight > 0.0 && !s.veto_only).map(|s| (s.weight, &s.grid));
-        // At share 1 the plain sum: the same choice as less the penalties, in one pass.
-        let share = avoid.others_share as f32;
-        if share < 1.0 {
-            crate::solver::sum_less_penalties(parts, avoids, share, &mut self.combined);
-        } else {
-            crate::solver::sum(parts.chain(avoids), &mut self.combined);
-        }
-        // The veto: a cell some behavior scores 0 (a collision within the allowable time, or
-        // a sweep of the turn) is not a choice while any other moving cell is safe.
-        let mut safe_moving = !any_avoid;
-        if any_avoid {
-            // Below every cell's value: -1 for a sum (every cell 0 or more), lower when less the
-            // penalties has made some cell negative.
-            let vetoed = self.combined.values().iter().copied().fold(0.0f32, f32::min) - 1.0;
-            for i in 0..dom.courses {
-                let (row, ok) = (self.combined.row_mut(i), self.safe.row(i));
-                for j in 1..dom.speeds {
-                    if ok[j] > 0.0 {
-                        safe_moving = true;
-                    } else {
-                        row[j] = vetoed;
+        let tight_on =
+            self.cfg.avoid.tight_half_beam_m > 0.0 && self.cfg.avoid.tight_half_beam_m < self.cfg.avoid.half_beam_m;
+        let mut safe_moving = false;
+        for pass in 0..2 {
+            // The retry only for a boat slow enough for the narrow margin: at speed, the skid
+            // and the turn's sweep need the usual one (a buoy sprung 15 m ahead at 2 m/s).
+            let slow = b.speed() <= self.cfg.avoid.tight_speed + TIGHT_SPEED_SLACK;
+            let tight = tight_on
+                && ((pass == 1 && slow)
+                    || self.tight_at.is_some_and(|t| now.secs_since(t) <= self.cfg.avoid.tight_hold_s));
+            if pass == 1 && !tight {
+                break;
+            }
+            let mut avoid = self.cfg.avoid;
+            if tight {
+                avoid.half_beam_m = avoid.tight_half_beam_m;
+            }
+            let mut any_avoid = false;
+            self.safe.fill(100.0);
+            for slot in &mut self.slots {
+                slot.veto_only = gate_buoys.is_some_and(|g| {
+                    let (c, r) = slot.behavior.bounds();
+                    g.iter().any(|q| (q[0] - c[0]).hypot(q[1] - c[1]) < r + 0.5)
+                });
+                // The gate's own buoys keep the usual half-width: the pass goes between them,
+                // by its middle, never past one at the tight margin.
+                let params = if slot.veto_only { &self.cfg.avoid } else { &avoid };
+                slot.weight =
+                    if self.avoiding { slot.behavior.build(params, &s, &mut slot.grid).unwrap_or(0.0) } else { 0.0 };
+                if slot.weight > 0.0 {
+                    slot.grid.normalise();
+                    any_avoid = true;
+                    for (m, &u) in self.safe.values_mut().iter_mut().zip(slot.grid.values()) {
+                        *m = m.min(u);
                     }
                 }
+            }
+            let parts = std::iter::once((self.goal_weight, &self.goal_grid))
+                .chain((persist > 0.0).then_some((persist, &self.persist_grid)));
+            let avoids = self.slots.iter().filter(|s| s.weight > 0.0 && !s.veto_only).map(|s| (s.weight, &s.grid));
+            // At share 1 the plain sum: the same choice as less the penalties, in one pass.
+            let share = avoid.others_share as f32;
+            if share < 1.0 {
+                crate::solver::sum_less_penalties(parts, avoids, share, &mut self.combined);
+            } else {
+                crate::solver::sum(parts.chain(avoids), &mut self.combined);
+            }
+            // The veto: a cell some behavior scores 0 (a collision within the allowable time,
+            // or a sweep of the turn), or faster than the tight speed while tight, is not a
+            // choice while any other moving cell is safe.
+            safe_moving = !any_avoid;
+            if any_avoid {
+                // Below every cell's value: -1 for a sum (every cell 0 or more), lower when less
+                // the penalties has made some cell negative.
+                let vetoed = self.combined.values().iter().copied().fold(0.0f32, f32::min) - 1.0;
+                let fastest = if tight { avoid.tight_speed } else { f64::INFINITY };
+                for i in 0..dom.courses {
+                    let (row, ok) = (self.combined.row_mut(i), self.safe.row(i));
+                    for j in 1..dom.speeds {
+                        if ok[j] > 0.0 && dom.speed(j) <= fastest + 1e-9 {
+                            safe_moving = true;
+                        } else {
+                            row[j] = vetoed;
+                        }
+                    }
+                }
+            }
+            if safe_moving {
+                // Only the retry needed it (the route's need is noted where it is searched):
+                // tight ends `tight_hold_s` after the last need.
+                if pass == 1 {
+                    self.tight_at = Some(now);
+                }
+                break;
             }
         }
         if !safe_moving {
@@ -801,6 +844,38 @@ mod tests {
         let late = Stamp::from_secs_f64(14.0);
         let out = h.tick(late, Some(&boat(late)));
         assert_eq!(out.decision.mode, HelmMode::Idle);
+    }
+
+    #[test]
+    fn a_gap_the_usual_margins_close_is_taken_slowly_at_the_tight_half_width() {
+        // A wall of buoys across the way east at x = 12, 5.5 m apart, their 1.3 m polygons
+        // leaving 2.9 m between neighbours: closed at the route's 2 m and the avoidance's
+        // 1.5 m half-width, open at the tight 0.8 m.
+        let mut list = ObstacleList::default();
+        for k in 0..21 {
+            list.obstacles.push(ring(k + 1, [12.0, 5.5 * (k as f64 - 10.0) + 2.75], 1.3)).unwrap();
+        }
+        let decide = |cfg: HelmConfig| {
+            let mut h = Helm::new(cfg).unwrap();
+            let t = Stamp::from_secs_f64(1.0);
+            h.on_command(&to_east(), t, Some(&boat(t)));
+            h.on_obstacles(&list, t);
+            *h.tick(t, Some(&boat(t))).decision
+        };
+        let mut cfg = HelmConfig::default();
+        cfg.route.tight_clearance_m = 0.8;
+        cfg.avoid.tight_half_beam_m = 0.8;
+        let tight = decide(cfg);
+        assert_eq!(tight.mode, HelmMode::Autonomy);
+        // Through the gap on the line (y = 0), at no more than the tight speed.
+        assert!(tight.heading.abs() < 0.2, "at the gap: {}", tight.heading);
+        assert!(tight.speed > 0.0 && tight.speed <= cfg.avoid.tight_speed + 1e-9, "{}", tight.speed);
+        // Without the tight tier the straight course meets the wall within the allowable time:
+        // vetoed, the boat turns away along it.
+        cfg.route.tight_clearance_m = 0.0;
+        cfg.avoid.tight_half_beam_m = 0.0;
+        let usual = decide(cfg);
+        assert!(usual.mode != HelmMode::Autonomy || usual.heading.abs() > 0.3, "{:?} {}", usual.mode, usual.heading);
     }
 
     #[test]

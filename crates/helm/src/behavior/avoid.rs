@@ -78,6 +78,16 @@ pub struct AvoidParams {
     /// vetoes apply either way. The default 0.5 crossed more of the tuning fields than the sum
     /// with fewer contacts; 0.3 lost a test course to contacts (helm README).
     pub others_share: f64,
+    /// The half-width while the route is a tight one ([`super::route::Router::tight`]), or
+    /// when no course is safe at `half_beam_m` (0: no tight tier), m: the margin beyond the
+    /// half beam is what is given up, for a way through a field whose buoys are closer than
+    /// the usual margins allow. A gate's own buoys keep `half_beam_m`.
+    pub tight_half_beam_m: f64,
+    /// The fastest speed while tight, m/s.
+    pub tight_speed: f64,
+    /// Tight lasts this long after the last tick that needed it, s: the boat does not switch
+    /// back and forth at the edge of a gap.
+    pub tight_hold_s: f64,
 }
 
 impl Default for AvoidParams {
@@ -103,6 +113,9 @@ impl Default for AvoidParams {
             sweep_m: 4.0,
             sweep_core_m: 0.3,
             others_share: 0.5,
+            tight_half_beam_m: 0.0,
+            tight_speed: 0.6,
+            tight_hold_s: 10.0,
         }
     }
 }

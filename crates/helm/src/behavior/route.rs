@@ -9,6 +9,14 @@
 //! straight line. The avoidance behaviors still veto and weigh every course: the route only
 //! moves the point the waypoint's function peaks at.
 //!
+//! **Tight gaps** (off unless `tight_clearance_m` is set). A random field puts buoys 5 m
+//! apart, which `clearance_m` closes. Cells are blocked only within `tight_clearance_m` of a
+//! polygon; between that and `clearance_m` a step
+//! costs `1 + SOFT_COST (clearance - d) / (clearance - tight)` times its length, `d` the cell's
+//! distance to the nearest polygon. So a gap is taken when going round costs more, and then
+//! by its middle. When the route within twice the lead comes nearer than `clearance_m`,
+//! [`Router::tight`] says so, and the helm narrows and slows the avoidance to match.
+//!
 //! Buffers are sized on the first search and reused: a search allocates nothing once the
 //! window has been searched once.
 
@@ -31,13 +39,20 @@ pub struct RouteParams {
     /// The route keeps this far from every buffered polygon: the half beam and room for the
     /// bow and stern to swing in a turn, m.
     pub clearance_m: f64,
+    /// A route may come this near a buffered polygon, at a cost (see the module's doc; 0 or
+    /// `clearance_m`: never nearer than `clearance_m`), m. Random fields put buoys 5 m apart;
+    /// with the obstacle manager's metre of buffer, 0.8 m from the polygons leaves the hull
+    /// 0.55 m from a buoy, and a 5 m gap between 0.34 m buoys open by 0.7 m. (The simulator
+    /// validates a course's way through for the hull and half a metre: where only that is
+    /// open, the route still goes round.)
+    pub tight_clearance_m: f64,
 }
 
 impl Default for RouteParams {
     /// Half-metre cells, 60 m ahead, 15 m around, 10 m of lead, 2 m clear (the half beam and
-    /// three quarters of a metre).
+    /// three quarters of a metre); no way through a gap that closes (the tight tier is off).
     fn default() -> Self {
-        Self { cell_m: 0.5, horizon_m: 60.0, margin_m: 15.0, lead_m: 10.0, clearance_m: 2.0 }
+        Self { cell_m: 0.5, horizon_m: 60.0, margin_m: 15.0, lead_m: 10.0, clearance_m: 2.0, tight_clearance_m: 0.0 }
     }
 }
 
@@ -49,12 +64,29 @@ pub struct Router {
     origin: [f64; 2],
     w: usize,
     h: usize,
-    blocked: Vec<bool>,
+    /// Per cell, the distance to the nearest polygon within reach (infinite beyond), m.
+    near: Vec<f32>,
+    /// The clearance of this search: cells nearer than this are blocked, m.
+    grow: f32,
+    /// Cells nearer than this (above `grow`) cost more to cross, m: a tight route keeps to the
+    /// middle of a gap instead of hugging one side of it.
+    soft: f32,
     g: Vec<f32>,
     from: Vec<u32>,
     open: BinaryHeap<Reverse<(u32, u32)>>,
     path: Vec<u32>,
+    /// Whether the last route found needed the tight clearance.
+    tight: bool,
 }
+
+/// Route cells this near the boat are where it is, not where it is going, m.
+const OWN_M: f64 = 1.5;
+
+/// The route is tight when it comes into the soft band within this many leads of the boat.
+const TIGHT_AHEAD: f64 = 2.0;
+
+/// The extra cost of a step at the blocked edge of the soft band (see [`Router::cost`]).
+const SOFT_COST: f32 = 4.0;
 
 /// The largest window, cells a side.
 const MAX_SIDE: usize = 400;
@@ -78,24 +110,57 @@ impl Router {
     }
 
     /// Whether the straight segment `a b` stays on free cells (sampled at half a cell).
-    fn clear(&self, a: [f64; 2], b: [f64; 2]) -> bool {
+    /// Whether the straight segment `a b` stays at least `level` from every polygon (sampled
+    /// at half a cell).
+    fn clear_by(&self, a: [f64; 2], b: [f64; 2], level: f32) -> bool {
         let n = ((b[0] - a[0]).hypot(b[1] - a[1]) / (0.5 * self.params.cell_m)).ceil().max(1.0) as usize;
         (0..=n).all(|k| {
             let t = k as f64 / n as f64;
             let p = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
-            self.cell(p).is_none_or(|(x, y)| !self.blocked[y * self.w + x])
+            self.cell(p).is_none_or(|(x, y)| self.near[y * self.w + x] >= level)
         })
     }
 
+    /// The cost of entering cell `k`, per unit step: 1, rising to `1 + SOFT_COST` at the
+    /// blocked edge of the soft band.
+    fn cost(&self, k: usize) -> f32 {
+        let d = self.near[k];
+        if d >= self.soft { 1.0 } else { 1.0 + SOFT_COST * (self.soft - d) / (self.soft - self.grow).max(1e-3) }
+    }
+
     /// The point to steer at from `from` towards `to`, keeping `grow` from every obstacle's
-    /// polygon, or `None` when the straight line is clear or no route exists (the waypoint's
-    /// own point then stands).
+    /// polygon (or, when no route does, `tight_clearance_m`: [`Router::tight`] says so), or
+    /// `None` when the straight line is clear or no route exists (the waypoint's own point
+    /// then stands).
     pub fn steer<'a>(
         &mut self,
         from: [f64; 2],
         to: [f64; 2],
         obstacles: impl Iterator<Item = &'a AvoidObstacle> + Clone,
         grow: f64,
+    ) -> Option<[f64; 2]> {
+        self.tight = false;
+        let tight = self.params.tight_clearance_m;
+        let hard = if tight > 0.0 && tight < grow { tight } else { grow };
+        self.search_route(from, to, obstacles, hard, grow)
+    }
+
+    /// Whether the route of the last [`Router::steer`] comes nearer than its clearance to a
+    /// polygon within twice the lead (the boat's own cell and those round it aside): the part
+    /// the boat is about to steer along is a tight one.
+    pub fn tight(&self) -> bool {
+        self.tight
+    }
+
+    /// The steering point of a route that keeps `grow` from every polygon and pays to come
+    /// nearer than `soft`.
+    fn search_route<'a>(
+        &mut self,
+        from: [f64; 2],
+        to: [f64; 2],
+        obstacles: impl Iterator<Item = &'a AvoidObstacle> + Clone,
+        grow: f64,
+        soft: f64,
     ) -> Option<[f64; 2]> {
         let p = self.params;
         let (dx, dy) = (to[0] - from[0], to[1] - from[1]);
@@ -108,7 +173,7 @@ impl Router {
         // Most ticks the line is clear of every obstacle's circle: no grid at all.
         let in_the_way = |o: &AvoidObstacle| {
             let (c, r) = o.bounds();
-            segment_distance(from, target, c) < r + grow
+            segment_distance(from, target, c) < r + soft.max(grow)
         };
         if !obstacles.clone().any(in_the_way) {
             return None;
@@ -121,11 +186,13 @@ impl Router {
         };
         let ((x0, w), (y0, h)) = (side(from[0], target[0]), side(from[1], target[1]));
         (self.origin, self.w, self.h) = ([x0, y0], w, h);
-        self.blocked.clear();
-        self.blocked.resize(w * h, false);
+        (self.grow, self.soft) = (grow as f32, soft.max(grow) as f32);
+        self.near.clear();
+        self.near.resize(w * h, f32::INFINITY);
+        let soft = soft.max(grow);
         for o in obstacles {
             let (c, r) = o.bounds();
-            let reach = r + grow + p.cell_m;
+            let reach = r + soft + p.cell_m;
             let (Some((ax, ay)), Some((bx, by))) =
                 (self.cell_clamped([c[0] - reach, c[1] - reach]), self.cell_clamped([c[0] + reach, c[1] + reach]))
             else {
@@ -135,13 +202,13 @@ impl Router {
                 for x in ax..=bx {
                     let k = y * w + x;
                     let q = self.centre(k as u32);
-                    if !self.blocked[k] && (q[0] - c[0]).hypot(q[1] - c[1]) < r + grow && o.signed_distance(q) < grow {
-                        self.blocked[k] = true;
+                    if self.near[k] >= self.grow && (q[0] - c[0]).hypot(q[1] - c[1]) < r + soft {
+                        self.near[k] = self.near[k].min(o.signed_distance(q) as f32);
                     }
                 }
             }
         }
-        if self.clear(from, target) {
+        if self.clear_by(from, target, self.soft) {
             return None;
         }
         let (Some(s), Some(t)) = (self.cell(from), self.cell(target)) else { return None };
@@ -149,24 +216,45 @@ impl Router {
         if !self.search(s, t) {
             return None;
         }
-        // The furthest route point within the lead that the boat sees in a straight line.
+        // The furthest route point within the lead that the boat sees in a straight line, no
+        // nearer the polygons than the route itself comes on the way there: a route through a
+        // gap is not cut short towards a buoy. Where the boat is now does not count: it may be
+        // beside a buoy already.
         let mut best = None;
+        let mut level = self.soft;
         for &k in self.path.iter().rev() {
             let q = self.centre(k);
-            if (q[0] - from[0]).hypot(q[1] - from[1]) > p.lead_m {
+            let r = (q[0] - from[0]).hypot(q[1] - from[1]);
+            if r > p.lead_m {
                 break;
             }
-            if self.clear(from, q) {
+            if r > OWN_M {
+                level = level.min(self.near[k as usize]);
+            }
+            let by = if level >= self.soft { self.soft } else { (level - 0.5 * p.cell_m as f32).max(self.grow) };
+            if self.clear_by(from, q, by) {
                 best = Some(q);
             }
         }
+        // Tight when the route comes into the soft band within TIGHT_AHEAD leads: the
+        // avoidance vetoes a corridor from about 12 m at cruise (8 s at 1 m/s, the bow, the
+        // polygon), before the gap is within the lead.
+        self.tight = self
+            .path
+            .iter()
+            .rev()
+            .map(|&k| (k, self.centre(k)))
+            .take_while(|(_, q)| (q[0] - from[0]).hypot(q[1] - from[1]) <= TIGHT_AHEAD * p.lead_m)
+            .any(|(k, q)| (q[0] - from[0]).hypot(q[1] - from[1]) > OWN_M && self.near[k as usize] < self.soft);
         best.or_else(|| self.path.iter().rev().nth(1).map(|&k| self.centre(k)))
     }
 
+    /// The cell of `p`, clamped into the window (`None` only for a point not finite): an
+    /// obstacle whose box runs past the window's edge still blocks the cells inside it.
     fn cell_clamped(&self, p: [f64; 2]) -> Option<(usize, usize)> {
         let c = self.params.cell_m;
         let (x, y) = ((p[0] - self.origin[0]) / c, (p[1] - self.origin[1]) / c);
-        if !(x.is_finite() && y.is_finite()) || x >= self.w as f64 || y >= self.h as f64 || x < -1e9 || y < -1e9 {
+        if !(x.is_finite() && y.is_finite()) {
             return None;
         }
         Some(((x.max(0.0) as usize).min(self.w - 1), (y.max(0.0) as usize).min(self.h - 1)))
@@ -219,10 +307,10 @@ impl Router {
                     continue;
                 }
                 let j = (ny * w + nx) as usize;
-                if self.blocked[j] && j != t as usize {
+                if self.near[j] < self.grow && j != t as usize {
                     continue;
                 }
-                let g = gk + c;
+                let g = gk + c * self.cost(j);
                 if g < self.g[j] {
                     self.g[j] = g;
                     self.from[j] = k;
@@ -246,23 +334,28 @@ fn segment_distance(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
 mod tests {
     use super::*;
 
-    #[test]
-    fn a_wall_with_a_gap_is_gone_through_and_a_clear_line_needs_no_route() {
-        // A wall of buoys' 1.3 m polygons at x = 20, 4 m apart, with the one at y = 0 missing:
-        // an 8 m gap, 2.8 m wide once the 1.3 m half-width is kept from both sides.
-        let discs: Vec<[f64; 2]> = (-5..=5).filter(|&k| k != 0).map(|k| [20.0, 4.0 * k as f64]).collect();
-        let obstacles: Vec<AvoidObstacle> = discs
+    /// An obstacle per centre: a 16-gon of radius `r`.
+    fn rings(centres: &[[f64; 2]], r: f64) -> Vec<AvoidObstacle> {
+        centres
             .iter()
             .enumerate()
             .map(|(i, c)| {
                 let mut o = robotx_msgs::Obstacle { id: i as u32 + 1, ..Default::default() };
                 for k in 0..16 {
                     let t = (k as f64 + 0.5) * std::f64::consts::TAU / 16.0;
-                    o.polygon.push(robotx_msgs::Point2 { x: c[0] + 1.3 * t.cos(), y: c[1] + 1.3 * t.sin() }).unwrap();
+                    o.polygon.push(robotx_msgs::Point2 { x: c[0] + r * t.cos(), y: c[1] + r * t.sin() }).unwrap();
                 }
                 AvoidObstacle::new(&o, robotx_msgs::Stamp::ZERO)
             })
-            .collect();
+            .collect()
+    }
+
+    #[test]
+    fn a_wall_with_a_gap_is_gone_through_and_a_clear_line_needs_no_route() {
+        // A wall of buoys' 1.3 m polygons at x = 20, 4 m apart, with the one at y = 0 missing:
+        // an 8 m gap, 2.8 m wide once the 1.3 m half-width is kept from both sides.
+        let discs: Vec<[f64; 2]> = (-5..=5).filter(|&k| k != 0).map(|k| [20.0, 4.0 * k as f64]).collect();
+        let obstacles = rings(&discs, 1.3);
         let mut r = Router::new(RouteParams::default());
         // From (0, 10) to (40, 10): the wall is in the way; the route heads down to the gap.
         let s = r.steer([0.0, 10.0], [40.0, 10.0], obstacles.iter(), 1.3).unwrap();
@@ -283,5 +376,42 @@ mod tests {
         assert!(p[0] > 15.0, "got to the wall and through: {p:?}");
         // Nothing in the way: no route.
         assert!(r.steer([0.0, 30.0], [40.0, 30.0], obstacles.iter(), 1.3).is_none());
+    }
+
+    #[test]
+    fn a_gap_the_clearance_closes_is_gone_through_by_its_middle_at_the_tight_clearance() {
+        // A wall at x = 20 of 1.3 m polygons 5.5 m apart, wider than the search window: 2.9 m
+        // between neighbours, closed at 2 m of clearance, 1.3 m wide at 0.8 m.
+        let discs: Vec<[f64; 2]> = (-12..12).map(|k| [20.0, 5.5 * k as f64 + 2.75]).collect();
+        let obstacles = rings(&discs, 1.3);
+        let (from, to) = ([0.0, 1.0], [40.0, 1.0]);
+        // No tight tier: no route, and the waypoint's own point stands. (The wall runs past the
+        // search window: a polygon across the window's edge blocks the cells inside it; it was
+        // once skipped, and a route ran round the window's edge over it.)
+        let mut r = Router::new(RouteParams { tight_clearance_m: 0.0, ..RouteParams::default() });
+        assert!(r.steer(from, to, obstacles.iter(), 2.0).is_none());
+        assert!(!r.tight());
+        // The tight tier finds the gap, says so, and the route keeps 0.8 m.
+        let mut r = Router::new(RouteParams { tight_clearance_m: 0.8, ..RouteParams::default() });
+        let mut p = from;
+        let mut tight = false;
+        for _ in 0..60 {
+            match r.steer(p, to, obstacles.iter(), 2.0) {
+                Some(q) => {
+                    tight |= r.tight();
+                    let d = (q[0] - p[0]).hypot(q[1] - p[1]);
+                    p = [p[0] + (q[0] - p[0]) / d, p[1] + (q[1] - p[1]) / d];
+                }
+                None => break,
+            }
+            let nearest = discs.iter().map(|c| (p[0] - c[0]).hypot(p[1] - c[1])).fold(f64::INFINITY, f64::min);
+            assert!(nearest >= 1.3 + 0.8 - 0.36, "{p:?} {nearest}");
+            // Through the gap by its middle (y = 0), not hugging a side.
+            if (p[0] - 20.0).abs() < 0.5 {
+                assert!(p[1].abs() < 0.4, "{p:?}");
+            }
+        }
+        assert!(tight, "the route was the tight one");
+        assert!(p[0] > 20.0, "through the wall: {p:?}");
     }
 }

@@ -10,7 +10,9 @@
 //! - **Enter**: through that gate (the helm passes a one-colour gate from the boat's side).
 //! - **Cross**: towards the exit region with the helm's avoidance, until the exit colour's gate
 //!   is paired in the exit region; face along `d` at the region if it is not yet.
-//! - **Exit**: through it; done once crossed.
+//! - **Exit**: through it; done once the whole hull is `CLEAR_M` beyond the line (the judge
+//!   counts the crossing of the boat's centre, and a boat that stopped there would leave its
+//!   stern between the buoys, to swing onto one as it drifts).
 
 use super::{Crossing, Ctx, Orders, Progress, TaskMachine, gate_centre, gate_width, gates_in};
 use crate::order::{self, add, along_across, bearing, dist, inside, key, unit};
@@ -25,6 +27,10 @@ const AREA_MARGIN_M: f64 = 2.0;
 /// How many times a leg to the looking point is sent again when the helm counts it reached
 /// short of the point (its detours round the buoys end a leg within its slip radius).
 const MAX_LEGS: u64 = 3;
+/// Out through the exit gate: done this far beyond its line (the hull's length and a metre),
+/// m, or this long after crossing it, s.
+const CLEAR_M: f64 = 6.0;
+const CLEAR_S: f64 = 20.0;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Phase {
@@ -53,11 +59,13 @@ pub struct Obstacles {
     entered: Option<[f64; 2]>,
     /// The legs to the looking point sent again in this phase.
     legs: u64,
+    /// When the boat crossed the exit gate's line (task time, s).
+    out_at: Option<f64>,
 }
 
 impl Default for Obstacles {
     fn default() -> Self {
-        Self { phase: Phase::Stage, target: None, looked_since: None, tries: 0, entered: None, legs: 0 }
+        Self { phase: Phase::Stage, target: None, looked_since: None, tries: 0, entered: None, legs: 0, out_at: None }
     }
 }
 
@@ -200,19 +208,33 @@ impl TaskMachine for Obstacles {
                     self.phase = if self.phase == Phase::Enter { Phase::Stage } else { Phase::Cross };
                     return Progress::Running;
                 };
+                let n = if self.phase == Phase::Enter { 0 } else { 1 };
+                let k = key(24 + n, u64::from(t.id) | (self.tries << 32));
+                // Out: on along the pass until the hull is clear of the gate.
+                if let Some(at) = self.out_at {
+                    if along_across(t.centre, d, p).0 >= CLEAR_M || c.elapsed_s - at > CLEAR_S {
+                        return Progress::Done("in by the entry gate and out by the exit gate".into());
+                    }
+                    out.helm = Some(order::gate_towards(k, t.buoys[0], t.buoys[1], d, speed));
+                    out.detail = "out through the exit gate: clearing it".into();
+                    out.progress = 0.95;
+                    return Progress::Running;
+                }
                 if t.crossing.update(p) {
                     tracing::info!(gate = t.id, phase = ?self.phase, "obstacle field gate passed");
+                    if self.phase == Phase::Exit {
+                        self.out_at = Some(c.elapsed_s);
+                        out.helm = Some(order::gate_towards(k, t.buoys[0], t.buoys[1], d, speed));
+                        out.detail = "out through the exit gate: clearing it".into();
+                        out.progress = 0.95;
+                        return Progress::Running;
+                    }
                     self.entered = Some(t.centre);
                     self.target = None;
                     self.legs = 0;
-                    if self.phase == Phase::Exit {
-                        return Progress::Done("in by the entry gate and out by the exit gate".into());
-                    }
                     self.phase = Phase::Cross;
                     return Progress::Running;
                 }
-                let n = if self.phase == Phase::Enter { 0 } else { 1 };
-                let k = key(24 + n, u64::from(t.id) | (self.tries << 32));
                 // The helm got through to the far side without the boat crossing between the
                 // buoys: back to where the gate is looked for, and again.
                 if c.reached(k) {
@@ -293,5 +315,47 @@ mod tests {
         let look = step(&mut m, Some(k)).expect("an order");
         assert_eq!(look.cmd.goal, HelmGoal::Observe);
         assert!(look.cmd.heading.abs() < 1e-6, "faces east: {}", look.cmd.heading);
+    }
+
+    #[test]
+    fn out_through_the_exit_gate_the_boat_goes_on_until_its_hull_is_clear_of_the_buoys() {
+        let brief =
+            Briefing { entry_area: square([0.0, 0.0], 8.0), exit_area: square([50.0, 0.0], 8.0), ..Default::default() };
+        let world = World::new(NavSource::new(GeoOrigin::default()));
+        let plan = crate::plan::MissionPlan::default();
+        // The exit gate at x = 50, its buoys 4 m either side of the line, passed eastward.
+        let target = Target {
+            id: 3,
+            centre: [50.0, 0.0],
+            buoys: [[50.0, 4.0], [50.0, -4.0]],
+            crossing: Crossing::new([50.0, 0.0], 0.0, 5.0),
+        };
+        let mut m = Obstacles { phase: Phase::Exit, target: Some(target), ..Obstacles::new() };
+        let step = |m: &mut Obstacles, x: f64, t: f64| {
+            let pose = NavPose { x, y: 0.5, ..Default::default() };
+            let c = Ctx { elapsed_s: t, world: &world, pose, brief: &brief, plan: &plan, reached_key: None };
+            let mut out = Orders::default();
+            let p = m.step(&c, &mut out);
+            (p, out.helm)
+        };
+        let (p, before) = step(&mut m, 48.0, 10.0);
+        assert_eq!(p, Progress::Running);
+        let before = before.expect("the pass");
+        assert_eq!(before.cmd.goal, HelmGoal::GatePass);
+        // The centre crosses the line: the stern is still between the buoys, so the pass goes
+        // on, the same order.
+        for (x, t) in [(50.5, 11.0), (53.0, 14.0), (55.9, 17.0)] {
+            let (p, o) = step(&mut m, x, t);
+            assert_eq!(p, Progress::Running, "at {x}");
+            assert_eq!(o.map(|o| o.key), Some(before.key), "at {x}");
+        }
+        // Six metres beyond: done.
+        assert!(matches!(step(&mut m, 56.1, 18.0).0, Progress::Done(_)));
+        // Held back (a buoy ahead, say): done all the same once CLEAR_S has passed.
+        let mut m = Obstacles { phase: Phase::Exit, target: Some(target), ..Obstacles::new() };
+        step(&mut m, 49.0, 10.0);
+        assert_eq!(step(&mut m, 51.0, 11.0).0, Progress::Running);
+        assert_eq!(step(&mut m, 52.0, 11.0 + CLEAR_S - 0.5).0, Progress::Running);
+        assert!(matches!(step(&mut m, 52.0, 11.0 + CLEAR_S + 0.5).0, Progress::Done(_)));
     }
 }
