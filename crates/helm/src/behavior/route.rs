@@ -75,7 +75,7 @@ pub struct Router {
     from: Vec<u32>,
     open: BinaryHeap<Reverse<(u32, u32)>>,
     path: Vec<u32>,
-    /// Whether the last route found needed the tight clearance.
+    /// Whether the last route comes into the soft band ahead (see [`Router::tight`]).
     tight: bool,
 }
 
@@ -109,7 +109,6 @@ impl Router {
         [self.origin[0] + (x as f64 + 0.5) * c, self.origin[1] + (y as f64 + 0.5) * c]
     }
 
-    /// Whether the straight segment `a b` stays on free cells (sampled at half a cell).
     /// Whether the straight segment `a b` stays at least `level` from every polygon (sampled
     /// at half a cell).
     fn clear_by(&self, a: [f64; 2], b: [f64; 2], level: f32) -> bool {
@@ -129,9 +128,9 @@ impl Router {
     }
 
     /// The point to steer at from `from` towards `to`, keeping `grow` from every obstacle's
-    /// polygon (or, when no route does, `tight_clearance_m`: [`Router::tight`] says so), or
-    /// `None` when the straight line is clear or no route exists (the waypoint's own point
-    /// then stands).
+    /// polygon (or, with the tight tier, `tight_clearance_m` at a cost: [`Router::tight`] says
+    /// when the route ahead does), or `None` when the straight line is clear or no route exists
+    /// (the waypoint's own point then stands).
     pub fn steer<'a>(
         &mut self,
         from: [f64; 2],
@@ -243,9 +242,10 @@ impl Router {
             .path
             .iter()
             .rev()
-            .map(|&k| (k, self.centre(k)))
-            .take_while(|(_, q)| (q[0] - from[0]).hypot(q[1] - from[1]) <= TIGHT_AHEAD * p.lead_m)
-            .any(|(k, q)| (q[0] - from[0]).hypot(q[1] - from[1]) > OWN_M && self.near[k as usize] < self.soft);
+            .map(|&k| (self.near[k as usize], self.centre(k)))
+            .map(|(d, q)| (d, (q[0] - from[0]).hypot(q[1] - from[1])))
+            .take_while(|&(_, r)| r <= TIGHT_AHEAD * p.lead_m)
+            .any(|(d, r)| r > OWN_M && d < self.soft);
         best.or_else(|| self.path.iter().rev().nth(1).map(|&k| self.centre(k)))
     }
 

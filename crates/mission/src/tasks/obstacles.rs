@@ -210,6 +210,18 @@ impl TaskMachine for Obstacles {
                 };
                 let n = if self.phase == Phase::Enter { 0 } else { 1 };
                 let k = key(24 + n, u64::from(t.id) | (self.tries << 32));
+                if self.out_at.is_none() && t.crossing.update(p) {
+                    tracing::info!(gate = t.id, phase = ?self.phase, "obstacle field gate passed");
+                    if self.phase == Phase::Exit {
+                        self.out_at = Some(c.elapsed_s);
+                    } else {
+                        self.entered = Some(t.centre);
+                        self.target = None;
+                        self.legs = 0;
+                        self.phase = Phase::Cross;
+                        return Progress::Running;
+                    }
+                }
                 // Out: on along the pass until the hull is clear of the gate.
                 if let Some(at) = self.out_at {
                     if along_across(t.centre, d, p).0 >= CLEAR_M || c.elapsed_s - at > CLEAR_S {
@@ -218,21 +230,6 @@ impl TaskMachine for Obstacles {
                     out.helm = Some(order::gate_towards(k, t.buoys[0], t.buoys[1], d, speed));
                     out.detail = "out through the exit gate: clearing it".into();
                     out.progress = 0.95;
-                    return Progress::Running;
-                }
-                if t.crossing.update(p) {
-                    tracing::info!(gate = t.id, phase = ?self.phase, "obstacle field gate passed");
-                    if self.phase == Phase::Exit {
-                        self.out_at = Some(c.elapsed_s);
-                        out.helm = Some(order::gate_towards(k, t.buoys[0], t.buoys[1], d, speed));
-                        out.detail = "out through the exit gate: clearing it".into();
-                        out.progress = 0.95;
-                        return Progress::Running;
-                    }
-                    self.entered = Some(t.centre);
-                    self.target = None;
-                    self.legs = 0;
-                    self.phase = Phase::Cross;
                     return Progress::Running;
                 }
                 // The helm got through to the far side without the boat crossing between the
