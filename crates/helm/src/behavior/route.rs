@@ -15,7 +15,10 @@
 //! costs `1 + SOFT_COST (clearance - d) / (clearance - tight)` times its length, `d` the cell's
 //! distance to the nearest polygon. So a gap is taken when going round costs more, and then
 //! by its middle. When the route within twice the lead comes nearer than `clearance_m`,
-//! [`Router::tight`] says so, and the helm narrows and slows the avoidance to match.
+//! [`Router::tight`] says so, and the helm narrows and slows the avoidance to match. Such a
+//! route stands only when the way round at the whole clearance is longer than
+//! `DETOUR_RATIO` times it plus `DETOUR_M`: past a lone buoy the soft band's price alone
+//! would cut a corner.
 //!
 //! Buffers are sized on the first search and reused: a search allocates nothing once the
 //! window has been searched once.
@@ -50,7 +53,8 @@ pub struct RouteParams {
 
 impl Default for RouteParams {
     /// Half-metre cells, 60 m ahead, 15 m around, 10 m of lead, 2 m clear (the half beam and
-    /// three quarters of a metre); no way through a gap that closes (the tight tier is off).
+    /// three quarters of a metre); no way through a gap that closes (the tight tier is off:
+    /// 0.8 m turns it on).
     fn default() -> Self {
         Self { cell_m: 0.5, horizon_m: 60.0, margin_m: 15.0, lead_m: 10.0, clearance_m: 2.0, tight_clearance_m: 0.0 }
     }
@@ -84,6 +88,13 @@ const OWN_M: f64 = 1.5;
 
 /// The route is tight when it comes into the soft band within this many leads of the boat.
 const TIGHT_AHEAD: f64 = 2.0;
+
+/// A route that keeps the whole clearance is taken over a tight one unless it is longer than
+/// this many times the tight one's length, plus [`DETOUR_M`].
+const DETOUR_RATIO: f64 = 1.25;
+
+/// See [`DETOUR_RATIO`], m.
+const DETOUR_M: f64 = 5.0;
 
 /// The extra cost of a step at the blocked edge of the soft band (see [`Router::cost`]).
 const SOFT_COST: f32 = 4.0;
@@ -140,8 +151,32 @@ impl Router {
     ) -> Option<[f64; 2]> {
         self.tight = false;
         let tight = self.params.tight_clearance_m;
-        let hard = if tight > 0.0 && tight < grow { tight } else { grow };
-        self.search_route(from, to, obstacles, hard, grow)
+        if !(tight > 0.0 && tight < grow) {
+            return self.search_route(from, to, obstacles, grow, grow);
+        }
+        let through = self.search_route(from, to, obstacles.clone(), tight, grow);
+        if !self.tight {
+            return through;
+        }
+        // A tight route is for a gap the way round costs much more than: past one buoy, the
+        // soft band's price may still cut a corner that a few metres more would keep clear.
+        let length = self.length();
+        let round = self.search_route(from, to, obstacles, grow, grow);
+        if round.is_some() && self.length() <= DETOUR_RATIO * length + DETOUR_M {
+            self.tight = false;
+            return round;
+        }
+        self.tight = true;
+        through
+    }
+
+    /// The length of the last search's route, m.
+    fn length(&self) -> f64 {
+        self.path
+            .windows(2)
+            .map(|w| (self.centre(w[0]), self.centre(w[1])))
+            .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+            .sum()
     }
 
     /// Whether the route of the last [`Router::steer`] comes nearer than its clearance to a
@@ -413,5 +448,28 @@ mod tests {
         }
         assert!(tight, "the route was the tight one");
         assert!(p[0] > 20.0, "through the wall: {p:?}");
+    }
+
+    #[test]
+    fn past_one_buoy_the_route_keeps_the_whole_clearance_and_is_not_tight() {
+        // One 1.3 m polygon on the line at x = 20: a few metres round it keep 2 m, so the
+        // soft band's price must not buy a corner cut nearer than that (it once did, and the
+        // helm slowed to the tight speed past a lone buoy).
+        let obstacles = rings(&[[20.0, 0.0]], 1.3);
+        let mut r = Router::new(RouteParams { tight_clearance_m: 0.8, ..RouteParams::default() });
+        let (mut p, to) = ([0.0, 0.0], [40.0, 0.0]);
+        for _ in 0..60 {
+            // A metre towards the steering point, or the target when the line is clear.
+            let q = r.steer(p, to, obstacles.iter(), 2.0).unwrap_or(to);
+            assert!(!r.tight(), "tight at {p:?}");
+            if (q[0] - p[0]).hypot(q[1] - p[1]) < 1.0 {
+                break;
+            }
+            let d = (q[0] - p[0]).hypot(q[1] - p[1]);
+            p = [p[0] + (q[0] - p[0]) / d, p[1] + (q[1] - p[1]) / d];
+            // The cells' half-diagonal aside, 2 m from the polygon.
+            assert!((p[0] - 20.0).hypot(p[1]) >= 1.3 + 2.0 - 0.36, "{p:?}");
+        }
+        assert!(p[0] > 25.0, "went past: {p:?}");
     }
 }
