@@ -160,13 +160,15 @@ impl Router {
         }
         // A tight route is for a gap the way round costs much more than: past one buoy, the
         // soft band's price may still cut a corner that a few metres more would keep clear.
-        let length = self.length();
-        let round = self.search_route(from, to, obstacles, grow, grow);
+        // The grid is the same: blocking the soft band too is the search at the whole clearance.
+        let (length, tight_grow) = (self.length(), self.grow);
+        let (Some(&s), Some(&t)) = (self.path.last(), self.path.first()) else { return through };
+        self.grow = self.soft;
+        let round = self.walk(from, s, t);
         if round.is_some() && self.length() <= DETOUR_RATIO * length + DETOUR_M {
-            self.tight = false;
             return round;
         }
-        self.tight = true;
+        (self.grow, self.tight) = (tight_grow, true);
         through
     }
 
@@ -247,6 +249,14 @@ impl Router {
         }
         let (Some(s), Some(t)) = (self.cell(from), self.cell(target)) else { return None };
         let (s, t) = ((s.1 * w + s.0) as u32, (t.1 * w + t.0) as u32);
+        self.walk(from, s, t)
+    }
+
+    /// A* on the grid built from cell `s` (at `from`) to `t`, then the steering point along
+    /// the route and whether it is tight.
+    fn walk(&mut self, from: [f64; 2], s: u32, t: u32) -> Option<[f64; 2]> {
+        let p = self.params;
+        self.tight = false;
         if !self.search(s, t) {
             return None;
         }
