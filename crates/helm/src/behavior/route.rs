@@ -472,10 +472,10 @@ mod tests {
             // A metre towards the steering point, or the target when the line is clear.
             let q = r.steer(p, to, obstacles.iter(), 2.0).unwrap_or(to);
             assert!(!r.tight(), "tight at {p:?}");
-            if (q[0] - p[0]).hypot(q[1] - p[1]) < 1.0 {
+            let d = (q[0] - p[0]).hypot(q[1] - p[1]);
+            if d < 1.0 {
                 break;
             }
-            let d = (q[0] - p[0]).hypot(q[1] - p[1]);
             p = [p[0] + (q[0] - p[0]) / d, p[1] + (q[1] - p[1]) / d];
             // The cells' half-diagonal aside, 2 m from the polygon.
             assert!((p[0] - 20.0).hypot(p[1]) >= 1.3 + 2.0 - 0.36, "{p:?}");
