@@ -344,7 +344,14 @@ impl Helm {
                 None => (Goal::Idle, "idle"),
             },
             HelmGoal::Undock => match finite(cmd.point).filter(|_| cmd.heading.is_finite()) {
-                Some(p) => (Goal::Undock(DockManoeuvre::astern(self.cfg.dock, p, cmd.heading)), "undock"),
+                Some(p) => {
+                    // Backing out of the bay just held: the drift measured there carries on.
+                    let drift = match &self.goal {
+                        Goal::Dock { manoeuvre, .. } | Goal::Undock(manoeuvre) => manoeuvre.drift(),
+                        _ => 0.0,
+                    };
+                    (Goal::Undock(DockManoeuvre::astern(self.cfg.dock, p, cmd.heading).with_drift(drift)), "undock")
+                }
                 None => (Goal::Idle, "idle"),
             },
         };

@@ -28,6 +28,12 @@ struct Setting {
     seconds: f64,
     /// Stop early once the boat's x passes this.
     until_x: f64,
+    /// Objects other than the white buoys (a dock).
+    objects: Vec<Placed>,
+    /// The water's current, ENU m/s.
+    current: [f64; 2],
+    /// The commands from simulated time, when `command` alone is not the script.
+    script: Option<Box<dyn FnMut(robotx_msgs::Stamp) -> Option<HelmCommand> + Send>>,
 }
 
 /// What happened.
@@ -55,6 +61,9 @@ fn setting(command: HelmCommand) -> Setting {
         reveal: None,
         seconds: 120.0,
         until_x: f64::INFINITY,
+        objects: Vec::new(),
+        current: [0.0, 0.0],
+        script: None,
     }
 }
 
@@ -67,7 +76,12 @@ fn waypoints(pts: &[[f64; 2]], speed: f64) -> HelmCommand {
 }
 
 fn run(s: Setting) -> Outcome {
-    let env = Environment { wind: s.wind, current_m_s: [0.0, 0.0], seed: s.seed };
+    run_with(s, |_, _| {})
+}
+
+/// [`run`], with `hook` called on every decision with its time, s.
+fn run_with(s: Setting, mut hook: impl FnMut(f64, &HelmDecision) + 'static) -> Outcome {
+    let env = Environment { wind: s.wind, current_m_s: s.current, seed: s.seed };
     let boat = BoatWorld::new(s.vehicle, env, DEFAULT_DT_S, s.start).unwrap();
     let catalogue = Catalogue::robotx().unwrap();
     let objects: Vec<(String, Placed)> = s
@@ -78,6 +92,7 @@ fn run(s: Setting) -> Outcome {
             let b = Placed { kind: "marker_buoy".into(), colour: Some(Colour::White), position_m: *p, yaw_rad: 0.0 };
             (format!("objects[{i}]"), b)
         })
+        .chain(s.objects.iter().enumerate().map(|(i, o)| (format!("others[{i}]"), o.clone())))
         .collect();
     let world = SimWorld::from_objects(boat, &catalogue, &objects, WorldParams::default()).unwrap();
     let course = Course::robotx2014().unwrap();
@@ -93,7 +108,8 @@ fn run(s: Setting) -> Outcome {
     ls.add(HelmNode::new(s.helm, course.origin, Duration::from_millis(100)).unwrap()).unwrap();
     ls.add(EStopChain::new(ChainParams::default())).unwrap();
     let command = s.command;
-    ls.add(Script::<topic::HelmCommand>::new("mission", Duration::from_secs(1), move |_| Some(command))).unwrap();
+    let script = s.script.unwrap_or_else(|| Box::new(move |_| Some(command)));
+    ls.add(Script::<topic::HelmCommand>::new("mission", Duration::from_secs(1), script)).unwrap();
     let out: Rc<RefCell<Outcome>> = Default::default();
     let o = out.clone();
     ls.tap::<topic::TruthNav>(move |t, n| {
@@ -108,7 +124,11 @@ fn run(s: Setting) -> Outcome {
     let o = out.clone();
     ls.tap::<topic::Contacts>(move |_, c| o.borrow_mut().contacts.push(*c)).unwrap();
     let o = out.clone();
-    ls.tap::<topic::HelmDecision>(move |t, d| o.borrow_mut().decisions.push((t.secs_f64(), *d))).unwrap();
+    ls.tap::<topic::HelmDecision>(move |t, d| {
+        hook(t.secs_f64(), d);
+        o.borrow_mut().decisions.push((t.secs_f64(), *d));
+    })
+    .unwrap();
     let mut t = 0.0;
     while t < s.seconds {
         t += 1.0;
@@ -305,6 +325,92 @@ fn station_keeping_holds_within_a_metre_in_the_default_wind() {
     println!("arrived at {arrived:.1} s; then {} s held, worst {worst:.2} m", after.len() / 10);
     assert!(after.len() > 1200, "held for {} samples", after.len());
     assert!(worst < 1.0, "drifted {worst:.2} m");
+}
+
+/// The longest stretch of `track` (s) with the hull (5.0 x 2.49 m) inside the rectangle
+/// `x0..x1` by `y0..y1`.
+fn longest_inside(track: &[(f64, f64, f64, f64, f64)], x: [f64; 2], y: [f64; 2]) -> f64 {
+    let inside = |p: &(f64, f64, f64, f64, f64)| {
+        let (sn, cs) = p.3.sin_cos();
+        [(2.5, 1.245), (2.5, -1.245), (-2.5, 1.245), (-2.5, -1.245)].iter().all(|&(a, b)| {
+            let (cx, cy) = (p.1 + a * cs - b * sn, p.2 + a * sn + b * cs);
+            (x[0]..=x[1]).contains(&cx) && (y[0]..=y[1]).contains(&cy)
+        })
+    };
+    let (mut best, mut since) = (0.0f64, None);
+    for p in track {
+        match (inside(p), since) {
+            (true, None) => since = Some(p.0),
+            (true, Some(t0)) => best = best.max(p.0 - t0),
+            (false, _) => since = None,
+        }
+    }
+    best
+}
+
+#[test]
+fn a_bay_is_entered_held_and_left_in_a_crosswind_without_touching_the_fingers() {
+    // The dock's middle bay (4 m between the fingers, the axis along +x through y = 0, the
+    // berth at x = 33) across `robotx sim`'s default weather (3 m/s, gusts 0.9), from either
+    // side. At rest the wind drifts the hull 3 to 5 cm/s across: over the 11 s hold and the
+    // 11 s the bow takes to back out, further than the 0.75 m either side of the beam.
+    for (toward, seed) in [(std::f64::consts::FRAC_PI_2, 11), (-std::f64::consts::FRAC_PI_2, 12)] {
+        let dock = Placed { kind: "dock".into(), colour: None, position_m: [30.0, 0.0], yaw_rad: 0.0 };
+        let exempt = robotx_msgs::Region::from_corners(&[[27.0, -13.0], [41.0, -13.0], [41.0, 13.0], [27.0, 13.0]]);
+        let mut enter = waypoints(&[[16.0, 0.0], [24.0, 0.0]], 1.2);
+        enter.goal = HelmGoal::Dock;
+        enter.point = Point2 { x: 33.0, y: 0.0 };
+        enter.heading = 0.0;
+        enter.exempt = exempt;
+        let leave = HelmCommand {
+            seq: 2,
+            goal: HelmGoal::Undock,
+            point: Point2 { x: 20.0, y: 0.0 },
+            heading: 0.0,
+            exempt,
+            avoid: true,
+            ..Default::default()
+        };
+        // The hold ends 11 s after the helm first says it holds the berth, as the mission's does.
+        let held = std::sync::Arc::new(std::sync::Mutex::new(None::<f64>));
+        let h = held.clone();
+        let mut s = setting(enter);
+        s.script = Some(Box::new(move |now| {
+            let since = h.lock().ok().and_then(|g| *g);
+            Some(if since.is_some_and(|t| now.secs_f64() > t + 11.0) { leave } else { enter })
+        }));
+        s.objects = vec![dock];
+        s.start = BoatPose { x: 0.0, y: 2.0, yaw: 0.0 };
+        s.wind = Wind { mean_speed_m_s: 3.0, toward_rad: toward, gust_sigma_m_s: 0.9, gust_tau_s: 2.0 };
+        s.seed = seed;
+        s.seconds = 150.0;
+        let h = held.clone();
+        let o = run_with(s, move |t, d| {
+            if d.mode == HelmMode::Docking
+                && d.goal_reached
+                && d.seq == 1
+                && let Ok(mut g) = h.lock()
+            {
+                g.get_or_insert(t);
+            }
+        });
+        let since = held.lock().ok().and_then(|g| *g);
+        // The judge's inner zone: the bay (6 x 4 m) less 0.2 m on every side.
+        let docked = longest_inside(&o.track, [30.2, 35.8], [-1.8, 1.8]);
+        let across = o.track.iter().filter(|p| p.1 > 28.0).map(|p| p.2.abs()).fold(0.0, f64::max);
+        let end = o.track.last().copied().unwrap_or_default();
+        println!(
+            "wind toward {:.0} deg: held from {since:?} s, in the inner zone {docked:.1} s, at most {across:.2} m \
+             off the axis past the mouth, {} contacts, at the end ({:.1}, {:.1})",
+            toward.to_degrees(),
+            o.contacts.len(),
+            end.1,
+            end.2
+        );
+        assert!(o.contacts.is_empty(), "wind toward {toward}: {:?}", o.contacts);
+        assert!(docked >= 10.0, "wind toward {toward}: in the inner zone only {docked:.1} s");
+        assert!(end.1 < 21.0, "wind toward {toward}: not backed out, at {:?}", end);
+    }
 }
 
 #[test]

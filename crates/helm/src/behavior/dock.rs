@@ -6,20 +6,27 @@
 //! the berth `B` and the boat at `p`: the along-track offset `s = (p - B) . u` (negative short
 //! of the berth) and the cross-track offset `e = (p - B) . n`.
 //!
-//! - **Enter**: steer at a point `lookahead_m` ahead on the axis, `psi_d = psi_u - atan(e / L)`,
-//!   at a speed that falls with the distance left, `v_d = clamp(k (-s), v_min, v_enter)`.
+//! - **Enter**: steer at a point `lookahead_m` ahead on the axis, `psi_d = psi_u - atan(e / L)`
+//!   (with the crab below, within `max_entry_turn` of the axis), at a speed that falls with the distance left, `v_d = clamp(k (-s), v_min, v_enter)`.
 //! - **Hold**: within `hold_m` of the berth the surge force is a PD on the along-track offset,
 //!   `X = -k_p s - k_d v_u` (it backs as readily as it pushes), and the heading holds the axis.
 //!   While the boat still moves ahead it steers a little toward the axis,
 //!   `psi_d = psi_u - clamp(atan(e / L_h), +-max_correction)`; at rest it holds the axis itself,
 //!   since a catamaran cannot push sideways and every turn swings its bow and stern across the
 //!   bay (2.5 m times the sine of the turn).
+//! - **Upwind**: the ground velocity across the boat's heading, low-passed over `drift_tau_s`,
+//!   is the drift `w` the wind and current give. Moving, the boat crabs into it by
+//!   `atan(w / |u|)` (at most `max_crab`); and the entry and the hold steer for a line offset
+//!   `e_0 = -clamp(w drift_lead_s, +-max_offset_m)` from the axis, upwind, so the hold (where a
+//!   catamaran at rest cannot push back across) drifts through the middle of the bay rather than
+//!   from it to a finger, and backing out starts with the margin on the side it drifts to.
 //! - **Back out**: astern along the axis to the given point at `v_astern`. The stern leads, so
-//!   the correction toward the line turns the other way, `psi_d = psi_u + atan(e / L)`; while
-//!   the bow may still be between the fingers (further than `astern_straight_m` from the point)
-//!   it is held to `max_correction`, since the turn swings the bow `2.5 sin(delta)` toward the
-//!   finger the boat is drifting to. The wind drifts a boat in the bay a few centimetres a
-//!   second; a few degrees astern at half a metre a second take that back.
+//!   the correction toward the axis and the crab turn the other way,
+//!   `psi_d = psi_u + atan(e / L) + atan(w / |u|)`; while the bow may still be between the
+//!   fingers (further than `astern_straight_m` from the point) only the crab turns it, since a
+//!   turn toward the axis swings the bow `2.5 sin(delta)` toward the finger the boat is nearer. The wind drifts a boat in the bay a few centimetres a second, half a metre
+//!   over the 11 s the bow takes to leave; the crab (a few degrees at half a metre a second)
+//!   stops that at the cost of a fixed swing.
 
 use crate::control::Controller;
 use robotx_msgs::wrap_pi;
@@ -61,6 +68,17 @@ pub struct DockParams {
     pub astern_speed: f64,
     /// Backing, the heading holds the axis until this close to the point, m.
     pub astern_straight_m: f64,
+    /// The drift estimate's time constant, s.
+    pub drift_tau_s: f64,
+    /// The line is set upwind by the drift over this long, s: about half the hold.
+    pub drift_lead_s: f64,
+    /// The largest offset of the line from the axis, m: within the judge's inner zone.
+    pub max_offset_m: f64,
+    /// The largest crab angle into the drift, rad.
+    pub max_crab: f64,
+    /// Entering, the heading keeps within this of the axis, rad: the bow and stern swing
+    /// `2.45 sin` of it across the bay when the hold turns back to the axis.
+    pub max_entry_turn: f64,
 }
 
 impl Default for DockParams {
@@ -71,7 +89,7 @@ impl Default for DockParams {
         Self {
             enter_speed: 0.4,
             min_speed: 0.12,
-            speed_gain: 0.25,
+            speed_gain: 0.7,
             lookahead_m: 3.0,
             hold_lookahead_m: 4.0,
             max_correction: 3f64.to_radians(),
@@ -82,8 +100,13 @@ impl Default for DockParams {
             tolerance_m: 0.25,
             cross_tolerance_m: 0.4,
             heading_tolerance: 3f64.to_radians(),
-            astern_speed: 0.5,
+            astern_speed: 0.7,
             astern_straight_m: 6.0,
+            drift_tau_s: 4.0,
+            drift_lead_s: 8.0,
+            max_offset_m: 0.3,
+            max_crab: 10f64.to_radians(),
+            max_entry_turn: 15f64.to_radians(),
         }
     }
 }
@@ -124,22 +147,50 @@ pub struct DockManoeuvre {
     /// The bay's axis, pointing into the bay, ENU yaw rad.
     pub axis: f64,
     phase: DockPhase,
+    /// The drift across the heading, m/s, to the left positive.
+    drift: f64,
 }
 
 impl DockManoeuvre {
     /// Entering to `berth` along `axis`.
     pub fn enter(params: DockParams, berth: [f64; 2], axis: f64) -> Self {
-        Self { params, point: berth, axis, phase: DockPhase::Enter }
+        Self { params, point: berth, axis, phase: DockPhase::Enter, drift: 0.0 }
     }
 
     /// Backing out along `axis` to `point`.
     pub fn astern(params: DockParams, point: [f64; 2], axis: f64) -> Self {
-        Self { params, point, axis, phase: DockPhase::Astern }
+        Self { params, point, axis, phase: DockPhase::Astern, drift: 0.0 }
+    }
+
+    /// Starting from a drift estimate already made (m/s across the heading, left positive).
+    pub fn with_drift(mut self, drift: f64) -> Self {
+        if drift.is_finite() {
+            self.drift = drift;
+        }
+        self
     }
 
     /// The phase now.
     pub fn phase(&self) -> DockPhase {
         self.phase
+    }
+
+    /// The drift estimate across the heading, m/s (to the left positive).
+    pub fn drift(&self) -> f64 {
+        self.drift
+    }
+
+    /// The line's offset from the axis, m (to the left positive): upwind of the drift.
+    pub fn offset(&self) -> f64 {
+        let k = self.params;
+        (-self.drift * k.drift_lead_s).clamp(-k.max_offset_m, k.max_offset_m)
+    }
+
+    /// The crab angle that cancels the drift at `u` m/s through the water (either way), rad: the
+    /// bow turned into the drift ahead, away from it astern, `atan(w / max(|u|, 0.4))`: slower, a crab barely holds a catamaran.
+    fn crab(&self, u: f64) -> f64 {
+        let k = self.params;
+        (self.drift / u.abs().max(0.4)).atan().clamp(-k.max_crab, k.max_crab)
     }
 
     /// Along-track and cross-track offsets of `p` from the point, m.
@@ -157,9 +208,14 @@ impl DockManoeuvre {
         let (sn, cs) = self.axis.sin_cos();
         let v_along = v[0] * cs + v[1] * sn;
         let v_body = v[0] * psi.cos() + v[1] * psi.sin();
+        let sway = -v[0] * psi.sin() + v[1] * psi.cos();
+        self.drift += (dt / k.drift_tau_s).clamp(0.0, 1.0) * (sway - self.drift);
+        // Steered for the line upwind of the axis; `e` stays from the axis for the tolerances.
+        let e_line = e - self.offset();
         match self.phase {
             DockPhase::Enter if s < -k.hold_m => {
-                let heading = wrap_pi(self.axis - (e / k.lookahead_m).atan());
+                let turn = (e_line / k.lookahead_m).atan() + self.crab(v_body);
+                let heading = wrap_pi(self.axis - turn.clamp(-k.max_entry_turn, k.max_entry_turn));
                 let speed = (k.speed_gain * -s).clamp(k.min_speed, k.enter_speed);
                 let thrust = c.track(heading, speed, psi, r, v_body, dt);
                 DockStep { thrust, heading, speed, reached: false, phase: DockPhase::Enter }
@@ -169,7 +225,7 @@ impl DockManoeuvre {
                     c.reset();
                     self.phase = DockPhase::Hold;
                 }
-                let corr = (e / k.hold_lookahead_m).atan().clamp(-k.max_correction, k.max_correction);
+                let corr = (e_line / k.hold_lookahead_m).atan().clamp(-k.max_correction, k.max_correction);
                 let moving_ahead = v_along > MOVING_M_S;
                 let heading = wrap_pi(if moving_ahead { self.axis - corr } else { self.axis });
                 let x = (-k.hold_kp * s - k.hold_kd * v_along).clamp(-k.hold_force_n, k.hold_force_n);
@@ -192,9 +248,10 @@ impl DockManoeuvre {
                         phase: DockPhase::Astern,
                     };
                 }
-                let corr = (e / k.lookahead_m).atan();
-                let corr = if s > k.astern_straight_m { corr.clamp(-k.max_correction, k.max_correction) } else { corr };
-                let heading = wrap_pi(self.axis + corr);
+                // While the bow may be between the fingers only the crab turns it: a turn toward
+                // the axis swings the bow toward the finger the boat is nearer.
+                let corr = if s > k.astern_straight_m { 0.0 } else { (e / k.lookahead_m).atan() };
+                let heading = wrap_pi(self.axis + corr + self.crab(v_body));
                 let thrust = c.track(heading, -k.astern_speed, psi, r, v_body, dt);
                 DockStep { thrust, heading, speed: -k.astern_speed, reached: false, phase: DockPhase::Astern }
             }
@@ -225,7 +282,7 @@ mod tests {
         assert!(st.heading < 0.0 && st.speed > 0.3, "{st:?}");
         // Nearer the berth it slows; at it the hold takes over and says reached.
         let far = st.speed;
-        let st = m.step(&mut c, [-1.0, 0.0], 0.0, 0.0, [0.2, 0.0], 0.1);
+        let st = m.step(&mut c, [-0.5, 0.0], 0.0, 0.0, [0.2, 0.0], 0.1);
         assert!(st.speed < far && st.speed >= DockParams::default().min_speed, "{st:?}");
         let st = m.step(&mut c, [0.1, 0.05], 0.0, 0.0, [0.0, 0.0], 0.1);
         assert_eq!(st.phase, DockPhase::Hold);
@@ -234,6 +291,33 @@ mod tests {
         let st = m.step(&mut c, [0.5, 0.0], 0.0, 0.0, [0.2, 0.0], 0.1);
         assert!(st.thrust.0 < 0.0 && st.thrust.1 < 0.0, "{st:?}");
         assert!(!st.reached || st.thrust.0 < 0.0);
+    }
+
+    #[test]
+    fn a_drift_across_the_bay_sets_the_line_upwind_and_crabs_into_it() {
+        let k = DockParams::default();
+        let mut c = Controller::new(ControlParams::default());
+        let mut m = DockManoeuvre::enter(k, [0.0, 0.0], 0.0);
+        // On the axis, 5 m short, moving in at 0.4 m/s and drifting 5 cm/s to the left.
+        let mut st = m.step(&mut c, [-5.0, 0.0], 0.0, 0.0, [0.4, 0.05], 0.1);
+        for _ in 0..200 {
+            st = m.step(&mut c, [-5.0, 0.0], 0.0, 0.0, [0.4, 0.05], 0.1);
+        }
+        assert!((m.drift() - 0.05).abs() < 1e-3, "{}", m.drift());
+        // The line is upwind (right) by the drift over the lead, within the largest offset.
+        let want = -(0.05 * k.drift_lead_s).min(k.max_offset_m);
+        assert!((m.offset() - want).abs() < 1e-3, "{} against {want}", m.offset());
+        // It steers right of the axis: the line-of-sight to the line and the crab at 0.4 m/s.
+        let expect = -((-want / k.lookahead_m).atan() + (0.05f64 / 0.4).atan());
+        assert!((st.heading - expect).abs() < 1e-3, "{} against {expect}", st.heading);
+        // Backing out with that drift, the bow turns left so the stern-first track goes right.
+        let mut out = DockManoeuvre::astern(k, [-8.0, 0.0], 0.0).with_drift(m.drift());
+        let st = out.step(&mut c, [3.0, 0.0], 0.0, 0.0, [0.0, 0.05], 0.1);
+        assert!(st.heading > 0.0 && st.heading <= k.max_crab, "{st:?}");
+        // Without a drift it backs straight along the axis.
+        let mut calm = DockManoeuvre::astern(k, [-8.0, 0.0], 0.0);
+        let st = calm.step(&mut c, [3.0, 0.0], 0.0, 0.0, [0.0, 0.0], 0.1);
+        assert!(st.heading.abs() < 1e-9, "{st:?}");
     }
 
     #[test]
