@@ -8,8 +8,8 @@ use robotx_drivers::estop::{ChainParams, EStopChain};
 use robotx_helm::{HelmConfig, HelmNode};
 use robotx_msgs::{Colour, HelmCommand, HelmDecision, HelmGoal, HelmMode, Point2, SimContact, topic};
 use robotx_sim::{
-    BoatPose, BoatWorld, Catalogue, Course, DEFAULT_DT_S, Environment, Placed, SimNode, SimWorld, TruthFeed,
-    VehicleParams, Wind, WorldParams,
+    BoatPose, BoatWorld, Catalogue, Course, DEFAULT_DT_S, Environment, JudgeConfig, Placed, SimNode, SimWorld,
+    TruthFeed, VehicleParams, Wind, WorldParams,
 };
 use std::cell::RefCell;
 use std::rc::Rc;
@@ -30,8 +30,6 @@ struct Setting {
     until_x: f64,
     /// Objects other than the white buoys (a dock).
     objects: Vec<Placed>,
-    /// The water's current, ENU m/s.
-    current: [f64; 2],
     /// The commands from simulated time, when `command` alone is not the script.
     script: Option<Box<dyn FnMut(robotx_msgs::Stamp) -> Option<HelmCommand> + Send>>,
 }
@@ -62,7 +60,6 @@ fn setting(command: HelmCommand) -> Setting {
         seconds: 120.0,
         until_x: f64::INFINITY,
         objects: Vec::new(),
-        current: [0.0, 0.0],
         script: None,
     }
 }
@@ -81,7 +78,7 @@ fn run(s: Setting) -> Outcome {
 
 /// [`run`], with `hook` called on every decision with its time, s.
 fn run_with(s: Setting, mut hook: impl FnMut(f64, &HelmDecision) + 'static) -> Outcome {
-    let env = Environment { wind: s.wind, current_m_s: s.current, seed: s.seed };
+    let env = Environment { wind: s.wind, current_m_s: [0.0, 0.0], seed: s.seed };
     let boat = BoatWorld::new(s.vehicle, env, DEFAULT_DT_S, s.start).unwrap();
     let catalogue = Catalogue::robotx().unwrap();
     let objects: Vec<(String, Placed)> = s
@@ -327,12 +324,13 @@ fn station_keeping_holds_within_a_metre_in_the_default_wind() {
     assert!(worst < 1.0, "drifted {worst:.2} m");
 }
 
-/// The longest stretch of `track` (s) with the hull (5.0 x 2.49 m) inside the rectangle
+/// The longest stretch of `track` (s) with the judge's hull footprint inside the rectangle
 /// `x0..x1` by `y0..y1`.
 fn longest_inside(track: &[(f64, f64, f64, f64, f64)], x: [f64; 2], y: [f64; 2]) -> f64 {
+    let [l, b] = JudgeConfig::default().hull_size_m.map(|v| v / 2.0);
     let inside = |p: &(f64, f64, f64, f64, f64)| {
         let (sn, cs) = p.3.sin_cos();
-        [(2.5, 1.245), (2.5, -1.245), (-2.5, 1.245), (-2.5, -1.245)].iter().all(|&(a, b)| {
+        [(l, b), (l, -b), (-l, b), (-l, -b)].iter().all(|&(a, b)| {
             let (cx, cy) = (p.1 + a * cs - b * sn, p.2 + a * sn + b * cs);
             (x[0]..=x[1]).contains(&cx) && (y[0]..=y[1]).contains(&cy)
         })
@@ -395,8 +393,9 @@ fn a_bay_is_entered_held_and_left_in_a_crosswind_without_touching_the_fingers() 
             }
         });
         let since = held.lock().ok().and_then(|g| *g);
-        // The judge's inner zone: the bay (6 x 4 m) less 0.2 m on every side.
-        let docked = longest_inside(&o.track, [30.2, 35.8], [-1.8, 1.8]);
+        // The judge's inner zone: the bay (x 30..36, y -2..2) less its margin on every side.
+        let m = JudgeConfig::default().dock_margin_m;
+        let docked = longest_inside(&o.track, [30.0 + m, 36.0 - m], [-2.0 + m, 2.0 - m]);
         let across = o.track.iter().filter(|p| p.1 > 28.0).map(|p| p.2.abs()).fold(0.0, f64::max);
         let end = o.track.last().copied().unwrap_or_default();
         println!(

@@ -7,7 +7,8 @@
 //! of the berth) and the cross-track offset `e = (p - B) . n`.
 //!
 //! - **Enter**: steer at a point `lookahead_m` ahead on the axis, `psi_d = psi_u - atan(e / L)`
-//!   (with the crab below, within `max_entry_turn` of the axis), at a speed that falls with the distance left, `v_d = clamp(k (-s), v_min, v_enter)`.
+//!   (with the crab below, within `max_entry_turn` of the axis), at a speed that falls with
+//!   the distance left, `v_d = clamp(k (-s), v_min, v_enter)`.
 //! - **Hold**: within `hold_m` of the berth the surge force is a PD on the along-track offset,
 //!   `X = -k_p s - k_d v_u` (it backs as readily as it pushes), and the heading holds the axis.
 //!   While the boat still moves ahead it steers a little toward the axis,
@@ -24,8 +25,8 @@
 //!   the correction toward the axis and the crab turn the other way,
 //!   `psi_d = psi_u + atan(e / L) + atan(w / |u|)`; while the bow may still be between the
 //!   fingers (further than `astern_straight_m` from the point) only the crab turns it, since a
-//!   turn toward the axis swings the bow `2.5 sin(delta)` toward the finger the boat is nearer. The wind drifts a boat in the bay a few centimetres a second, half a metre
-//!   over the 11 s the bow takes to leave; the crab (a few degrees at half a metre a second)
+//!   turn toward the axis swings the bow `2.5 sin(delta)` toward the finger the boat is nearer.
+//!   The wind drifts a boat in the bay a few centimetres a second, half a metre over the 11 s the bow takes to leave; the crab (a few degrees at half a metre a second)
 //!   stops that at the cost of a fixed swing.
 
 use crate::control::Controller;
@@ -186,8 +187,9 @@ impl DockManoeuvre {
         (-self.drift * k.drift_lead_s).clamp(-k.max_offset_m, k.max_offset_m)
     }
 
-    /// The crab angle that cancels the drift at `u` m/s through the water (either way), rad: the
-    /// bow turned into the drift ahead, away from it astern, `atan(w / max(|u|, 0.4))`: slower, a crab barely holds a catamaran.
+    /// The crab angle that cancels the drift at `u` m/s (either way), rad: the bow turned into
+    /// the drift ahead, away from it astern, `atan(w / max(|u|, 0.4))` (slower, a crab barely
+    /// holds a catamaran).
     fn crab(&self, u: f64) -> f64 {
         let k = self.params;
         (self.drift / u.abs().max(0.4)).atan().clamp(-k.max_crab, k.max_crab)
