@@ -94,6 +94,10 @@ impl HelmConfig {
             ("dock.heading_tolerance", self.dock.heading_tolerance),
             ("dock.astern_speed", self.dock.astern_speed),
             ("dock.astern_straight_m", self.dock.astern_straight_m),
+            ("dock.go_around_back_m", self.dock.go_around_back_m),
+            ("dock.go_around_most_m", self.dock.go_around_most_m),
+            ("dock.berth_depth_m", self.dock.berth_depth_m),
+            ("dock.half_length_m", self.dock.half_length_m),
         ];
         for &(field, value) in positive {
             if !(value.is_finite() && value > 0.0) {
@@ -127,6 +131,7 @@ impl HelmConfig {
             ("route.margin_m", self.route.margin_m),
             ("route.clearance_m", self.route.clearance_m),
             ("dock.hold_kd", self.dock.hold_kd),
+            ("dock.go_around_m", self.dock.go_around_m),
         ];
         for &(field, value) in non_negative {
             if !(value.is_finite() && value >= 0.0) {

@@ -530,6 +530,7 @@ impl Helm {
                 (DockPhase::Hold, false) => "settling on the berth",
                 (DockPhase::Astern, false) => "backing out of the bay",
                 (DockPhase::Astern, true) => "backed out",
+                (DockPhase::GoAround, _) => "off the axis at the mouth: backing to line up again",
             });
             let (left, right) = st.thrust;
             let thrust = ThrustCommand { stamp: now, left, right, source: ThrustSource::Auto };

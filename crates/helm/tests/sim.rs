@@ -413,6 +413,88 @@ fn a_bay_is_entered_held_and_left_in_a_crosswind_without_touching_the_fingers() 
 }
 
 #[test]
+fn a_bay_entered_off_its_axis_is_gone_round_and_entered_square() {
+    // The line-up ends 2 m to the side of the bay's axis (campaign course 180: the approach's
+    // last point counted as passed 2 m off, then a touch on a finger at 0.39 m/s), in the
+    // default weather across the bay; held 11 s, then backed out, as the mission does.
+    // Straight in, the bow meets a finger. Going round, the boat backs out, lines up and
+    // reaches the mouth again square to it; what follows in this gusty seed is the open case
+    // of course 172 (the crab and the turn toward the upwind line take the boat to 15 deg
+    // inside the bay, and the hold drifts it onto a finger: docs/mission-tuning.md), so the
+    // scene asserts the go-around's part, the second entry, and prints the rest.
+    let run_bay = |go_around_m: f64| {
+        let dock = Placed { kind: "dock".into(), colour: None, position_m: [30.0, 0.0], yaw_rad: 0.0 };
+        let exempt = robotx_msgs::Region::from_corners(&[[27.0, -13.0], [41.0, -13.0], [41.0, 13.0], [27.0, 13.0]]);
+        let mut enter = waypoints(&[[16.0, 2.0], [24.0, 2.0]], 1.2);
+        enter.goal = HelmGoal::Dock;
+        enter.point = Point2 { x: 33.0, y: 0.0 };
+        enter.heading = 0.0;
+        enter.exempt = exempt;
+        let leave = HelmCommand {
+            seq: 2,
+            goal: HelmGoal::Undock,
+            point: Point2 { x: 20.0, y: 0.0 },
+            heading: 0.0,
+            exempt,
+            avoid: true,
+            ..Default::default()
+        };
+        let held = std::sync::Arc::new(std::sync::Mutex::new(None::<f64>));
+        let h = held.clone();
+        let mut s = setting(enter);
+        s.script = Some(Box::new(move |now| {
+            let since = h.lock().ok().and_then(|g| *g);
+            Some(if since.is_some_and(|t| now.secs_f64() > t + 11.0) { leave } else { enter })
+        }));
+        s.objects = vec![dock];
+        s.start = BoatPose { x: 0.0, y: 2.0, yaw: 0.0 };
+        s.wind =
+            Wind { mean_speed_m_s: 3.0, toward_rad: std::f64::consts::FRAC_PI_2, gust_sigma_m_s: 0.9, gust_tau_s: 2.0 };
+        s.seed = 13;
+        s.seconds = 200.0;
+        s.helm.dock.go_around_m = go_around_m;
+        let h = held.clone();
+        run_with(s, move |t, d| {
+            if d.mode == HelmMode::Docking
+                && d.goal_reached
+                && d.seq == 1
+                && let Ok(mut g) = h.lock()
+            {
+                g.get_or_insert(t);
+            }
+        })
+    };
+    for go_around_m in [0.0, HelmConfig::default().dock.go_around_m] {
+        let o = run_bay(go_around_m);
+        let m = JudgeConfig::default().dock_margin_m;
+        let docked = longest_inside(&o.track, [30.0 + m, 36.0 - m], [-2.0 + m, 2.0 - m]);
+        let round = o.decisions.iter().filter(|(_, d)| d.reason.as_str().contains("line up again")).count();
+        let end = o.track.last().copied().unwrap_or_default();
+        println!(
+            "go_around_m = {go_around_m}: contacts at {:?} s, {round} decisions going round, in the inner zone \
+             {docked:.1} s, at the end ({:.1}, {:.1})",
+            o.contacts.iter().map(|c| c.stamp.secs_f64()).collect::<Vec<_>>(),
+            end.1,
+            end.2
+        );
+        if go_around_m > 0.0 {
+            // The last tick going round, then the bow at the mouth (x 30) again.
+            let last = o.decisions.iter().rev().find(|(_, d)| d.reason.as_str().contains("line up again"));
+            let t_round = last.map_or(f64::INFINITY, |(t, _)| *t);
+            let half_length = HelmConfig::default().dock.half_length_m;
+            let mouth = o.track.iter().find(|p| p.0 > t_round && p.1 + half_length >= 30.0).copied();
+            println!("second entry: bow at the mouth {mouth:?}");
+            assert!(round > 0, "never went round");
+            let Some(at) = mouth else { panic!("never entered again") };
+            assert!(at.2.abs() <= 0.6 && at.3.abs() <= 5f64.to_radians(), "not square at the mouth: {at:?}");
+            assert!(o.contacts.iter().all(|c| c.stamp.secs_f64() > at.0), "{:?}", o.contacts);
+        } else {
+            assert!(!o.contacts.is_empty(), "straight in from 2 m off: no touch, so the scene shows nothing");
+        }
+    }
+}
+
+#[test]
 fn observation_mode_turns_in_place_to_the_hold_heading() {
     // Facing east; watch a point to the north-west (bearing 150 deg).
     let target = [-17.32, 10.0];

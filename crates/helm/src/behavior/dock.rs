@@ -9,6 +9,11 @@
 //! - **Enter**: steer at a point `lookahead_m` ahead on the axis, `psi_d = psi_u - atan(e / L)`
 //!   (with the crab below, within `max_entry_turn` of the axis), at a speed that falls with
 //!   the distance left, `v_d = clamp(k (-s), v_min, v_enter)`.
+//! - **Go round**: further than `go_around_m` off the axis as the bow reaches the mouth
+//!   (`s = -(berth_depth_m + half_length_m)`), a turn within `max_entry_turn` cannot bring
+//!   the hull in between the fingers: the boat backs along the axis, steering toward it as
+//!   when backing out, to `go_around_back_m` short of there and within half `go_around_m` of
+//!   the axis (at most `go_around_most_m`), and enters again.
 //! - **Hold**: within `hold_m` of the berth the surge force is a PD on the along-track offset,
 //!   `X = -k_p s - k_d v_u` (it backs as readily as it pushes), and the heading holds the axis.
 //!   While the boat still moves ahead it steers a little toward the axis,
@@ -80,6 +85,18 @@ pub struct DockParams {
     /// Entering, the heading keeps within this of the axis, rad: the bow and stern swing
     /// `2.45 sin` of it across the bay when the hold turns back to the axis.
     pub max_entry_turn: f64,
+    /// Further than this off the axis as the bow reaches the mouth, the boat goes round
+    /// again, m (0: never): square to the axis the WAM-V has 0.75 m either side.
+    pub go_around_m: f64,
+    /// Going round, it backs to at least this far short of where the bow reaches the mouth,
+    /// and on until within half `go_around_m` of the axis, m.
+    pub go_around_back_m: f64,
+    /// But no further than this short of it, m.
+    pub go_around_most_m: f64,
+    /// The berth is this far inside the bay's mouth, m (the middle of a 6 m bay).
+    pub berth_depth_m: f64,
+    /// Half the hull's length: the bow is this far ahead of the centre, m.
+    pub half_length_m: f64,
 }
 
 impl Default for DockParams {
@@ -108,6 +125,11 @@ impl Default for DockParams {
             max_offset_m: 0.3,
             max_crab: 10f64.to_radians(),
             max_entry_turn: 15f64.to_radians(),
+            go_around_m: 0.6,
+            go_around_back_m: 6.0,
+            go_around_most_m: 15.0,
+            berth_depth_m: 3.0,
+            half_length_m: 2.45,
         }
     }
 }
@@ -121,6 +143,8 @@ pub enum DockPhase {
     Hold,
     /// Backing out.
     Astern,
+    /// Off the axis at the mouth: backing along it to line up again, then entering.
+    GoAround,
 }
 
 /// One tick's output of the manoeuvre.
@@ -214,7 +238,34 @@ impl DockManoeuvre {
         self.drift += (dt / k.drift_tau_s).clamp(0.0, 1.0) * (sway - self.drift);
         // Steered for the line upwind of the axis; `e` stays from the axis for the tolerances.
         let e_line = e - self.offset();
+        // Where the bow reaches the mouth, along the axis from the berth.
+        let mouth = -(k.berth_depth_m + k.half_length_m);
+        if self.phase == DockPhase::Enter
+            && k.go_around_m > 0.0
+            && (mouth - 0.5..mouth + 0.5).contains(&s)
+            && e.abs() > k.go_around_m
+        {
+            tracing::info!(across_m = e, "docking: off the axis at the mouth, going round again");
+            c.reset();
+            self.phase = DockPhase::GoAround;
+        }
+        if self.phase == DockPhase::GoAround
+            && s < mouth - k.go_around_back_m
+            && (e.abs() <= 0.5 * k.go_around_m || s < mouth - k.go_around_most_m)
+        {
+            c.reset();
+            self.phase = DockPhase::Enter;
+        }
         match self.phase {
+            DockPhase::GoAround => {
+                // Stern first along the axis, steering toward it (the stern leads: the turn is
+                // the other way).
+                let corr = (e / k.lookahead_m).atan().clamp(-k.max_entry_turn, k.max_entry_turn);
+                let heading = wrap_pi(self.axis + corr);
+                let speed = -k.enter_speed;
+                let thrust = c.track(heading, speed, psi, r, v_body, dt);
+                DockStep { thrust, heading, speed, reached: false, phase: DockPhase::GoAround }
+            }
             DockPhase::Enter if s < -k.hold_m => {
                 let turn = (e_line / k.lookahead_m).atan() + self.crab(v_body);
                 let heading = wrap_pi(self.axis - turn.clamp(-k.max_entry_turn, k.max_entry_turn));
@@ -293,6 +344,32 @@ mod tests {
         let st = m.step(&mut c, [0.5, 0.0], 0.0, 0.0, [0.2, 0.0], 0.1);
         assert!(st.thrust.0 < 0.0 && st.thrust.1 < 0.0, "{st:?}");
         assert!(!st.reached || st.thrust.0 < 0.0);
+    }
+
+    #[test]
+    fn off_the_axis_at_the_mouth_it_backs_to_line_up_again_then_enters() {
+        let k = DockParams::default();
+        let mut c = Controller::new(ControlParams::default());
+        let mut m = DockManoeuvre::enter(k, [0.0, 0.0], 0.0);
+        let mouth = -(k.berth_depth_m + k.half_length_m);
+        // 0.5 m off as the bow reaches the mouth: on in.
+        let st = m.step(&mut c, [mouth, 0.5], 0.0, 0.0, [0.4, 0.0], 0.1);
+        assert_eq!(st.phase, DockPhase::Enter);
+        // 1 m off: round again, astern, the bow turned left so the stern-first track goes right.
+        let mut m = DockManoeuvre::enter(k, [0.0, 0.0], 0.0);
+        let st = m.step(&mut c, [mouth, 1.0], 0.0, 0.0, [0.4, 0.0], 0.1);
+        assert_eq!((st.phase, st.speed), (DockPhase::GoAround, -k.enter_speed));
+        assert!(st.heading > 0.0, "{st:?}");
+        // Backed 6 m but still 0.5 m off: on backing; within 0.3 m: in again.
+        let st = m.step(&mut c, [mouth - k.go_around_back_m - 0.1, 0.5], 0.0, 0.0, [-0.4, 0.0], 0.1);
+        assert_eq!(st.phase, DockPhase::GoAround);
+        let st = m.step(&mut c, [mouth - k.go_around_back_m - 0.2, 0.25], 0.0, 0.0, [-0.4, 0.0], 0.1);
+        assert_eq!((st.phase, st.speed > 0.0), (DockPhase::Enter, true));
+        // However far off, no further back than `go_around_most_m`.
+        let mut m = DockManoeuvre::enter(k, [0.0, 0.0], 0.0);
+        m.step(&mut c, [mouth, 1.5], 0.0, 0.0, [0.4, 0.0], 0.1);
+        let st = m.step(&mut c, [mouth - k.go_around_most_m - 0.1, 1.5], 0.0, 0.0, [-0.4, 0.0], 0.1);
+        assert_eq!(st.phase, DockPhase::Enter);
     }
 
     #[test]
