@@ -346,6 +346,54 @@ fn longest_inside(track: &[(f64, f64, f64, f64, f64)], x: [f64; 2], y: [f64; 2])
     best
 }
 
+/// The dock's middle bay (4 m between the fingers, the axis along +x through y = 0, the berth
+/// at x = 33), lined up along y = `line_up_y`, in `robotx sim`'s default weather blowing
+/// toward `toward`: entered, held 11 s from the first tick the helm holds the berth (as the
+/// mission's hold), backed out to x = 20. The outcome, and when the hold began, s.
+fn bay_run(line_up_y: f64, toward: f64, seed: u64, seconds: f64, helm: HelmConfig) -> (Outcome, Option<f64>) {
+    let dock = Placed { kind: "dock".into(), colour: None, position_m: [30.0, 0.0], yaw_rad: 0.0 };
+    let exempt = robotx_msgs::Region::from_corners(&[[27.0, -13.0], [41.0, -13.0], [41.0, 13.0], [27.0, 13.0]]);
+    let mut enter = waypoints(&[[16.0, line_up_y], [24.0, line_up_y]], 1.2);
+    enter.goal = HelmGoal::Dock;
+    enter.point = Point2 { x: 33.0, y: 0.0 };
+    enter.heading = 0.0;
+    enter.exempt = exempt;
+    let leave = HelmCommand {
+        seq: 2,
+        goal: HelmGoal::Undock,
+        point: Point2 { x: 20.0, y: 0.0 },
+        heading: 0.0,
+        exempt,
+        avoid: true,
+        ..Default::default()
+    };
+    let held = std::sync::Arc::new(std::sync::Mutex::new(None::<f64>));
+    let h = held.clone();
+    let mut s = setting(enter);
+    s.script = Some(Box::new(move |now| {
+        let since = h.lock().ok().and_then(|g| *g);
+        Some(if since.is_some_and(|t| now.secs_f64() > t + 11.0) { leave } else { enter })
+    }));
+    s.objects = vec![dock];
+    s.start = BoatPose { x: 0.0, y: 2.0, yaw: 0.0 };
+    s.wind = Wind { mean_speed_m_s: 3.0, toward_rad: toward, gust_sigma_m_s: 0.9, gust_tau_s: 2.0 };
+    s.seed = seed;
+    s.seconds = seconds;
+    s.helm = helm;
+    let h = held.clone();
+    let o = run_with(s, move |t, d| {
+        if d.mode == HelmMode::Docking
+            && d.goal_reached
+            && d.seq == 1
+            && let Ok(mut g) = h.lock()
+        {
+            g.get_or_insert(t);
+        }
+    });
+    let since = held.lock().ok().and_then(|g| *g);
+    (o, since)
+}
+
 #[test]
 fn a_bay_is_entered_held_and_left_in_a_crosswind_without_touching_the_fingers() {
     // The dock's middle bay (4 m between the fingers, the axis along +x through y = 0, the
@@ -353,46 +401,7 @@ fn a_bay_is_entered_held_and_left_in_a_crosswind_without_touching_the_fingers() 
     // side. At rest the wind drifts the hull 3 to 5 cm/s across: over the 11 s hold and the
     // 11 s the bow takes to back out, further than the 0.75 m either side of the beam.
     for (toward, seed) in [(std::f64::consts::FRAC_PI_2, 11), (-std::f64::consts::FRAC_PI_2, 12)] {
-        let dock = Placed { kind: "dock".into(), colour: None, position_m: [30.0, 0.0], yaw_rad: 0.0 };
-        let exempt = robotx_msgs::Region::from_corners(&[[27.0, -13.0], [41.0, -13.0], [41.0, 13.0], [27.0, 13.0]]);
-        let mut enter = waypoints(&[[16.0, 0.0], [24.0, 0.0]], 1.2);
-        enter.goal = HelmGoal::Dock;
-        enter.point = Point2 { x: 33.0, y: 0.0 };
-        enter.heading = 0.0;
-        enter.exempt = exempt;
-        let leave = HelmCommand {
-            seq: 2,
-            goal: HelmGoal::Undock,
-            point: Point2 { x: 20.0, y: 0.0 },
-            heading: 0.0,
-            exempt,
-            avoid: true,
-            ..Default::default()
-        };
-        // The hold ends 11 s after the helm first says it holds the berth, as the mission's does.
-        let held = std::sync::Arc::new(std::sync::Mutex::new(None::<f64>));
-        let h = held.clone();
-        let mut s = setting(enter);
-        s.script = Some(Box::new(move |now| {
-            let since = h.lock().ok().and_then(|g| *g);
-            Some(if since.is_some_and(|t| now.secs_f64() > t + 11.0) { leave } else { enter })
-        }));
-        s.objects = vec![dock];
-        s.start = BoatPose { x: 0.0, y: 2.0, yaw: 0.0 };
-        s.wind = Wind { mean_speed_m_s: 3.0, toward_rad: toward, gust_sigma_m_s: 0.9, gust_tau_s: 2.0 };
-        s.seed = seed;
-        s.seconds = 150.0;
-        let h = held.clone();
-        let o = run_with(s, move |t, d| {
-            if d.mode == HelmMode::Docking
-                && d.goal_reached
-                && d.seq == 1
-                && let Ok(mut g) = h.lock()
-            {
-                g.get_or_insert(t);
-            }
-        });
-        let since = held.lock().ok().and_then(|g| *g);
+        let (o, since) = bay_run(0.0, toward, seed, 150.0, HelmConfig::default());
         // The judge's inner zone: the bay (x 30..36, y -2..2) less its margin on every side.
         let m = JudgeConfig::default().dock_margin_m;
         let docked = longest_inside(&o.track, [30.0 + m, 36.0 - m], [-2.0 + m, 2.0 - m]);
@@ -422,50 +431,10 @@ fn a_bay_entered_off_its_axis_is_gone_round_and_entered_square() {
     // of course 172 (the crab and the turn toward the upwind line take the boat to 15 deg
     // inside the bay, and the hold drifts it onto a finger: docs/mission-tuning.md), so the
     // scene asserts the go-around's part, the second entry, and prints the rest.
-    let run_bay = |go_around_m: f64| {
-        let dock = Placed { kind: "dock".into(), colour: None, position_m: [30.0, 0.0], yaw_rad: 0.0 };
-        let exempt = robotx_msgs::Region::from_corners(&[[27.0, -13.0], [41.0, -13.0], [41.0, 13.0], [27.0, 13.0]]);
-        let mut enter = waypoints(&[[16.0, 2.0], [24.0, 2.0]], 1.2);
-        enter.goal = HelmGoal::Dock;
-        enter.point = Point2 { x: 33.0, y: 0.0 };
-        enter.heading = 0.0;
-        enter.exempt = exempt;
-        let leave = HelmCommand {
-            seq: 2,
-            goal: HelmGoal::Undock,
-            point: Point2 { x: 20.0, y: 0.0 },
-            heading: 0.0,
-            exempt,
-            avoid: true,
-            ..Default::default()
-        };
-        let held = std::sync::Arc::new(std::sync::Mutex::new(None::<f64>));
-        let h = held.clone();
-        let mut s = setting(enter);
-        s.script = Some(Box::new(move |now| {
-            let since = h.lock().ok().and_then(|g| *g);
-            Some(if since.is_some_and(|t| now.secs_f64() > t + 11.0) { leave } else { enter })
-        }));
-        s.objects = vec![dock];
-        s.start = BoatPose { x: 0.0, y: 2.0, yaw: 0.0 };
-        s.wind =
-            Wind { mean_speed_m_s: 3.0, toward_rad: std::f64::consts::FRAC_PI_2, gust_sigma_m_s: 0.9, gust_tau_s: 2.0 };
-        s.seed = 13;
-        s.seconds = 200.0;
-        s.helm.dock.go_around_m = go_around_m;
-        let h = held.clone();
-        run_with(s, move |t, d| {
-            if d.mode == HelmMode::Docking
-                && d.goal_reached
-                && d.seq == 1
-                && let Ok(mut g) = h.lock()
-            {
-                g.get_or_insert(t);
-            }
-        })
-    };
     for go_around_m in [0.0, HelmConfig::default().dock.go_around_m] {
-        let o = run_bay(go_around_m);
+        let mut helm = HelmConfig::default();
+        helm.dock.go_around_m = go_around_m;
+        let (o, _) = bay_run(2.0, std::f64::consts::FRAC_PI_2, 13, 200.0, helm);
         let m = JudgeConfig::default().dock_margin_m;
         let docked = longest_inside(&o.track, [30.0 + m, 36.0 - m], [-2.0 + m, 2.0 - m]);
         let round = o.decisions.iter().filter(|(_, d)| d.reason.as_str().contains("line up again")).count();
