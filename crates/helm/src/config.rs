@@ -94,6 +94,7 @@ impl HelmConfig {
             ("dock.heading_tolerance", self.dock.heading_tolerance),
             ("dock.astern_speed", self.dock.astern_speed),
             ("dock.astern_straight_m", self.dock.astern_straight_m),
+            ("dock.drift_tau_s", self.dock.drift_tau_s),
             ("dock.go_around_back_m", self.dock.go_around_back_m),
             ("dock.go_around_most_m", self.dock.go_around_most_m),
             ("dock.berth_depth_m", self.dock.berth_depth_m),
@@ -132,10 +133,19 @@ impl HelmConfig {
             ("route.clearance_m", self.route.clearance_m),
             ("dock.hold_kd", self.dock.hold_kd),
             ("dock.go_around_m", self.dock.go_around_m),
+            ("dock.drift_lead_s", self.dock.drift_lead_s),
+            ("dock.max_offset_m", self.dock.max_offset_m),
+            ("dock.max_crab", self.dock.max_crab),
+            ("dock.max_entry_turn", self.dock.max_entry_turn),
+            ("dock.go_around_most_m", self.dock.go_around_most_m - self.dock.go_around_back_m),
         ];
         for &(field, value) in non_negative {
             if !(value.is_finite() && value >= 0.0) {
-                let allowed = if field == "avoid.clear_ttc_s" { "at least avoid.allowable_ttc_s" } else { "0 or more" };
+                let allowed = match field {
+                    "avoid.clear_ttc_s" => "at least avoid.allowable_ttc_s",
+                    "dock.go_around_most_m" => "at least dock.go_around_back_m",
+                    _ => "0 or more",
+                };
                 return Err(ConfigError::Invalid { field, value, allowed });
             }
         }
@@ -201,6 +211,13 @@ mod tests {
         assert!(e.to_string().contains("station.inner_m"), "{e}");
         let e = HelmConfig::from_toml_str("[control.heading]\nkp = 1.0\n").unwrap_err();
         assert!(e.to_string().contains("ki"), "{e}");
+        // The drift's clamps are bounds: a negative one is refused here, not a panic in a tick.
+        for (table, field) in [("dock", "max_crab"), ("dock", "max_offset_m"), ("dock", "max_entry_turn")] {
+            let e = HelmConfig::from_toml_str(&format!("[{table}]\n{field} = -0.1\n")).unwrap_err();
+            assert!(e.to_string().contains(&format!("{table}.{field}")), "{e}");
+        }
+        let e = HelmConfig::from_toml_str("[dock]\ngo_around_most_m = 3.0\n").unwrap_err();
+        assert!(e.to_string().contains("at least dock.go_around_back_m"), "{e}");
         for bad in ["1.5", "-0.1", "nan"] {
             let e = HelmConfig::from_toml_str(&format!("[avoid]\nothers_share = {bad}\n")).unwrap_err();
             assert!(e.to_string().contains("avoid.others_share"), "{bad}: {e}");

@@ -11,8 +11,8 @@
 //!   the distance left, `v_d = clamp(k (-s), v_min, v_enter)`.
 //! - **Go round**: further than `go_around_m` off the axis as the bow reaches the mouth
 //!   (`s = -(berth_depth_m + half_length_m)`), a turn within `max_entry_turn` cannot bring
-//!   the hull in between the fingers: the boat backs along the axis, steering toward it as
-//!   when backing out, to `go_around_back_m` short of there and within half `go_around_m` of
+//!   the hull in between the fingers: the boat backs along the axis at the entering speed,
+//!   steering toward it as when backing out, to `go_around_back_m` short of there and within half `go_around_m` of
 //!   the axis (at most `go_around_most_m`), and enters again.
 //! - **Hold**: within `hold_m` of the berth the surge force is a PD on the along-track offset,
 //!   `X = -k_p s - k_d v_u` (it backs as readily as it pushes), and the heading holds the axis.
@@ -31,8 +31,9 @@
 //!   `psi_d = psi_u + atan(e / L) + atan(w / |u|)`; while the bow may still be between the
 //!   fingers (further than `astern_straight_m` from the point) only the crab turns it, since a
 //!   turn toward the axis swings the bow `2.5 sin(delta)` toward the finger the boat is nearer.
-//!   The wind drifts a boat in the bay a few centimetres a second, half a metre over the 11 s the bow takes to leave; the crab (a few degrees at half a metre a second)
-//!   stops that at the cost of a fixed swing.
+//!   The wind drifts a boat in the bay a few centimetres a second, half a metre over the 11 s
+//!   the bow takes to leave; the crab (a few degrees at half a metre a second) stops that at
+//!   the cost of a fixed swing.
 
 use crate::control::Controller;
 use robotx_msgs::wrap_pi;
