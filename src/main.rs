@@ -119,6 +119,9 @@ enum Command {
         /// The mission file; default: the embedded data/missions/default.toml.
         #[arg(long)]
         mission: Option<PathBuf>,
+        /// The helm's parameters; default: the embedded data/helm/helm.toml.
+        #[arg(long)]
+        helm_config: Option<PathBuf>,
     },
     /// Record every topic of a running stack to an MCAP file until Ctrl-C (or --duration).
     Record {
@@ -188,7 +191,9 @@ fn main() -> Result<()> {
         Command::CheckMission { file, course, random_course, no_run } => {
             check_mission(&file, course, random_course, no_run)
         }
-        Command::Campaign { seeds, jobs, csv, wind, mission } => campaign(&seeds, jobs, csv, wind, mission),
+        Command::Campaign { seeds, jobs, csv, wind, mission, helm_config } => {
+            campaign(&seeds, jobs, csv, wind, mission, helm_config)
+        }
         Command::Record { out, duration } => record(&bus_config(&cli.prefix)?, &out, duration),
         Command::Replay { file, rate, fast, topics } => {
             if !(rate.is_finite() && rate > 0.0) {
@@ -400,7 +405,14 @@ fn check_mission(file: &Path, course: Option<PathBuf>, random: Option<u64>, no_r
     Ok(())
 }
 
-fn campaign(seeds: &str, jobs: Option<usize>, csv: Option<PathBuf>, wind: f64, mission: Option<PathBuf>) -> Result<()> {
+fn campaign(
+    seeds: &str,
+    jobs: Option<usize>,
+    csv: Option<PathBuf>,
+    wind: f64,
+    mission: Option<PathBuf>,
+    helm_config: Option<PathBuf>,
+) -> Result<()> {
     check_wind(wind)?;
     let Some((a, b)) = seeds.split_once("..") else { bail!("--seeds must be A..B, got {seeds:?}") };
     let (a, b): (u64, u64) = (a.trim().parse().context("--seeds A")?, b.trim().parse().context("--seeds B")?);
@@ -410,6 +422,9 @@ fn campaign(seeds: &str, jobs: Option<usize>, csv: Option<PathBuf>, wind: f64, m
     let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
     let mut stack = robotx::stack::StackConfig::embedded()?;
     stack.plan = load_plan(mission.as_deref())?;
+    if let Some(p) = &helm_config {
+        stack.helm = robotx_helm::HelmConfig::from_file(p)?;
+    }
     let o = robotx::campaign::CampaignOptions {
         seeds: a..b,
         jobs,

@@ -112,6 +112,16 @@ fn bad_arguments_and_files_fail_with_a_message() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("bus prefix"));
     let out = robotx().args(["replay", "--topic", "no/such"]).arg(&junk).output().unwrap();
     assert!(!out.status.success());
+    // A campaign's helm parameters are checked before any course runs, the field named.
+    let helm = dir.path().join("helm.toml");
+    std::fs::write(&helm, "[domain]\nspeed_max = -1.0\n").unwrap();
+    let out = robotx().args(["campaign", "--seeds", "0..1", "--helm-config"]).arg(&helm).output().unwrap();
+    assert!(!out.status.success());
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("domain.speed_max"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 #[test]
