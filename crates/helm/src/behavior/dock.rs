@@ -12,8 +12,8 @@
 //! - **Go round**: further than `go_around_m` off the axis as the bow reaches the mouth
 //!   (`s = -(berth_depth_m + half_length_m)`), a turn within `max_entry_turn` cannot bring
 //!   the hull in between the fingers: the boat backs along the axis at the entering speed,
-//!   steering toward it as when backing out, to `go_around_back_m` short of there and within half `go_around_m` of
-//!   the axis (at most `go_around_most_m`), and enters again.
+//!   steering toward it as when backing out, to `go_around_back_m` short of there and within
+//!   half `go_around_m` of the axis (at most `go_around_most_m`), and enters again.
 //! - **Hold**: within `hold_m` of the berth the surge force is a PD on the along-track offset,
 //!   `X = -k_p s - k_d v_u` (it backs as readily as it pushes), and the heading holds the axis.
 //!   While the boat still moves ahead it steers a little toward the axis,
