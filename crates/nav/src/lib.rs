@@ -5,7 +5,9 @@
 //! course's ENU origin) and `nav/heading`, which is all the simulator and the raw drivers
 //! publish. A fix's position carries white noise (a V102: a third of a metre each fix) that
 //! would move every world-frame detection by that much from frame to frame, so fixes go
-//! through [`FixSmoother`]. Neither source carries roll or pitch: the pose is level.
+//! through [`FixSmoother`], over [`POSE_TAU_S`]: long, so that a buoy placed by the lidar a few
+//! seconds ago is still where the helm thinks, seen from the boat. Neither source carries roll
+//! or pitch: the pose is level.
 
 use robotx_bus::{BusError, Context, Input, Setup, Trigger};
 use robotx_msgs::{FixQuality, GeoOrigin, GpsFix, Heading, NavState, Stamp, topic, wrap_pi};
@@ -56,7 +58,8 @@ impl NavPose {
 /// A constant-velocity smoother of GPS positions: predict with the fix's own velocity (over
 /// ground, accurate to centimetres a second), then move a fraction `alpha = 1 - exp(-dt / tau)`
 /// of the way to the new fix. White noise of `s` per fix is cut to about `s sqrt(alpha / 2)`
-/// while slow errors and real motion are followed within `tau`.
+/// while slow errors are followed within `tau`; real motion is followed at once, on the velocity.
+/// A fix without a velocity is predicted at rest and followed within [`BLIND_TAU_S`] at most.
 ///
 /// A fix more than [`JUMP_M`] from the prediction is a jump (multipath, a bad fix): it is left
 /// out and the position is carried on the velocity alone, for up to [`JUMP_ACCEPT_S`]; fixes
@@ -75,6 +78,19 @@ pub struct FixSmoother {
 pub const JUMP_M: f64 = 5.0;
 /// Jumps that last this long are believed, s.
 pub const JUMP_ACCEPT_S: f64 = 10.0;
+/// The smoothing time of the pose every node uses, s. Long, because what the helm needs is a
+/// pose consistent over the seconds between a buoy's last lidar sighting and the hull passing
+/// it, not one that follows the GPS's wander: a buoy tracked in world coordinates moves, seen
+/// from the boat, by however much the pose's error changes meanwhile. With 2 s the pose followed
+/// the V102's wander (0.5 m, correlated over 30 s) and tracks within 7 m of the boat were off
+/// relative to it by up to 0.7 m (p99) on campaign course 130, where the bow then touched a
+/// buoy; with 20 s, 0.3 m (`docs/experiments/track-offsets.py`). Over any 3 s the pose's own
+/// error then changes by under 0.2 m, against 0.5 m with 2 s (the tests below). The velocity
+/// over ground keeps the pose on real motion meanwhile.
+pub const POSE_TAU_S: f64 = 20.0;
+/// The most a fix without a velocity is smoothed over, s: predicted at rest, a moving boat's
+/// pose would lag by the speed times `tau`.
+pub const BLIND_TAU_S: f64 = 1.0;
 
 impl FixSmoother {
     /// A smoother with time constant `tau_s` (> 0).
@@ -87,12 +103,17 @@ impl FixSmoother {
         self.jumps
     }
 
-    /// Takes the fix at `stamp`, position `z` (ENU m), velocity `v` (m/s); returns the smoothed
-    /// position. A fix older than the last, or a gap over `5 tau`, restarts it at the fix.
-    pub fn update(&mut self, stamp: Stamp, z: [f64; 2], v: [f64; 2]) -> [f64; 2] {
+    /// Takes the fix at `stamp`, position `z` (ENU m), velocity `v` (m/s, `None` when the fix has
+    /// none); returns the smoothed position. A fix older than the last, or a gap over `5 tau`,
+    /// restarts it at the fix.
+    pub fn update(&mut self, stamp: Stamp, z: [f64; 2], v: Option<[f64; 2]>) -> [f64; 2] {
+        let (v, tau_s) = match v {
+            Some(v) => (v, self.tau_s),
+            None => ([0.0; 2], self.tau_s.min(BLIND_TAU_S)),
+        };
         let p = match self.state {
             Some((t, p)) if stamp.0 == t.0 => p,
-            Some((t, p)) if stamp.0 > t.0 && stamp.secs_since(t) < 5.0 * self.tau_s => {
+            Some((t, p)) if stamp.0 > t.0 && stamp.secs_since(t) < 5.0 * tau_s => {
                 let dt = stamp.secs_since(t);
                 let q = [p[0] + v[0] * dt, p[1] + v[1] * dt];
                 let off = (z[0] - q[0]).hypot(z[1] - q[1]);
@@ -107,7 +128,7 @@ impl FixSmoother {
                     self.jumping_since = None;
                     z
                 } else {
-                    let alpha = 1.0 - (-dt / self.tau_s).exp();
+                    let alpha = 1.0 - (-dt / tau_s).exp();
                     [q[0] + alpha * (z[0] - q[0]), q[1] + alpha * (z[1] - q[1])]
                 }
             }
@@ -131,7 +152,7 @@ pub struct NavSource {
 impl NavSource {
     /// A source that makes fixes local with `origin`.
     pub fn new(origin: GeoOrigin) -> Self {
-        Self { origin, nav: None, fix: None, heading: None, smoother: FixSmoother::new(2.0) }
+        Self { origin, nav: None, fix: None, heading: None, smoother: FixSmoother::new(POSE_TAU_S) }
     }
 
     /// Takes a `nav/state`.
@@ -162,13 +183,12 @@ impl NavSource {
         let (x, y) = self.origin.to_enu(fix.lat_deg, fix.lon_deg);
         let rate = if heading.rate_valid { heading.yaw_rate as f64 } else { 0.0 };
         let yaw = heading.yaw + rate * fix.stamp.secs_since(heading.stamp);
-        let velocity = if fix.velocity_valid {
+        let over_ground = fix.velocity_valid.then(|| {
             let (s, c) = (fix.cog_rad as f64).sin_cos();
             [fix.sog_mps as f64 * c, fix.sog_mps as f64 * s]
-        } else {
-            [0.0, 0.0]
-        };
-        let [x, y] = self.smoother.update(fix.stamp, [x, y], velocity);
+        });
+        let velocity = over_ground.unwrap_or([0.0, 0.0]);
+        let [x, y] = self.smoother.update(fix.stamp, [x, y], over_ground);
         yaw.is_finite().then_some(NavPose { stamp: fix.stamp, x, y, yaw: wrap_pi(yaw), velocity, yaw_rate: rate })
     }
 }
@@ -185,14 +205,14 @@ mod tests {
         for k in 0..400 {
             let t = k as f64 * 0.05;
             let e = if k % 2 == 0 { 0.35 } else { -0.35 };
-            let p = s.update(Stamp::from_secs_f64(t), [2.0 * t + e, e], [2.0, 0.0]);
+            let p = s.update(Stamp::from_secs_f64(t), [2.0 * t + e, e], Some([2.0, 0.0]));
             if k > 200 {
                 worst = worst.max((p[0] - 2.0 * t).abs()).max(p[1].abs());
             }
         }
         assert!(worst < 0.02, "{worst}");
         // A fix after a long gap is taken as it is.
-        let p = s.update(Stamp::from_secs_f64(100.0), [5.0, 5.0], [0.0, 0.0]);
+        let p = s.update(Stamp::from_secs_f64(100.0), [5.0, 5.0], Some([0.0, 0.0]));
         assert_eq!(p, [5.0, 5.0]);
     }
 
@@ -205,7 +225,7 @@ mod tests {
         for k in 0..600 {
             let t = f64::from(k) * 0.05;
             let jump = if (10.0..15.0).contains(&t) { 30.0 } else { 0.0 };
-            let p = s.update(at(k), [t, jump], [1.0, 0.0]);
+            let p = s.update(at(k), [t, jump], Some([1.0, 0.0]));
             worst = worst.max((p[0] - t).abs()).max(p[1].abs());
         }
         assert!(worst < 0.05, "{worst}");
@@ -213,9 +233,58 @@ mod tests {
         // Now a move that lasts: after JUMP_ACCEPT_S it is where the fixes say.
         let mut last = [0.0; 2];
         for k in 600..1000 {
-            last = s.update(at(k), [f64::from(k) * 0.05, 50.0], [1.0, 0.0]);
+            last = s.update(at(k), [f64::from(k) * 0.05, 50.0], Some([1.0, 0.0]));
         }
         assert!((last[1] - 50.0).abs() < 0.5, "{last:?}");
+    }
+
+    /// The V102's error as the simulator makes it: a Gauss-Markov wander (0.48 m, 30 s) and
+    /// white noise (0.36 m) per axis, on a boat at 1.5 m/s turning slowly; the pose's error
+    /// changes over any 3 s (a buoy's last sighting to the hull passing it) by the figure returned.
+    fn worst_change_over_3_s(tau_s: f64, seed: u64) -> f64 {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut normal = move || {
+            let (u, v): (f64, f64) = (rng.random_range(1e-12..1.0), rng.random());
+            (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+        };
+        let (dt, a) = (0.05, (-0.05f64 / 30.0).exp());
+        let (mut wander, mut s) = ([0.0f64; 2], FixSmoother::new(tau_s));
+        let mut errs = Vec::new();
+        for k in 0..6000 {
+            let t = k as f64 * dt;
+            let (sn, cs) = (0.01 * t).sin_cos();
+            let truth = [150.0 * sn, 150.0 * (1.0 - cs)];
+            let v = [1.5 * cs + 0.05 * normal(), 1.5 * sn + 0.05 * normal()];
+            for w in &mut wander {
+                *w = a * *w + (1.0 - a * a).sqrt() * 0.48 * normal();
+            }
+            let z = [truth[0] + wander[0] + 0.36 * normal(), truth[1] + wander[1] + 0.36 * normal()];
+            let p = s.update(Stamp::from_secs_f64(t), z, Some(v));
+            errs.push([p[0] - truth[0], p[1] - truth[1]]);
+        }
+        errs.windows(61).skip(2000).map(|w| (w[60][0] - w[0][0]).hypot(w[60][1] - w[0][1])).fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn the_pose_holds_still_against_the_gps_wander_over_seconds() {
+        for seed in [11, 12, 13] {
+            let (long, short) = (worst_change_over_3_s(POSE_TAU_S, seed), worst_change_over_3_s(2.0, seed));
+            assert!(long < 0.2, "seed {seed}: {long:.3} m with {POSE_TAU_S} s");
+            assert!(short > 2.5 * long, "seed {seed}: 2 s gives {short:.3} m, {POSE_TAU_S} s {long:.3} m");
+        }
+    }
+
+    #[test]
+    fn a_fix_without_velocity_is_followed_within_a_second() {
+        let mut s = FixSmoother::new(POSE_TAU_S);
+        let mut last = [0.0; 2];
+        for k in 0..400 {
+            let t = f64::from(k) * 0.05;
+            last = s.update(Stamp::from_secs_f64(t), [2.0 * t, 0.0], None);
+        }
+        let lag = 2.0 * 399.0 * 0.05 - last[0];
+        assert!((1.5..2.5).contains(&lag), "lag {lag:.2} m at 2 m/s");
     }
 
     #[test]
