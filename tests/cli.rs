@@ -133,6 +133,10 @@ fn sim_runs_a_random_course_and_writes_the_scorecard() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("random-3") && stdout.contains("navigation"), "{stdout}");
+    // Piped, the log is plain text: its lines, and no colour codes in them.
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(log.lines().any(|l| l.contains(" INFO ")), "{log}");
+    assert!(!log.contains('\x1b'), "colour codes in a piped log: {log}");
     let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&card).unwrap()).unwrap();
     let tasks: Vec<&str> = v["tasks"].as_array().unwrap().iter().map(|t| t["task"].as_str().unwrap()).collect();
     assert_eq!(tasks, ["navigation", "acoustic", "docking", "light_buoy", "obstacles"]);
