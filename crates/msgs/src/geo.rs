@@ -37,8 +37,12 @@ impl GeoOrigin {
         (WGS84_A * (1.0 - WGS84_E2) / (w * w.sqrt()), WGS84_A / w.sqrt())
     }
 
-    /// Geodetic to local (east, north), m: the tangent-plane approximation, good to a
-    /// centimetre over the few kilometres of a course.
+    /// Geodetic to local (east, north), m: the tangent-plane approximation (the origin's radii
+    /// of curvature, `east = dlon N cos(lat0)`, `north = dlat M`). Against the exact WGS-84
+    /// conversion (through ECEF; the test), at 34 deg south it is 5 mm off at 300 m from the
+    /// origin, 6 cm at 1 km and 0.5 m at 3 km (at 60 deg: 14 mm, 15 cm, 1.4 m): a RobotX course
+    /// lies within 300 m of its origin. The error is a smooth distortion of the plane, the same
+    /// for every node, and [`Self::to_geodetic`] is its exact inverse.
     pub fn to_enu(&self, lat_deg: f64, lon_deg: f64) -> (f64, f64) {
         let (m, n) = self.radii();
         let east = (lon_deg - self.lon_deg).to_radians() * n * self.lat_deg.to_radians().cos();
@@ -188,6 +192,49 @@ mod tests {
         // One arc-minute of latitude is about 1848 m at this latitude.
         let (_, n1) = o.to_enu(o.lat_deg + 1.0 / 60.0, o.lon_deg);
         assert!((n1 - 1848.0).abs() < 3.0, "{n1}");
+    }
+
+    /// The exact local ENU (east, north) of a point at height 0: geodetic to ECEF, then the
+    /// rotation into the origin's East-North-Up axes.
+    fn exact_enu(o: &GeoOrigin, lat_deg: f64, lon_deg: f64) -> (f64, f64) {
+        let ecef = |lat: f64, lon: f64, h: f64| {
+            let (la, lo) = (lat.to_radians(), lon.to_radians());
+            let n = WGS84_A / (1.0 - WGS84_E2 * la.sin().powi(2)).sqrt();
+            [(n + h) * la.cos() * lo.cos(), (n + h) * la.cos() * lo.sin(), (n * (1.0 - WGS84_E2) + h) * la.sin()]
+        };
+        // Anchored on WGS-84's published axes: a on the equator, b = 6 356 752.3142 m at the pole.
+        assert!((ecef(0.0, 0.0, 0.0)[0] - 6_378_137.0).abs() < 1e-6);
+        assert!((ecef(90.0, 0.0, 0.0)[2] - 6_356_752.314_2).abs() < 1e-3);
+        let (p0, p) = (ecef(o.lat_deg, o.lon_deg, o.alt_m), ecef(lat_deg, lon_deg, o.alt_m));
+        let d = [p[0] - p0[0], p[1] - p0[1], p[2] - p0[2]];
+        let (la, lo) = (o.lat_deg.to_radians(), o.lon_deg.to_radians());
+        let east = -lo.sin() * d[0] + lo.cos() * d[1];
+        let north = -la.sin() * lo.cos() * d[0] - la.sin() * lo.sin() * d[1] + la.cos() * d[2];
+        (east, north)
+    }
+
+    #[test]
+    fn the_plane_is_as_close_to_exact_wgs84_as_its_doc_says() {
+        // (latitude, [worst error allowed at 300 m, 1 km, 3 km]): the doc's figures, rounded up.
+        for (lat, bounds) in [(-33.724223, [0.006, 0.06, 0.55]), (60.0, [0.015, 0.16, 1.4]), (0.0, [1e-3; 3])] {
+            let o = GeoOrigin { lat_deg: lat, lon_deg: 150.679736, alt_m: 0.0 };
+            for (r, bound) in [300.0, 1000.0, 3000.0].into_iter().zip(bounds) {
+                let worst = (0..16)
+                    .map(|k| {
+                        let b = f64::from(k) * core::f64::consts::PI / 8.0;
+                        let (e, n) = (r * b.cos(), r * b.sin());
+                        let (la, lo) = o.to_geodetic(e, n);
+                        let (ex, nx) = exact_enu(&o, la, lo);
+                        (ex - e).hypot(nx - n)
+                    })
+                    .fold(0.0, f64::max);
+                assert!(worst < bound, "lat {lat}, {r} m: {worst:.4} m off, allowed {bound}");
+                // And not much better than the doc says either: the figure is the plane's.
+                if lat != 0.0 {
+                    assert!(worst > 0.7 * bound, "lat {lat}, {r} m: {worst:.4} m, the doc says about {bound}");
+                }
+            }
+        }
     }
 
     #[test]
