@@ -194,17 +194,16 @@ mod tests {
         assert!((n1 - 1848.0).abs() < 3.0, "{n1}");
     }
 
-    /// The exact local ENU (east, north) of a point at height 0: geodetic to ECEF, then the
+    /// Geodetic to ECEF, m: the exact formula.
+    fn ecef(lat: f64, lon: f64, h: f64) -> [f64; 3] {
+        let (la, lo) = (lat.to_radians(), lon.to_radians());
+        let n = WGS84_A / (1.0 - WGS84_E2 * la.sin().powi(2)).sqrt();
+        [(n + h) * la.cos() * lo.cos(), (n + h) * la.cos() * lo.sin(), (n * (1.0 - WGS84_E2) + h) * la.sin()]
+    }
+
+    /// The exact local ENU (east, north) of a point at the origin's height: [`ecef`], then the
     /// rotation into the origin's East-North-Up axes.
     fn exact_enu(o: &GeoOrigin, lat_deg: f64, lon_deg: f64) -> (f64, f64) {
-        let ecef = |lat: f64, lon: f64, h: f64| {
-            let (la, lo) = (lat.to_radians(), lon.to_radians());
-            let n = WGS84_A / (1.0 - WGS84_E2 * la.sin().powi(2)).sqrt();
-            [(n + h) * la.cos() * lo.cos(), (n + h) * la.cos() * lo.sin(), (n * (1.0 - WGS84_E2) + h) * la.sin()]
-        };
-        // Anchored on WGS-84's published axes: a on the equator, b = 6 356 752.3142 m at the pole.
-        assert!((ecef(0.0, 0.0, 0.0)[0] - 6_378_137.0).abs() < 1e-6);
-        assert!((ecef(90.0, 0.0, 0.0)[2] - 6_356_752.314_2).abs() < 1e-3);
         let (p0, p) = (ecef(o.lat_deg, o.lon_deg, o.alt_m), ecef(lat_deg, lon_deg, o.alt_m));
         let d = [p[0] - p0[0], p[1] - p0[1], p[2] - p0[2]];
         let (la, lo) = (o.lat_deg.to_radians(), o.lon_deg.to_radians());
@@ -215,6 +214,9 @@ mod tests {
 
     #[test]
     fn the_plane_is_as_close_to_exact_wgs84_as_its_doc_says() {
+        // The exact side anchored on WGS-84's published axes: a on the equator, b at the pole.
+        assert!((ecef(0.0, 0.0, 0.0)[0] - 6_378_137.0).abs() < 1e-6);
+        assert!((ecef(90.0, 0.0, 0.0)[2] - 6_356_752.314_2).abs() < 1e-3);
         // (latitude, [worst error allowed at 300 m, 1 km, 3 km]): the doc's figures, rounded up.
         for (lat, bounds) in [(-33.724223, [0.006, 0.06, 0.55]), (60.0, [0.015, 0.16, 1.4]), (0.0, [1e-3; 3])] {
             let o = GeoOrigin { lat_deg: lat, lon_deg: 150.679736, alt_m: 0.0 };

@@ -84,9 +84,10 @@ pub const JUMP_ACCEPT_S: f64 = 10.0;
 /// from the boat, by however much the pose's error changes meanwhile. With 2 s the pose followed
 /// the V102's wander (0.5 m, correlated over 30 s) and tracks within 7 m of the boat were off
 /// relative to it by up to 0.7 m (p99) on campaign course 130, where the bow then touched a
-/// buoy; with 20 s, 0.3 m (`docs/experiments/track-offsets.py`). Over any 3 s the pose's own
-/// error then changes by under 0.2 m, against 0.5 m with 2 s (the tests below). The velocity
-/// over ground keeps the pose on real motion meanwhile.
+/// buoy; with 20 s, 0.3 m (a trace, `docs/experiments/track-offsets.py`). Asserted by the tests
+/// below with the simulator's error model: over any 3 s the pose's own error changes by under
+/// 0.2 m, against over 0.4 m with 2 s (0.47-0.53 on their seeds). The velocity over ground
+/// keeps the pose on real motion meanwhile.
 pub const POSE_TAU_S: f64 = 20.0;
 /// The most a fix without a velocity is smoothed over, s: predicted at rest, a moving boat's
 /// pose would lag by the speed times `tau`.
@@ -272,6 +273,7 @@ mod tests {
             let (long, short) = (worst_change_over_3_s(POSE_TAU_S, seed), worst_change_over_3_s(2.0, seed));
             assert!(long < 0.2, "seed {seed}: {long:.3} m with {POSE_TAU_S} s");
             assert!(short > 2.5 * long, "seed {seed}: 2 s gives {short:.3} m, {POSE_TAU_S} s {long:.3} m");
+            assert!(short > 0.4, "seed {seed}: 2 s gives {short:.3} m, the doc says about 0.5");
         }
     }
 
