@@ -10,3 +10,4 @@ pub mod campaign;
 pub mod plot;
 pub mod run;
 pub mod stack;
+pub mod summary;

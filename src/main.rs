@@ -156,18 +156,13 @@ enum Command {
     },
 }
 
-static STOP: AtomicBool = AtomicBool::new(false);
-
-extern "C" fn on_signal(_: libc::c_int) {
-    STOP.store(true, Ordering::Relaxed);
-}
-
-fn install_stop_handler() {
-    // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
-    unsafe {
-        libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
-        libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
+/// A flag that SIGINT and SIGTERM set, so the recorder closes its file instead of dying.
+fn stop_on_signals() -> Result<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, stop.clone()).context("installing the stop signal handler")?;
     }
+    Ok(stop)
 }
 
 fn bus_config(prefix: &Option<String>) -> Result<BusConfig> {
@@ -322,7 +317,7 @@ fn print_summary(r: &robotx::run::RunReport) {
         println!(
             "lidar: {} feature lists; tracking: {} tracks, {} gates seen",
             c.feature_lists,
-            r.features.len(),
+            r.tracks.len(),
             r.gates.len()
         );
     }
@@ -459,7 +454,7 @@ fn campaign(
 }
 
 fn record(cfg: &BusConfig, out: &Path, duration: Option<f64>) -> Result<()> {
-    install_stop_handler();
+    let stop = stop_on_signals()?;
     let bus = Bus::new(cfg, "recorder").context("joining the bus")?;
     let rec = Recorder::create(out, RecorderOptions::default())?;
     let sink = rec.sink();
@@ -467,22 +462,14 @@ fn record(cfg: &BusConfig, out: &Path, duration: Option<f64>) -> Result<()> {
         if !(d.is_finite() && d > 0.0) {
             bail!("--duration must be a positive number of seconds, got {d}");
         }
+        let stop = stop.clone();
         std::thread::spawn(move || {
             std::thread::sleep(Duration::from_secs_f64(d));
-            STOP.store(true, Ordering::Relaxed);
+            stop.store(true, Ordering::Relaxed);
         });
     }
-    let stop = Arc::new(AtomicBool::new(false));
-    let stop2 = stop.clone();
-    let watcher = std::thread::spawn(move || {
-        while !STOP.load(Ordering::Relaxed) {
-            std::thread::sleep(Duration::from_millis(20));
-        }
-        stop2.store(true, Ordering::Relaxed);
-    });
     tracing::info!(file = %out.display(), prefix = %cfg.prefix, "recording");
     let seen = record_bus(&bus, &sink, &stop)?;
-    let _ = watcher.join();
     drop(bus);
     cfg.cleanup_if_unused();
     drop(sink);

@@ -178,7 +178,7 @@ pub fn draw(course: &Course, report: &RunReport, path: &Path) -> Result<()> {
         let c = paint(g.left_colour);
         e(chart.draw_series(std::iter::once(PathElement::new(seg, c.mix(0.8).stroke_width(2)))).map(|_| ()))?;
     }
-    for f in &report.features {
+    for f in &report.tracks {
         let c = paint(f.colour);
         let at = (f.position.x, f.position.y);
         e(chart.draw_series(std::iter::once(Circle::new(at, 4, c.filled()))).map(|_| ()))?;

@@ -1,22 +1,20 @@
 //! One simulated run: the simulator (the judges' side: world, sensors, judge) and the onboard
 //! stack under LockStep, until the mission is through or the course's run time is up.
 //!
-//! This is the test harness's side of the line: what the judges saw (the boat's true track for
-//! the picture, the contacts) comes from the simulator's handle, never from a `sim/*` topic.
-//! The stack's nodes do not see it: `stack::nodes` is given the announcement only, and a test
-//! checks no node but the simulator subscribes to a `sim/*` topic.
+//! This is the test harness's side of the line: the summary (the scorecard, what the judges saw,
+//! what the stack produced) comes from topics through [`SummaryNode`], which may read `sim/*`
+//! as the judges do. The stack's nodes do not: `stack::nodes` is given the announcement only,
+//! and a test checks no node of the stack subscribes to a `sim/*` topic.
 
 use crate::stack::{self, StackConfig};
+pub use crate::summary::{Counts, Event};
+use crate::summary::{SummaryHandle, SummaryNode};
 use anyhow::{Result, bail};
 use robotx_bus::LockStep;
-use robotx_msgs::{
-    DockEstimate, Feature, Gate, PingerEstimate, SimContact, TaskId, TaskReport, TaskState, TaskStatus, topic,
-};
+use robotx_msgs::{DockEstimate, Gate, PingerEstimate, SimContact, TaskId, TaskReport, TaskState, Track, topic};
 use robotx_sim::sensors::config::SensorConfig;
 use robotx_sim::sensors::faults::Fault;
 use robotx_sim::{Course, Environment, Scorecard, SimNode, Wind};
-use std::cell::RefCell;
-use std::rc::Rc;
 use std::time::{Duration, Instant};
 
 /// What a run is.
@@ -44,19 +42,6 @@ pub struct RunOptions {
     pub record: Option<std::path::PathBuf>,
     /// Record only these topics (all when empty).
     pub record_topics: Vec<String>,
-}
-
-/// A line of the run's progress: when, and what.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Event {
-    /// Simulated time, s.
-    pub time_s: f64,
-    /// The task.
-    pub task: TaskId,
-    /// Its new state.
-    pub state: TaskState,
-    /// Why.
-    pub detail: String,
 }
 
 /// One sample of the boat's true track.
@@ -89,8 +74,8 @@ pub struct RunReport {
     pub contacts: Vec<SimContact>,
     /// The boat's true track, 2 Hz.
     pub track: Vec<TrackPoint>,
-    /// The tracker's last features.
-    pub features: Vec<Feature>,
+    /// The tracker's last tracks.
+    pub tracks: Vec<Track>,
     /// Every gate the tracker found, by id (last seen).
     pub gates: Vec<Gate>,
     /// The last pinger estimate.
@@ -105,51 +90,6 @@ pub struct RunReport {
     pub mission_done: bool,
     /// Messages written to the log, when recording.
     pub recorded: Option<u64>,
-}
-
-/// How much each part produced.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Counts {
-    /// Lidar feature lists.
-    pub feature_lists: u64,
-    /// Colour votes.
-    pub colour_votes: u64,
-    /// Placard frames with a reading.
-    pub placard_reads: u64,
-    /// Acoustic bearings.
-    pub bearings: u64,
-    /// Complete light sequences.
-    pub light_sequences: u64,
-}
-
-#[derive(Default)]
-struct Seen {
-    events: Vec<Event>,
-    states: Vec<(TaskId, TaskState)>,
-    features: Vec<Feature>,
-    gates: Vec<Gate>,
-    pinger: Option<PingerEstimate>,
-    dock: Option<DockEstimate>,
-    reports: Vec<TaskReport>,
-    counts: Counts,
-    done_at: Option<f64>,
-}
-
-impl Seen {
-    fn status(&mut self, s: &TaskStatus) {
-        let t = s.stamp.secs_f64();
-        if s.task == TaskId::None {
-            if s.state == TaskState::Done && self.done_at.is_none() {
-                self.done_at = Some(t);
-            }
-            return;
-        }
-        let last = self.states.iter().rev().find(|(k, _)| *k == s.task).map(|x| x.1);
-        if last != Some(s.state) {
-            self.states.push((s.task, s.state));
-            self.events.push(Event { time_s: t, task: s.task, state: s.state, detail: s.detail.as_str().to_owned() });
-        }
-    }
 }
 
 /// The run's node graph on `ls`: the simulator (with its sensors, the judges' side), then the
@@ -208,47 +148,15 @@ fn labelled_track(track: &[(f64, [f64; 2])], events: &[Event]) -> Vec<TrackPoint
         .collect()
 }
 
-/// Builds the run on `ls`: the graph, and the taps that feed `seen` (the stack's topics).
-fn build(o: &RunOptions, ls: &mut LockStep, seen: &Rc<RefCell<Seen>>) -> Result<robotx_sim::SimHandle> {
-    let (handle, _) = graph(o, ls)?;
+/// Builds the run on `ls`: the graph, and the summary node that reads its topics.
+fn build(o: &RunOptions, ls: &mut LockStep) -> Result<SummaryHandle> {
+    graph(o, ls)?;
     if let Some((dir, interval)) = &o.dump_frames {
         dump_frames(ls, dir, *interval)?;
     }
-    let s = seen.clone();
-    ls.tap::<topic::TaskStatus>(move |_, m| s.borrow_mut().status(m))?;
-    let s = seen.clone();
-    ls.tap::<topic::Tracks>(move |_, m| s.borrow_mut().features = m.features.as_slice().to_vec())?;
-    let s = seen.clone();
-    ls.tap::<topic::Gates>(move |_, m| {
-        let mut s = s.borrow_mut();
-        for g in m.gates.iter() {
-            match s.gates.iter_mut().find(|k| k.id == g.id) {
-                Some(k) => *k = *g,
-                None => s.gates.push(*g),
-            }
-        }
-    })?;
-    let s = seen.clone();
-    ls.tap::<topic::Pinger>(move |_, m| s.borrow_mut().pinger = Some(*m))?;
-    let s = seen.clone();
-    ls.tap::<topic::Dock>(move |_, m| {
-        if m.valid {
-            s.borrow_mut().dock = Some(*m);
-        }
-    })?;
-    let s = seen.clone();
-    ls.tap::<topic::TaskReport>(move |_, m| s.borrow_mut().reports.push(*m))?;
-    let s = seen.clone();
-    ls.tap::<topic::LidarFeatures>(move |_, _| s.borrow_mut().counts.feature_lists += 1)?;
-    let s = seen.clone();
-    ls.tap::<topic::Colours>(move |_, m| s.borrow_mut().counts.colour_votes += m.votes.len() as u64)?;
-    let s = seen.clone();
-    ls.tap::<topic::Placards>(move |_, m| s.borrow_mut().counts.placard_reads += u64::from(!m.detections.is_empty()))?;
-    let s = seen.clone();
-    ls.tap::<topic::Bearing>(move |_, _| s.borrow_mut().counts.bearings += 1)?;
-    let s = seen.clone();
-    ls.tap::<topic::LightSequence>(move |_, _| s.borrow_mut().counts.light_sequences += 1)?;
-    Ok(handle)
+    let (node, seen) = SummaryNode::new();
+    ls.add(node)?;
+    Ok(seen)
 }
 
 /// Writes every `interval` seconds' camera frame to `dir` as `<camera>_<seconds>.png`.
@@ -282,8 +190,7 @@ pub fn run(o: &RunOptions, mut progress: impl FnMut(&Event)) -> Result<RunReport
         bail!("the run's duration must be within 0..=86400 s, got {limit}");
     }
     let mut ls = LockStep::new();
-    let seen: Rc<RefCell<Seen>> = Rc::default();
-    let handle = build(o, &mut ls, &seen)?;
+    let seen = build(o, &mut ls)?;
     let rec = match &o.record {
         Some(p) => {
             let r = robotx_bus::log::Recorder::create(p, robotx_bus::log::RecorderOptions::deterministic())?;
@@ -300,7 +207,7 @@ pub fn run(o: &RunOptions, mut progress: impl FnMut(&Event)) -> Result<RunReport
         let step = (limit - t).min(1.0);
         ls.run_for(Duration::from_secs_f64(step));
         t += step;
-        let s = seen.borrow();
+        let s = seen.lock();
         for e in &s.events[shown..] {
             progress(e);
         }
@@ -316,10 +223,10 @@ pub fn run(o: &RunOptions, mut progress: impl FnMut(&Event)) -> Result<RunReport
         Some(r) => Some(r.finish()?.written),
         None => None,
     };
-    let scorecard = handle.scorecard();
-    let judges = handle.log();
-    let s = Rc::try_unwrap(seen).map(RefCell::into_inner).unwrap_or_else(|rc| std::mem::take(&mut *rc.borrow_mut()));
-    let track = labelled_track(&judges.track, &s.events);
+    let s = seen.snapshot();
+    let Some(score) = s.score else { bail!("the simulator published no scorecard on sim/score") };
+    let scorecard = Scorecard::from_msg(&score);
+    let track = labelled_track(&s.track, &s.events);
     Ok(RunReport {
         course: o.course.name.clone(),
         course_run_time_s: o.course.announcement.run_time_s,
@@ -328,9 +235,9 @@ pub fn run(o: &RunOptions, mut progress: impl FnMut(&Event)) -> Result<RunReport
         wall_s,
         mission_done: s.done_at.is_some(),
         events: s.events,
-        contacts: judges.contacts,
+        contacts: s.contacts,
         track,
-        features: s.features,
+        tracks: s.tracks,
         gates: s.gates,
         pinger: s.pinger,
         dock: s.dock,

@@ -1,4 +1,4 @@
-//! The onboard stack as one set of nodes: perception (lidar, dock fit, colours, placards, the
+//! The onboard stack as one set of nodes: navigation, perception (lidar, dock fit, colours, placards, the
 //! light sequence, acoustics), tracking, the mission, the helm and the e-stop chain. The same
 //! set runs under LockStep against the simulator and, on the boat, under Realtime.
 //!
@@ -67,14 +67,16 @@ pub fn nodes(brief: &Briefing, cfg: &StackConfig) -> Result<Vec<Box<dyn Node>>> 
     let origin = brief.origin;
     let boundary = brief.boundary_m();
     let mut v: Vec<Box<dyn Node>> = Vec::new();
+    // Fixes made local with the origin the judges announce.
+    v.push(Box::new(robotx_nav::NavNode::new(origin)));
     let s = cfg.sensors;
     if s.lidar {
         let mut lidar = cfg.lidar.clone();
         if lidar.boundary_enu_m.is_empty() {
             lidar.boundary_enu_m = boundary.clone();
         }
-        v.push(Box::new(robotx_lidar::LidarNode::new(lidar, origin)?));
-        v.push(Box::new(robotx_lidar::DockNode::new(cfg.dock.clone(), origin)?));
+        v.push(Box::new(robotx_lidar::LidarNode::new(lidar)?));
+        v.push(Box::new(robotx_lidar::DockNode::new(cfg.dock.clone())?));
         v.push(Box::new(robotx_tracking::TrackingNode::new(
             Default::default(),
             Default::default(),
@@ -84,14 +86,14 @@ pub fn nodes(brief: &Briefing, cfg: &StackConfig) -> Result<Vec<Box<dyn Node>>> 
     if s.camera {
         let camera = cfg.calib.camera("front").context("the front camera's calibration")?.clone();
         if s.lidar {
-            v.push(Box::new(robotx_vision::ColourNode::new(camera.clone(), origin)));
+            v.push(Box::new(robotx_vision::ColourNode::new(camera.clone())));
         }
         v.push(Box::new(robotx_vision::PlacardNode::new(
             camera.clone(),
             robotx_vision::PlacardParams::default(),
             cfg.placard_rate_hz,
         )));
-        v.push(Box::new(robotx_vision::LightNode::new(camera, origin, robotx_vision::PanelDesign::default())));
+        v.push(Box::new(robotx_vision::LightNode::new(camera, robotx_vision::PanelDesign::default())));
     }
     if s.hydrophones {
         let array = cfg.calib.hydrophone_array("t_array")?;
@@ -102,12 +104,12 @@ pub fn nodes(brief: &Briefing, cfg: &StackConfig) -> Result<Vec<Box<dyn Node>>> 
             acoustic.bearing.detector.frequency_hz = Some(brief.pinger_hz);
         }
         v.push(Box::new(
-            robotx_acoustic::BearingNode::new(array, acoustic.bearing.clone(), origin).map_err(anyhow::Error::msg)?,
+            robotx_acoustic::BearingNode::new(array, acoustic.bearing.clone()).map_err(anyhow::Error::msg)?,
         ));
         v.push(Box::new(robotx_acoustic::PingerNode::new(acoustic.fusion, &boundary, acoustic.min_quality)?));
     }
     v.push(Box::new(robotx_mission::MissionNode::new(cfg.plan.clone(), Duration::from_millis(100))));
-    v.push(Box::new(robotx_helm::HelmNode::new(cfg.helm, origin, Duration::from_millis(100))?));
+    v.push(Box::new(robotx_helm::HelmNode::new(cfg.helm, Duration::from_millis(100))?));
     v.push(Box::new(robotx_drivers::estop::EStopChain::new(Default::default())));
     Ok(v)
 }

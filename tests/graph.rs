@@ -28,9 +28,17 @@ fn no_node_but_the_simulator_reads_the_simulators_truth() {
     let mut ls = LockStep::new();
     let (_, names) = graph(&o, &mut ls).unwrap();
     // The whole stack is there.
-    for n in
-        ["lidar", "tracking", "mission", "helm", "vision_light", "vision_placards", "acoustic_pinger", "estop_chain"]
-    {
+    for n in [
+        "nav",
+        "lidar",
+        "tracking",
+        "mission",
+        "helm",
+        "vision_light",
+        "vision_placards",
+        "acoustic_pinger",
+        "estop_chain",
+    ] {
         assert!(names.iter().any(|m| m == n), "{n} missing from {names:?}");
     }
     let mut readers_of_briefing = Vec::new();
@@ -38,6 +46,8 @@ fn no_node_but_the_simulator_reads_the_simulators_truth() {
         let spec = ls.spec(n).unwrap();
         for (_, topic, _) in &spec.inputs {
             assert!(!topic.starts_with("sim/"), "node {n} reads the simulator's truth on {topic}");
+            // One navigation: only the nav node reads the GPS compass; the rest read nav/state.
+            assert!(n == "nav" || !matches!(*topic, "nav/fix" | "nav/heading"), "node {n} reads {topic}");
             if *topic == "mission/briefing" {
                 readers_of_briefing.push(n.clone());
             }
@@ -56,4 +66,34 @@ fn no_node_but_the_simulator_reads_the_simulators_truth() {
     for t in ["mission/briefing", "sim/truth_nav", "sim/objects", "sim/contacts"] {
         assert!(sim.outputs.iter().any(|(_, o)| *o == t), "sim does not publish {t}");
     }
+}
+
+#[test]
+fn a_second_writer_of_the_motors_command_beside_the_stack_is_refused() {
+    let o = RunOptions {
+        course: Course::robotx2014().unwrap(),
+        duration_s: None,
+        wind_m_s: 0.0,
+        seed: 1,
+        sensors: Some(SensorConfig::robotx().unwrap()),
+        stack: StackConfig::embedded().unwrap(),
+        faults: Vec::new(),
+        stop_when_done: true,
+        dump_frames: None,
+        record: None,
+        record_topics: Vec::new(),
+    };
+    let mut ls = LockStep::new();
+    graph(&o, &mut ls).unwrap();
+    // A scripted helmsman on the motors' topic, beside the e-stop chain: refused at set-up.
+    let rogue = robotx_bus::testing::Script::<robotx_msgs::topic::Thrust>::new(
+        "rogue_helmsman",
+        std::time::Duration::from_millis(100),
+        |t| Some(robotx_msgs::ThrustCommand { stamp: t, left: 1.0, right: 1.0, ..Default::default() }),
+    );
+    let e = ls.add(rogue).err().expect("a second writer of control/thrust was accepted");
+    assert!(e.to_string().contains("control/thrust") && e.to_string().contains("estop_chain"), "{e}");
+    // And the test helmsman, which stands for the helm, beside the helm.
+    let e = ls.add(robotx_sim::Helmsman::constant(1.0, 1.0)).err().expect("two writers of control/thrust_auto");
+    assert!(e.to_string().contains("control/thrust_auto"), "{e}");
 }

@@ -7,7 +7,7 @@ use crate::detect::{DetectorParams, Ping, PingDetector};
 use crate::fusion::{BearingObs, FusionError, FusionParams, ParticleFilter, gauss_newton};
 use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, SliceInput, Trigger};
 use robotx_calib::HydrophoneArrayCalib;
-use robotx_msgs::{Bearing, GeoOrigin, PingerEstimate, Point2, Pose2, Stamp, topic, wrap_pi};
+use robotx_msgs::{Bearing, PingerEstimate, Point2, Pose2, Stamp, topic, wrap_pi};
 use robotx_nav::{NavPorts, NavSource};
 
 /// What the bearing node needs besides the array.
@@ -58,15 +58,15 @@ pub struct BearingCounts {
 }
 
 impl BearingNode {
-    /// A node for the array `array`; `origin` makes `nav/fix` local.
-    pub fn new(array: &HydrophoneArrayCalib, params: BearingParams, origin: GeoOrigin) -> Result<Self, String> {
+    /// A node for the array `array`.
+    pub fn new(array: &HydrophoneArrayCalib, params: BearingParams) -> Result<Self, String> {
         let beam = Beamformer::new(&array.elements_m, params.sound_speed_m_s)?;
         Ok(Self {
             params,
             beam,
             channels: array.elements_m.len(),
             detector: None,
-            nav: NavSource::new(origin),
+            nav: NavSource::new(),
             pings: Vec::new(),
             ports: None,
             counts: BearingCounts::default(),

@@ -21,9 +21,11 @@ fn run(course: &Course, seconds: f64, thrust: (f32, f32)) -> (Vec<Bearing>, Vec<
     let (sim, _) = SimNode::with_sensors(course, Environment::CALM, sensors, &calib, 5).unwrap();
     let mut ls = LockStep::new();
     ls.add(sim).unwrap();
+    ls.add(robotx_nav::NavNode::new(course.origin)).unwrap();
     ls.add(Helmsman::constant(thrust.0, thrust.1)).unwrap();
+    ls.add(robotx_drivers::estop::EStopChain::new(robotx_drivers::estop::ChainParams::default())).unwrap();
     let array = calib.hydrophone_array("t_array").unwrap();
-    let node = BearingNode::new(array, BearingParams::default(), course.origin).unwrap();
+    let node = BearingNode::new(array, BearingParams::default()).unwrap();
     ls.add(node).unwrap();
     ls.add(PingerNode::new(FusionParams::default(), &course.boundary_m, 0.1).unwrap()).unwrap();
     let seen: Rc<RefCell<(Vec<Bearing>, Vec<PingerEstimate>)>> = Rc::default();

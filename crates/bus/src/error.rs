@@ -28,6 +28,16 @@ pub enum BusError {
     /// File-system error.
     #[error("io: {0}")]
     Io(#[from] std::io::Error),
+    /// A node declared a topic another node of the run already writes.
+    #[error("topic {topic}: {second} may not write it, {first} does (one writer per topic)")]
+    SecondWriter {
+        /// The topic.
+        topic: String,
+        /// The node that writes it.
+        first: String,
+        /// The node refused.
+        second: String,
+    },
     /// A node's setup or tick failed.
     #[error("node {node}: {what}")]
     Node {

@@ -39,10 +39,6 @@ pub struct SliceHeader<M> {
 // SAFETY: repr(C) of two ZeroCopySend fields; no pointers.
 unsafe impl<M: ZeroCopySend> ZeroCopySend for SliceHeader<M> {}
 
-/// Subscriber queue depth for fixed-size topics.
-pub const FIXED_BUFFER: usize = 64;
-/// Subscriber queue depth for slice topics (each sample can be megabytes).
-pub const SLICE_BUFFER: usize = 4;
 const MAX_SUBSCRIBERS: usize = 12;
 const MAX_PUBLISHERS: usize = 8;
 const MAX_NODES: usize = 32;
@@ -110,7 +106,7 @@ impl Bus {
             .publish_subscribe::<T::Msg>()
             .user_header::<Envelope>()
             .enable_safe_overflow(true)
-            .subscriber_max_buffer_size(FIXED_BUFFER)
+            .subscriber_max_buffer_size(T::DEPTH)
             .history_size(0)
             .max_subscribers(MAX_SUBSCRIBERS)
             .max_publishers(MAX_PUBLISHERS)
@@ -128,7 +124,7 @@ impl Bus {
             .publish_subscribe::<[T::Elem]>()
             .user_header::<SliceHeader<T::Meta>>()
             .enable_safe_overflow(true)
-            .subscriber_max_buffer_size(SLICE_BUFFER)
+            .subscriber_max_buffer_size(T::DEPTH)
             .history_size(0)
             .max_subscribers(MAX_SUBSCRIBERS)
             .max_publishers(MAX_PUBLISHERS)
@@ -187,7 +183,7 @@ impl Bus {
         let port = self
             .fixed_service::<T>()?
             .subscriber_builder()
-            .buffer_size(FIXED_BUFFER)
+            .buffer_size(T::DEPTH)
             .create()
             .map_err(|e| BusError::ipc(format!("subscriber {}", T::NAME), e))?;
         Ok(Subscriber { port, gaps: GapCounter::default() })
@@ -210,7 +206,7 @@ impl Bus {
         let port = self
             .slice_service::<T>()?
             .subscriber_builder()
-            .buffer_size(SLICE_BUFFER)
+            .buffer_size(T::DEPTH)
             .create()
             .map_err(|e| BusError::ipc(format!("subscriber {}", T::NAME), e))?;
         Ok(SliceSubscriber { port, gaps: GapCounter::default() })

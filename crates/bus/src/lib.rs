@@ -13,8 +13,11 @@ pub mod exec_config;
 pub mod ipc;
 pub mod lockstep;
 pub mod log;
+mod memory;
 pub mod node;
+mod port;
 pub mod realtime;
+mod shm;
 pub mod testing;
 
 pub use config::{BusConfig, CleanupGuard};

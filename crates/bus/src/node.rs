@@ -6,6 +6,8 @@
 //! (simulated time, one thread, deterministic) and [`crate::Realtime`] (a thread per node on
 //! shared memory).
 
+pub use crate::port::Trigger;
+use crate::port::{InPort, OutPort, SliceInPort, SliceOutPort};
 use crate::{BusError, NodeError};
 use robotx_msgs::{SliceTopic, Stamp, Topic};
 use std::any::Any;
@@ -20,31 +22,6 @@ pub trait Node: Send {
     fn setup(&mut self, s: &mut Setup<'_>) -> Result<(), BusError>;
     /// Does one step of work. An error is logged and counted; the node keeps running.
     fn tick(&mut self, ctx: &mut Context<'_>) -> Result<(), NodeError>;
-}
-
-/// When a subscription wakes its node.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Trigger {
-    /// Never: the node reads it on its own ticks.
-    Poll,
-    /// On every arrival.
-    Wake,
-    /// On every arrival, and with [`TickCause::InputTimeout`] when it stays silent this long.
-    WakeWithin(Duration),
-    /// Not on arrival, but with [`TickCause::InputTimeout`] when it stays silent this long.
-    Watch(Duration),
-}
-
-impl Trigger {
-    pub(crate) fn wakes(self) -> bool {
-        matches!(self, Trigger::Wake | Trigger::WakeWithin(_))
-    }
-    pub(crate) fn timeout(self) -> Option<Duration> {
-        match self {
-            Trigger::WakeWithin(d) | Trigger::Watch(d) => Some(d),
-            _ => None,
-        }
-    }
 }
 
 /// Why a node is ticking.
@@ -98,27 +75,6 @@ macro_rules! handle_impls {
 }
 handle_impls!(Input, Output, SliceInput, SliceOutput);
 
-/// A backend's receiving end of a fixed-size topic.
-pub(crate) trait InPort<M>: Any {
-    fn drain(&mut self, f: &mut dyn FnMut(&M)) -> Result<usize, BusError>;
-    /// Messages lost (overwritten in a full queue) since the last call.
-    fn take_missed(&mut self) -> u64;
-}
-/// A backend's sending end of a fixed-size topic.
-pub(crate) trait OutPort<M>: Any {
-    fn send(&mut self, now: Stamp, m: &M) -> Result<(), BusError>;
-}
-/// A backend's receiving end of a slice topic.
-pub(crate) trait SliceInPort<H, E>: Any {
-    fn drain(&mut self, f: &mut dyn FnMut(&H, &[E])) -> Result<usize, BusError>;
-    /// Samples lost since the last call.
-    fn take_missed(&mut self) -> u64;
-}
-/// A backend's sending end of a slice topic.
-pub(crate) trait SliceOutPort<H, E>: Any {
-    fn send_with(&mut self, now: Stamp, h: &H, len: usize, fill: &mut dyn FnMut(&mut [E])) -> Result<(), BusError>;
-}
-
 /// What a node declared in setup.
 #[derive(Debug, Default, Clone)]
 pub struct NodeSpec {
@@ -135,12 +91,33 @@ pub struct NodeSpec {
     pub first_tick: Option<Stamp>,
 }
 
+/// Who writes each topic of a run: the executors call [`Writers::claim`] after each node's
+/// setup, so a second writer of a topic (a test helmsman beside the e-stop chain on
+/// `control/thrust`, say) is refused before anything runs.
+#[derive(Debug, Default)]
+pub(crate) struct Writers(std::collections::HashMap<&'static str, String>);
+
+impl Writers {
+    /// Records `node`'s outputs; refuses a topic another node writes.
+    pub(crate) fn claim(&mut self, node: &str, spec: &NodeSpec) -> Result<(), BusError> {
+        for &(_, topic) in &spec.outputs {
+            if let Some(first) = self.0.get(topic).filter(|w| *w != node) {
+                return Err(BusError::SecondWriter { topic: topic.into(), first: first.clone(), second: node.into() });
+            }
+        }
+        for &(_, topic) in &spec.outputs {
+            self.0.insert(topic, node.to_string());
+        }
+        Ok(())
+    }
+}
+
 /// The executor a node is being set up under.
 pub(crate) enum Backend<'a> {
     /// LockStep's in-memory world, and the node's index in it.
-    LockStep(&'a mut crate::lockstep::World, usize),
+    LockStep(&'a mut crate::memory::World, usize),
     /// A Realtime thread's ports on shared memory.
-    Ipc(&'a mut crate::realtime::IpcPorts),
+    Ipc(&'a mut crate::shm::IpcPorts),
 }
 
 /// Declares a node's ports. Handed to [`Node::setup`] by the executor.

@@ -3,19 +3,17 @@
 //! A node's period becomes a WaitSet interval, each waking input a notification, each watched
 //! input a deadline. Ticks are stamped from the wall clock (UTC ns); a tick that starts later
 //! than the node's deadline after it was due is a deadline miss. Every node's counters are
-//! published once a second on `system/health`.
+//! published once a second on `system/health`. No node ticks before every node is set up and
+//! no topic has two writers.
 
-use crate::ipc::{Bus, Publisher, SlicePublisher, SliceSubscriber, Subscriber};
-use crate::node::{
-    Backend, Context, InPort, Node, NodeSpec, NodeStats, OutPort, Setup, SliceInPort, SliceOutPort, TickCause, Trigger,
-};
+use crate::ipc::Bus;
+use crate::node::{Backend, Context, Node, NodeSpec, NodeStats, Setup, TickCause, Writers};
+use crate::shm::IpcPorts;
 use crate::{BusConfig, BusError, ExecConfig};
-use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
-use robotx_msgs::{FixedStr, NodeHealth, SliceTopic, Stamp, Topic, topic};
-use std::any::Any;
-use std::sync::Arc;
+use robotx_msgs::{FixedStr, NodeHealth, Stamp, topic};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -24,99 +22,6 @@ pub fn wall_clock() -> Stamp {
     let ns =
         std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos() as i64).unwrap_or(0);
     Stamp(ns)
-}
-
-/// A Realtime thread's ports.
-pub struct IpcPorts {
-    bus: Bus,
-    listeners: Vec<(usize, Listener<ipc::Service>, Trigger)>,
-}
-
-impl IpcPorts {
-    fn listen(&mut self, port: usize, topic: &str, trig: Trigger) -> Result<(), BusError> {
-        if trig != Trigger::Poll {
-            let l = self.bus.listener(topic)?;
-            self.listeners.push((port, l, trig));
-        }
-        Ok(())
-    }
-
-    pub(crate) fn fixed_in<T: Topic>(&mut self, port: usize, trig: Trigger) -> Result<Box<dyn Any>, BusError> {
-        let sub = self.bus.subscriber::<T>()?;
-        self.listen(port, T::NAME, trig)?;
-        let p: Box<dyn InPort<T::Msg>> = Box::new(IpcIn::<T> { sub, reported: 0 });
-        Ok(Box::new(p))
-    }
-
-    pub(crate) fn fixed_out<T: Topic>(&mut self) -> Result<Box<dyn Any>, BusError> {
-        let p: Box<dyn OutPort<T::Msg>> = Box::new(IpcOut::<T>(self.bus.publisher::<T>(true)?));
-        Ok(Box::new(p))
-    }
-
-    pub(crate) fn slice_in<T: SliceTopic>(&mut self, port: usize, trig: Trigger) -> Result<Box<dyn Any>, BusError> {
-        let sub = self.bus.slice_subscriber::<T>()?;
-        self.listen(port, T::NAME, trig)?;
-        let p: Box<dyn SliceInPort<T::Meta, T::Elem>> = Box::new(IpcSliceIn::<T> { sub, reported: 0 });
-        Ok(Box::new(p))
-    }
-
-    pub(crate) fn slice_out<T: SliceTopic>(&mut self) -> Result<Box<dyn Any>, BusError> {
-        let p: Box<dyn SliceOutPort<T::Meta, T::Elem>> =
-            Box::new(IpcSliceOut::<T>(self.bus.slice_publisher::<T>(true)?));
-        Ok(Box::new(p))
-    }
-}
-
-struct IpcIn<T: Topic> {
-    sub: Subscriber<T>,
-    reported: u64,
-}
-impl<T: Topic> InPort<T::Msg> for IpcIn<T> {
-    fn drain(&mut self, f: &mut dyn FnMut(&T::Msg)) -> Result<usize, BusError> {
-        self.sub.drain_with_envelope(|_, m| f(m))
-    }
-    fn take_missed(&mut self) -> u64 {
-        let m = self.sub.missed();
-        let d = m - self.reported;
-        self.reported = m;
-        d
-    }
-}
-
-struct IpcOut<T: Topic>(Publisher<T>);
-impl<T: Topic> OutPort<T::Msg> for IpcOut<T> {
-    fn send(&mut self, now: Stamp, m: &T::Msg) -> Result<(), BusError> {
-        self.0.send(now, m)
-    }
-}
-
-struct IpcSliceIn<T: SliceTopic> {
-    sub: SliceSubscriber<T>,
-    reported: u64,
-}
-impl<T: SliceTopic> SliceInPort<T::Meta, T::Elem> for IpcSliceIn<T> {
-    fn drain(&mut self, f: &mut dyn FnMut(&T::Meta, &[T::Elem])) -> Result<usize, BusError> {
-        self.sub.drain_with_envelope(|_, h, d| f(h, d))
-    }
-    fn take_missed(&mut self) -> u64 {
-        let m = self.sub.missed();
-        let d = m - self.reported;
-        self.reported = m;
-        d
-    }
-}
-
-struct IpcSliceOut<T: SliceTopic>(SlicePublisher<T>);
-impl<T: SliceTopic> SliceOutPort<T::Meta, T::Elem> for IpcSliceOut<T> {
-    fn send_with(
-        &mut self,
-        now: Stamp,
-        h: &T::Meta,
-        len: usize,
-        fill: &mut dyn FnMut(&mut [T::Elem]),
-    ) -> Result<(), BusError> {
-        self.0.send_with(now, h, len, fill)
-    }
 }
 
 /// The multi-threaded executor on shared memory.
@@ -159,32 +64,40 @@ impl Realtime {
     pub fn start(self) -> Result<RealtimeHandle, BusError> {
         let stop = Arc::new(AtomicBool::new(false));
         let mut threads = Vec::new();
-        let (ready_tx, ready_rx) = std::sync::mpsc::channel::<Result<(), BusError>>();
+        let (ready_tx, ready_rx) = std::sync::mpsc::channel::<Result<(String, NodeSpec), BusError>>();
+        let go = Arc::new(Go::default());
         for node in self.nodes {
             let name = node.name().to_string();
             let (bus, exec, stop2, ready) = (self.bus.clone(), self.exec.clone(), stop.clone(), ready_tx.clone());
+            let go2 = go.clone();
             let h = std::thread::Builder::new()
                 .name(name.clone())
                 .stack_size(NODE_STACK)
-                .spawn(move || run_node(node, &bus, &exec, &stop2, ready))?;
+                .spawn(move || run_node(node, &bus, &exec, &stop2, ready, &go2))?;
             threads.push((name, h));
         }
         drop(ready_tx);
         let handle = RealtimeHandle { stop, threads, bus: self.bus.clone() };
+        let mut writers = Writers::default();
+        let mut failed = None;
         for _ in 0..handle.threads.len() {
-            match ready_rx.recv() {
-                Ok(Ok(())) => {}
-                Ok(Err(e)) => {
-                    handle.stop();
-                    return Err(e);
-                }
-                Err(_) => {
-                    handle.stop();
-                    return Err(BusError::Node { node: "realtime".into(), what: "a node thread died in setup".into() });
-                }
+            let r = match ready_rx.recv() {
+                Ok(Ok((name, spec))) => writers.claim(&name, &spec),
+                Ok(Err(e)) => Err(e),
+                Err(_) => Err(BusError::Node { node: "realtime".into(), what: "a node thread died in setup".into() }),
+            };
+            if let Err(e) = r {
+                failed.get_or_insert(e);
             }
         }
-        Ok(handle)
+        go.open(failed.is_none());
+        match failed {
+            Some(e) => {
+                handle.stop();
+                Err(e)
+            }
+            None => Ok(handle),
+        }
     }
 }
 
@@ -225,12 +138,44 @@ fn health(name: &str, s: &NodeStats, now: Stamp, max_ns: u64, last_ns: u64) -> N
     }
 }
 
+/// The start gate every node thread waits at after its setup: open to run, or closed for good
+/// when any setup failed.
+#[derive(Default)]
+struct Go {
+    state: Mutex<Option<bool>>,
+    cv: Condvar,
+}
+
+impl Go {
+    fn open(&self, run: bool) {
+        if let Ok(mut s) = self.state.lock() {
+            *s = Some(run);
+        }
+        self.cv.notify_all();
+    }
+
+    /// Waits for the decision; true to run.
+    fn wait(&self) -> bool {
+        let Ok(mut s) = self.state.lock() else { return false };
+        loop {
+            if let Some(run) = *s {
+                return run;
+            }
+            s = match self.cv.wait(s) {
+                Ok(s) => s,
+                Err(_) => return false,
+            };
+        }
+    }
+}
+
 fn run_node(
     mut node: Box<dyn Node>,
     bus_cfg: &BusConfig,
     exec: &ExecConfig,
     stop: &AtomicBool,
-    ready: std::sync::mpsc::Sender<Result<(), BusError>>,
+    ready: std::sync::mpsc::Sender<Result<(String, NodeSpec), BusError>>,
+    go: &Go,
 ) -> NodeStats {
     let name = node.name().to_string();
     let mut setup = || -> Result<_, BusError> {
@@ -250,7 +195,10 @@ fn run_node(
     };
     let (ports, mut port_vec, spec, waitset, mut health_pub) = match setup() {
         Ok(v) => {
-            let _ = ready.send(Ok(()));
+            let _ = ready.send(Ok((name.clone(), v.2.clone())));
+            if !go.wait() {
+                return NodeStats::default();
+            }
             v
         }
         Err(e) => {

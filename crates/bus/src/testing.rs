@@ -26,6 +26,8 @@ pub type Byte = u8;
 pub struct PingFixed;
 impl Topic for PingFixed {
     const NAME: &'static str = "test/ping_fixed";
+    const DEPTH: usize = 64;
+    const WRITER: &'static str = "test";
     type Msg = Probe;
 }
 
@@ -34,6 +36,8 @@ impl Topic for PingFixed {
 pub struct PongFixed;
 impl Topic for PongFixed {
     const NAME: &'static str = "test/pong_fixed";
+    const DEPTH: usize = 64;
+    const WRITER: &'static str = "test peer";
     type Msg = Probe;
 }
 
@@ -42,6 +46,8 @@ impl Topic for PongFixed {
 pub struct PingSlice;
 impl SliceTopic for PingSlice {
     const NAME: &'static str = "test/ping_slice";
+    const DEPTH: usize = 4;
+    const WRITER: &'static str = "test";
     type Meta = Probe;
     type Elem = Byte;
     const INITIAL_LEN: usize = 1 << 20;
@@ -52,6 +58,8 @@ impl SliceTopic for PingSlice {
 pub struct PongSlice;
 impl SliceTopic for PongSlice {
     const NAME: &'static str = "test/pong_slice";
+    const DEPTH: usize = 4;
+    const WRITER: &'static str = "test peer";
     type Meta = Probe;
     type Elem = Byte;
     const INITIAL_LEN: usize = 1 << 20;

@@ -133,14 +133,15 @@ fn a_full_subscriber_queue_drops_the_oldest_and_counts_it() {
     // Gaps count from a subscriber's first contact with a publisher.
     p.send(Stamp(0), &robotx_msgs::Heartbeat::default()).unwrap();
     assert_eq!(s.drain_with_envelope(|_, _| {}).unwrap(), 1);
-    let n = robotx_bus::ipc::FIXED_BUFFER as u64 + 10;
+    let depth = <topic::Heartbeat as robotx_msgs::Topic>::DEPTH;
+    let n = depth as u64 + 10;
     for i in 1..=n {
         let hb = robotx_msgs::Heartbeat { stamp: Stamp(i as i64), seq: i, ..Default::default() };
         p.send(Stamp(i as i64), &hb).unwrap();
     }
     let mut seqs = Vec::new();
     s.drain_with_envelope(|_, m| seqs.push(m.seq)).unwrap();
-    assert_eq!(seqs.len(), robotx_bus::ipc::FIXED_BUFFER);
+    assert_eq!(seqs.len(), depth);
     assert_eq!(seqs.first(), Some(&11), "the oldest were overwritten");
     assert_eq!(s.missed(), 10);
 }

@@ -7,7 +7,7 @@
 
 use crate::helm::{BoatState, Helm, HelmConfig};
 use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, SliceOutput, Trigger};
-use robotx_msgs::{GeoOrigin, HelmGridMeta, topic};
+use robotx_msgs::{HelmGridMeta, topic};
 use robotx_nav::{NavPorts, NavSource};
 use std::time::Duration;
 
@@ -36,10 +36,10 @@ pub struct HelmNode {
 pub struct DomainError(pub crate::domain::Domain);
 
 impl HelmNode {
-    /// A helm with `cfg`, ticking every `period`, taking GPS fixes local with `origin`.
-    pub fn new(cfg: HelmConfig, origin: GeoOrigin, period: Duration) -> Result<Self, DomainError> {
+    /// A helm with `cfg`, ticking every `period`.
+    pub fn new(cfg: HelmConfig, period: Duration) -> Result<Self, DomainError> {
         let helm = Helm::new(cfg).ok_or(DomainError(cfg.domain))?;
-        Ok(Self { helm, nav: NavSource::new(origin), period, ports: None })
+        Ok(Self { helm, nav: NavSource::new(), period, ports: None })
     }
 
     /// The helm.

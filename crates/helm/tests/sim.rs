@@ -102,7 +102,7 @@ fn run_with(s: Setting, mut hook: impl FnMut(f64, &HelmDecision) + 'static) -> O
     }
     ls.add(feed).unwrap();
     ls.add(robotx_tracking::TrackingNode::new(Default::default(), Default::default(), Default::default())).unwrap();
-    ls.add(HelmNode::new(s.helm, course.origin, Duration::from_millis(100)).unwrap()).unwrap();
+    ls.add(HelmNode::new(s.helm, Duration::from_millis(100)).unwrap()).unwrap();
     ls.add(EStopChain::new(ChainParams::default())).unwrap();
     let command = s.command;
     let script = s.script.unwrap_or_else(|| Box::new(move |_| Some(command)));

@@ -11,7 +11,7 @@ use crate::config::{ConfigError, LidarConfig};
 use crate::detector::{Detector, ScanStats};
 use crate::world::VehiclePose;
 use robotx_bus::{BusError, Context, Node, NodeError, Output, Setup, SliceInput, Trigger};
-use robotx_msgs::{FeatureList, GeoOrigin, topic};
+use robotx_msgs::{FeatureList, topic};
 use robotx_nav::{NavPorts, NavSource};
 
 #[derive(Clone, Copy)]
@@ -33,12 +33,12 @@ pub struct LidarNode {
 }
 
 impl LidarNode {
-    /// A node running `config`; `origin` makes `nav/fix` local when no `nav/state` comes.
-    pub fn new(config: LidarConfig, origin: GeoOrigin) -> Result<Self, ConfigError> {
+    /// A node running `config`.
+    pub fn new(config: LidarConfig) -> Result<Self, ConfigError> {
         Ok(Self {
             detector: Detector::new(config)?,
             ports: None,
-            nav: NavSource::new(origin),
+            nav: NavSource::new(),
             out: Box::default(),
             last: ScanStats::default(),
             scans: 0,

@@ -12,10 +12,10 @@ use robotx_bus::{BusError, Context, Input, LockStep, Node, NodeError, Output, Se
 use robotx_calib::Calibration;
 use robotx_lidar::{DockConfig, DockNode};
 use robotx_msgs::{
-    Briefing, DockEstimate, GpsFix, Heading, NavState, Pose2, Region, Stamp, TaskBrief, TaskId, ThrustCommand,
-    ThrustSource, topic, wrap_pi,
+    Briefing, DockEstimate, NavState, Pose2, Region, Stamp, TaskBrief, TaskId, ThrustCommand, ThrustSource, topic,
+    wrap_pi,
 };
-use robotx_nav::{NavPose, NavSource};
+use robotx_nav::NavPose;
 use robotx_sim::sensors::config::SensorConfig;
 use robotx_sim::{Course, Environment, SimNode, Wind};
 use std::cell::RefCell;
@@ -53,8 +53,7 @@ impl Record {
 
 #[derive(Default)]
 struct Seen {
-    fix: Option<GpsFix>,
-    heading: Option<Heading>,
+    nav: Option<NavState>,
     truth_nav: Option<NavState>,
     records: Vec<Record>,
 }
@@ -102,7 +101,7 @@ struct BerthDriver {
     berth: [f64; 2],
     axis: f64,
     truth: Option<Input<topic::TruthNav>>,
-    out: Option<Output<topic::Thrust>>,
+    out: Option<Output<topic::ThrustAuto>>,
 }
 
 impl BerthDriver {
@@ -121,7 +120,7 @@ impl Node for BerthDriver {
 
     fn setup(&mut self, s: &mut Setup<'_>) -> Result<(), BusError> {
         self.truth = Some(s.subscribe::<topic::TruthNav>(Trigger::Poll)?);
-        self.out = Some(s.publish::<topic::Thrust>()?);
+        self.out = Some(s.publish::<topic::ThrustAuto>()?);
         s.period(Duration::from_millis(100));
         Ok(())
     }
@@ -204,26 +203,23 @@ fn run(course: &Course, start: Pose2, sc: Scenario) -> Vec<Record> {
     }
     if let Some(d) = sc.driver {
         ls.add_boxed(d).unwrap();
+        ls.add(robotx_drivers::estop::EStopChain::new(robotx_drivers::estop::ChainParams::default())).unwrap();
     }
-    ls.add(DockNode::new(DockConfig::default(), course.origin).unwrap()).unwrap();
+    ls.add(robotx_nav::NavNode::new(course.origin)).unwrap();
+    ls.add(DockNode::new(DockConfig::default()).unwrap()).unwrap();
     let inputs = &ls.spec("dock").unwrap().inputs;
     assert!(inputs.iter().all(|(_, name, _)| !name.starts_with("sim/")), "the dock node reads {inputs:?}");
     let seen: Rc<RefCell<Seen>> = Rc::default();
     let st = seen.clone();
-    ls.tap::<topic::Fix>(move |_, m| st.borrow_mut().fix = Some(*m)).unwrap();
-    let st = seen.clone();
-    ls.tap::<topic::Heading>(move |_, m| st.borrow_mut().heading = Some(*m)).unwrap();
+    ls.tap::<topic::NavState>(move |_, m| st.borrow_mut().nav = Some(*m)).unwrap();
     let st = seen.clone();
     ls.tap::<topic::TruthNav>(move |_, m| st.borrow_mut().truth_nav = Some(*m)).unwrap();
     let st = seen.clone();
-    // The node's navigation, fed as the node is fed: the newest fix and heading at each scan.
-    let mut nav = NavSource::new(course.origin);
+    // The node's navigation, as the node reads it: the newest state at each scan.
     ls.tap::<topic::Dock>(move |t, e| {
         let mut s = st.borrow_mut();
-        let (Some(f), Some(h), Some(tn)) = (s.fix, s.heading, s.truth_nav) else { return };
-        nav.on_fix(f);
-        nav.on_heading(h);
-        let Some(n) = nav.pose() else { return };
+        let (Some(nav), Some(tn)) = (s.nav, s.truth_nav) else { return };
+        let Some(n) = nav.valid.then(|| NavPose::from_state(&nav)) else { return };
         let mid = Stamp(e.stamp.0 - 50_000_000);
         let (n, tr) = (n.at(mid), NavPose::from_state(&tn).at(mid));
         let (np, tp) = (Pose2 { x: n.x, y: n.y, yaw: n.yaw }, Pose2 { x: tr.x, y: tr.y, yaw: tr.yaw });

@@ -41,10 +41,12 @@ fn run(course: &Course, env: Environment, seconds: f64, pattern: fn(f64) -> (f32
     sensors.enabled.hydrophones = false;
     let (sim, _) = SimNode::with_sensors(course, env, sensors, &calib, 11).unwrap();
     let config = LidarConfig { boundary_enu_m: course.boundary_m.clone(), ..Default::default() };
-    let lidar = LidarNode::new(config, course.origin).unwrap();
+    let lidar = LidarNode::new(config).unwrap();
     let mut ls = LockStep::new();
     ls.add(sim).unwrap();
+    ls.add(robotx_nav::NavNode::new(course.origin)).unwrap();
     ls.add(Helmsman::new(move |t| Some(pattern(t)))).unwrap();
+    ls.add(robotx_drivers::estop::EStopChain::new(robotx_drivers::estop::ChainParams::default())).unwrap();
     ls.add(lidar).unwrap();
     let seen: Rc<RefCell<Seen>> = Rc::default();
     let s = seen.clone();

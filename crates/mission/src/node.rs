@@ -8,7 +8,7 @@ use crate::mission::{Mission, MissionOutput};
 use crate::plan::MissionPlan;
 use crate::world::World;
 use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, Trigger};
-use robotx_msgs::{GeoOrigin, HelmCommand, HelmGoal, Stamp, topic};
+use robotx_msgs::{HelmCommand, HelmGoal, Stamp, topic};
 use robotx_nav::{NavPorts, NavSource};
 use std::time::Duration;
 
@@ -41,7 +41,6 @@ pub struct MissionNode {
     seq: u32,
     key: Option<u64>,
     events: Vec<Event>,
-    origin_set: bool,
 }
 
 impl MissionNode {
@@ -49,13 +48,12 @@ impl MissionNode {
     pub fn new(plan: MissionPlan, period: Duration) -> Self {
         Self {
             mission: Mission::new(plan),
-            world: World::new(NavSource::new(GeoOrigin::default())),
+            world: World::new(NavSource::new()),
             period,
             ports: None,
             seq: 0,
             key: None,
             events: Vec::new(),
-            origin_set: false,
         }
     }
 
@@ -101,11 +99,6 @@ impl Node for MissionNode {
         let w = &mut self.world;
         w.now = now;
         if let Some(b) = ctx.latest(&p.briefing) {
-            if !self.origin_set {
-                // Fixes are made local with the origin the judges announce.
-                w.nav = NavSource::new(b.origin);
-                self.origin_set = true;
-            }
             w.briefing = Some(b);
         }
         p.nav.read(ctx, &mut w.nav);

@@ -3,8 +3,8 @@
 //! stack's topics.
 
 use robotx_msgs::{
-    Briefing, Colour, DockEstimate, FeatureList, Gate, GateList, HelmDecision, LightSequence, PingerEstimate,
-    PlacardDetections, Shape, Stamp,
+    Briefing, Colour, DockEstimate, Gate, GateList, HelmDecision, LightSequence, PingerEstimate, PlacardDetections,
+    Shape, Stamp, TrackList,
 };
 use robotx_nav::{NavPose, NavSource};
 
@@ -95,9 +95,9 @@ impl World {
     }
 
     /// The tracker's list.
-    pub fn on_tracks(&mut self, l: &FeatureList) {
+    pub fn on_tracks(&mut self, l: &TrackList) {
         self.tracks.clear();
-        for f in l.features.iter() {
+        for f in l.tracks.iter() {
             if !(f.position.x.is_finite() && f.position.y.is_finite()) {
                 continue;
             }

@@ -41,11 +41,11 @@ pub enum Colour {
     Black,
 }
 
-/// A detected (lidar) or tracked object in the local ENU frame.
+/// An object Algorithm 1 detected in the local ENU frame (`perception/features`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[repr(C)]
 pub struct Feature {
-    /// Stable id (per persistent cluster, or per track).
+    /// Stable id of Algorithm 1's persistent cluster.
     pub id: u32,
     /// Last time it was seen, ns.
     pub stamp: Stamp,
@@ -57,11 +57,11 @@ pub struct Feature {
     pub extent: [f32; 3],
     /// Highest point above the water, m.
     pub height: f32,
-    /// Points in the cluster (0 for a track).
+    /// Points in the cluster.
     pub point_count: u32,
     /// Mean lidar intensity of the cluster, 0..255.
     pub mean_intensity: f32,
-    /// Persistence lifetime (Algorithm 1's K) or a track's detection count.
+    /// Persistence lifetime (Algorithm 1's K).
     pub hits: u32,
     /// Decided colour.
     pub colour: Colour,
@@ -71,7 +71,7 @@ pub struct Feature {
     pub confidence: f32,
 }
 
-/// Features of one perception cycle, on `perception/features` (lidar) and `tracking/features`.
+/// Features of one lidar cycle, on `perception/features`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[repr(C)]
 pub struct FeatureList {
@@ -79,6 +79,46 @@ pub struct FeatureList {
     pub stamp: Stamp,
     /// The features.
     pub features: FixedVec<Feature, MAX_FEATURES>,
+}
+
+/// An object the tracker follows across lidar cycles, in the local ENU frame
+/// (`tracking/features`). Its `id` is the track's and outlives the lidar's clusters, which may
+/// split, merge or be renumbered under it; `feature_id` is the cluster last associated.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub struct Track {
+    /// The track's id.
+    pub id: u32,
+    /// The `perception/features` id last associated with it.
+    pub feature_id: u32,
+    /// Last time it was seen, ns.
+    pub stamp: Stamp,
+    /// Smoothed position, ENU m.
+    pub position: Point2,
+    /// Centroid height above the water at the last sighting, m.
+    pub z: f32,
+    /// Bounding-box extent along east, north, up at the last sighting, m.
+    pub extent: [f32; 3],
+    /// Highest point above the water at the last sighting, m.
+    pub height: f32,
+    /// Lidar cycles it was seen in.
+    pub hits: u32,
+    /// Decided colour.
+    pub colour: Colour,
+    /// Confidence in `colour`, 0..1.
+    pub colour_confidence: f32,
+    /// Confidence that this is a real object, 0..1.
+    pub confidence: f32,
+}
+
+/// The tracks of one cycle, on `tracking/features`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub struct TrackList {
+    /// Time of the lidar data of the cycle, ns.
+    pub stamp: Stamp,
+    /// The tracks, the most seen first.
+    pub tracks: FixedVec<Track, MAX_FEATURES>,
 }
 
 /// One colour vote for a feature, made by back-projecting it into a camera image.

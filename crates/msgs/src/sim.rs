@@ -84,3 +84,37 @@ pub struct LidarHits {
     /// Objects hit, by index.
     pub objects: FixedVec<ObjectLidarHits, MAX_LIDAR_HIT_OBJECTS>,
 }
+
+/// Most tasks in one [`SimScore`].
+pub const MAX_SCORE_TASKS: usize = 8;
+
+/// One task's line of the judge's scorecard.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub struct TaskScoreLine {
+    /// The task.
+    pub task: crate::mission::TaskId,
+    /// Points, >= 0.
+    pub score: f64,
+    /// The most it can score.
+    pub max: f64,
+    /// Contacts counted against it.
+    pub contacts: u32,
+    /// Why it scored what it did, one note a line, in event order (cut at capacity, the cut
+    /// marked with a last line `...`).
+    pub notes: FixedStr<1000>,
+}
+
+/// The judge's scorecard now, on `sim/score`: whenever it changes, and every second.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub struct SimScore {
+    /// Simulated time of the card, ns.
+    pub stamp: Stamp,
+    /// The tasks, in task order.
+    pub tasks: FixedVec<TaskScoreLine, MAX_SCORE_TASKS>,
+    /// Sum of the scores.
+    pub total: f64,
+    /// Sum of the maxima.
+    pub max_total: f64,
+}

@@ -3,6 +3,11 @@
 //! A fixed-size topic carries one [`Message`]; a slice topic carries a [`Message`] header and a
 //! slice of [`Element`]s (scans, images, audio). The marker types here are what nodes and the bus
 //! are generic over: `bus.publisher::<topic::NavState>()`.
+//!
+//! [`TABLE`] is the one place a topic is defined: name, type, queue depth and writer. The writer
+//! is the stack's node for it; in simulation the simulator (`sim`) stands in for the drivers
+//! (`gps`, `velodyne`, `camera`, `hydrophones`) and a test harness may stand in for any node,
+//! but never beside it: the executors refuse a second writer of a topic at set-up.
 
 use core::fmt::Debug;
 use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
@@ -38,6 +43,11 @@ impl<T> Element for T where T: ZeroCopySend + bytemuck::Pod + Debug + Default + 
 pub trait Topic: Send + Sync + 'static {
     /// The name (also the iceoryx2 service name below the run's prefix and the MCAP topic).
     const NAME: &'static str;
+    /// Subscriber queue depth: how many unread messages a subscriber keeps before the oldest is
+    /// lost (and counted). Rate times the longest a reader may fall behind.
+    const DEPTH: usize;
+    /// The one node allowed to write it (the executor refuses a second writer).
+    const WRITER: &'static str;
     /// The message type.
     type Msg: Message;
 }
@@ -46,6 +56,10 @@ pub trait Topic: Send + Sync + 'static {
 pub trait SliceTopic: Send + Sync + 'static {
     /// The name.
     const NAME: &'static str;
+    /// Subscriber queue depth (samples).
+    const DEPTH: usize;
+    /// The one node allowed to write it.
+    const WRITER: &'static str;
     /// The metadata header.
     type Meta: Message;
     /// The slice element.
@@ -54,165 +68,164 @@ pub trait SliceTopic: Send + Sync + 'static {
     const INITIAL_LEN: usize;
 }
 
-macro_rules! fixed_topics {
-    ($($(#[$doc:meta])* $marker:ident : $msg:ty = $name:literal;)*) => {
+/// What the table says of a topic: everything a tool needs without the type.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TopicInfo {
+    /// The name.
+    pub name: &'static str,
+    /// True for a slice topic.
+    pub slice: bool,
+    /// The message (or slice header) type's name.
+    pub msg: &'static str,
+    /// Subscriber queue depth.
+    pub depth: usize,
+    /// The node that writes it.
+    pub writer: &'static str,
+}
+
+/// The topic table: every topic of the stack, once. Each line gives the marker type, the
+/// message type, the name, the subscriber queue depth and the one node allowed to write it, and
+/// generates the marker, [`TABLE`] and the exported [`for_each_topic!`] that the recorder,
+/// replay and codec iterate, so none of them can miss a topic.
+macro_rules! topic_table {
+    (
+        $d:tt
+        fixed {
+            $($(#[$fdoc:meta])* $fm:ident : $fmsg:ty = $fname:literal, depth $fdepth:literal, writer $fw:literal;)*
+        }
+        slice {
+            $($(#[$sdoc:meta])* $sm:ident : $smeta:ty, [$selem:ty; $slen:expr] = $sname:literal, depth $sdepth:literal, writer $sw:literal;)*
+        }
+    ) => {
         $(
-            $(#[$doc])*
+            $(#[$fdoc])*
             #[derive(Debug, Clone, Copy)]
-            pub struct $marker;
-            impl Topic for $marker {
-                const NAME: &'static str = $name;
-                type Msg = $msg;
+            pub struct $fm;
+            impl Topic for $fm {
+                const NAME: &'static str = $fname;
+                const DEPTH: usize = $fdepth;
+                const WRITER: &'static str = $fw;
+                type Msg = $fmsg;
             }
         )*
+        $(
+            $(#[$sdoc])*
+            #[derive(Debug, Clone, Copy)]
+            pub struct $sm;
+            impl SliceTopic for $sm {
+                const NAME: &'static str = $sname;
+                const DEPTH: usize = $sdepth;
+                const WRITER: &'static str = $sw;
+                type Meta = $smeta;
+                type Elem = $selem;
+                const INITIAL_LEN: usize = $slen;
+            }
+        )*
+
+        /// Every topic of the stack, in table order.
+        pub const TABLE: &[TopicInfo] = &[
+            $(TopicInfo { name: $fname, slice: false, msg: stringify!($fmsg), depth: $fdepth, writer: $fw },)*
+            $(TopicInfo { name: $sname, slice: true, msg: stringify!($smeta), depth: $sdepth, writer: $sw },)*
+        ];
+
+        /// Calls `$m!(fixed Marker)` or `$m!(slice Marker)` for every topic of the table, so
+        /// code that handles "every topic" (the recorder, replay, the codec) cannot forget one.
+        #[macro_export]
+        macro_rules! for_each_topic {
+            ($d m:ident) => {
+                $( $d m!(fixed $fm); )*
+                $( $d m!(slice $sm); )*
+            };
+        }
     };
 }
 
-macro_rules! slice_topics {
-    ($($(#[$doc:meta])* $marker:ident : $meta:ty, [$elem:ty; $len:expr] = $name:literal;)*) => {
-        $(
-            $(#[$doc])*
-            #[derive(Debug, Clone, Copy)]
-            pub struct $marker;
-            impl SliceTopic for $marker {
-                const NAME: &'static str = $name;
-                type Meta = $meta;
-                type Elem = $elem;
-                const INITIAL_LEN: usize = $len;
-            }
-        )*
-    };
-}
-
-fixed_topics! {
+topic_table! {
+    $
+    fixed {
     /// The run's clock, once per executor step.
-    Clock: crate::ClockTick = "system/clock";
+    Clock: crate::ClockTick = "system/clock", depth 8, writer "executor";
     /// GPS fixes.
-    Fix: crate::GpsFix = "nav/fix";
+    Fix: crate::GpsFix = "nav/fix", depth 64, writer "gps";
     /// Heading.
-    Heading: crate::Heading = "nav/heading";
+    Heading: crate::Heading = "nav/heading", depth 64, writer "gps";
     /// Fused navigation state.
-    NavState: crate::NavState = "nav/state";
-    /// Lidar features (Algorithm 1's output).
-    LidarFeatures: crate::FeatureList = "perception/features";
+    NavState: crate::NavState = "nav/state", depth 64, writer "nav";
+    /// Lidar features (Algorithm 1's output; ids are its persistent clusters').
+    LidarFeatures: crate::FeatureList = "perception/features", depth 16, writer "lidar";
     /// Colour votes from the camera.
-    Colours: crate::ColourVotes = "perception/colours";
+    Colours: crate::ColourVotes = "perception/colours", depth 16, writer "vision_colour";
     /// Placard detections.
-    Placards: crate::PlacardDetections = "perception/placards";
+    Placards: crate::PlacardDetections = "perception/placards", depth 64, writer "vision_placards";
     /// The light-buoy sequence.
-    LightSequence: crate::LightSequence = "perception/light_sequence";
+    LightSequence: crate::LightSequence = "perception/light_sequence", depth 64, writer "vision_light";
     /// Acoustic bearings.
-    Bearing: crate::Bearing = "acoustic/bearing";
+    Bearing: crate::Bearing = "acoustic/bearing", depth 64, writer "acoustic_bearing";
     /// The pinger estimate.
-    Pinger: crate::PingerEstimate = "acoustic/pinger";
-    /// Tracked features.
-    Tracks: crate::FeatureList = "tracking/features";
+    Pinger: crate::PingerEstimate = "acoustic/pinger", depth 64, writer "acoustic_pinger";
+    /// Tracked objects (ids are the tracker's, not the lidar's).
+    Tracks: crate::TrackList = "tracking/features", depth 16, writer "tracking";
     /// Obstacles (buffered hulls).
-    Obstacles: crate::ObstacleList = "tracking/obstacles";
+    Obstacles: crate::ObstacleList = "tracking/obstacles", depth 16, writer "tracking";
     /// Recognised gates.
-    Gates: crate::GateList = "tracking/gates";
+    Gates: crate::GateList = "tracking/gates", depth 16, writer "tracking";
     /// The mission's order to the helm.
-    HelmCommand: crate::HelmCommand = "helm/command";
+    HelmCommand: crate::HelmCommand = "helm/command", depth 64, writer "mission";
     /// The helm's decision.
-    HelmDecision: crate::HelmDecision = "helm/decision";
+    HelmDecision: crate::HelmDecision = "helm/decision", depth 64, writer "helm";
     /// Thrust requested by the autonomy (helm and observation mode).
-    ThrustAuto: crate::ThrustCommand = "control/thrust_auto";
+    ThrustAuto: crate::ThrustCommand = "control/thrust_auto", depth 64, writer "helm";
     /// Thrust requested by a human (OCU or shore console).
-    ThrustManual: crate::ThrustCommand = "control/thrust_manual";
+    ThrustManual: crate::ThrustCommand = "control/thrust_manual", depth 64, writer "ocu";
     /// The thrust the motor driver applies: the e-stop chain's choice among the above.
-    Thrust: crate::ThrustCommand = "control/thrust";
+    Thrust: crate::ThrustCommand = "control/thrust", depth 64, writer "estop_chain";
     /// Task status.
-    TaskStatus: crate::TaskStatus = "mission/status";
+    TaskStatus: crate::TaskStatus = "mission/status", depth 64, writer "mission";
     /// Task reports.
-    TaskReport: crate::TaskReport = "mission/report";
+    TaskReport: crate::TaskReport = "mission/report", depth 64, writer "mission";
     /// The course announcement.
-    Briefing: crate::Briefing = "mission/briefing";
+    Briefing: crate::Briefing = "mission/briefing", depth 64, writer "shore_link";
     /// The light buoy to watch.
-    LightTarget: crate::LightTarget = "mission/light_target";
+    LightTarget: crate::LightTarget = "mission/light_target", depth 64, writer "mission";
     /// The dock as the lidar fits it.
-    Dock: crate::DockEstimate = "perception/dock";
+    Dock: crate::DockEstimate = "perception/dock", depth 64, writer "dock";
     /// Heartbeats.
-    Heartbeat: crate::Heartbeat = "system/heartbeat";
+    Heartbeat: crate::Heartbeat = "system/heartbeat", depth 64, writer "shore_link";
     /// E-stop state.
-    EStop: crate::EStop = "system/estop";
+    EStop: crate::EStop = "system/estop", depth 64, writer "ocu";
     /// Executor statistics per node.
-    Health: crate::NodeHealth = "system/health";
+    Health: crate::NodeHealth = "system/health", depth 64, writer "executor";
     /// Simulator ground truth: the boat's true state.
-    TruthNav: crate::NavState = "sim/truth_nav";
+    TruthNav: crate::NavState = "sim/truth_nav", depth 64, writer "sim";
     /// Simulator ground truth: every course object.
-    TruthObjects: crate::TruthObjects = "sim/objects";
+    TruthObjects: crate::TruthObjects = "sim/objects", depth 16, writer "sim";
     /// Simulator ground truth: hull contacts.
-    Contacts: crate::SimContact = "sim/contacts";
+    Contacts: crate::SimContact = "sim/contacts", depth 64, writer "sim";
+    /// The judge's scorecard (test harnesses only, as all of `sim/*`).
+    Score: crate::SimScore = "sim/score", depth 16, writer "sim";
     /// Simulator ground truth: what each lidar scan hit.
-    LidarHits: crate::LidarHits = "sim/lidar_hits";
-}
-
-slice_topics! {
-    /// Lidar rotations: up to ~130k points each.
-    LidarScan: crate::LidarScanMeta, [crate::LidarPoint; 32_768] = "sensors/lidar";
-    /// Camera images (bytes).
-    CameraFrame: crate::CameraFrameMeta, [u8; 1280 * 720 * 3] = "sensors/camera";
-    /// Hydrophone blocks (interleaved int16).
-    Hydrophones: crate::HydrophoneBlockMeta, [i16; 4 * 25_000] = "sensors/hydrophones";
-    /// The helm's combined objective grid (f32 utilities).
-    HelmGrid: crate::HelmGridMeta, [f32; 360 * 21] = "helm/grid";
-}
-
-/// Calls `$m!(fixed Marker)` or `$m!(slice Marker)` for every topic of the stack, so code that
-/// handles "every topic" (the recorder, replay, the CLI) cannot forget one.
-#[macro_export]
-macro_rules! for_each_topic {
-    ($m:ident) => {
-        $m!(fixed Clock);
-        $m!(fixed Fix);
-        $m!(fixed Heading);
-        $m!(fixed NavState);
-        $m!(fixed LidarFeatures);
-        $m!(fixed Colours);
-        $m!(fixed Placards);
-        $m!(fixed LightSequence);
-        $m!(fixed Bearing);
-        $m!(fixed Pinger);
-        $m!(fixed Tracks);
-        $m!(fixed Obstacles);
-        $m!(fixed Gates);
-        $m!(fixed HelmCommand);
-        $m!(fixed HelmDecision);
-        $m!(fixed ThrustAuto);
-        $m!(fixed ThrustManual);
-        $m!(fixed Thrust);
-        $m!(fixed TaskStatus);
-        $m!(fixed TaskReport);
-        $m!(fixed Briefing);
-        $m!(fixed LightTarget);
-        $m!(fixed Dock);
-        $m!(fixed Heartbeat);
-        $m!(fixed EStop);
-        $m!(fixed Health);
-        $m!(fixed TruthNav);
-        $m!(fixed TruthObjects);
-        $m!(fixed Contacts);
-        $m!(fixed LidarHits);
-        $m!(slice LidarScan);
-        $m!(slice CameraFrame);
-        $m!(slice Hydrophones);
-        $m!(slice HelmGrid);
-    };
-}
-
-/// Every topic name, in [`for_each_topic!`] order.
-pub fn all_names() -> Vec<&'static str> {
-    let mut v = Vec::new();
-    macro_rules! push {
-        (fixed $t:ident) => {
-            v.push(<$t as Topic>::NAME)
-        };
-        (slice $t:ident) => {
-            v.push(<$t as SliceTopic>::NAME)
-        };
+    LidarHits: crate::LidarHits = "sim/lidar_hits", depth 16, writer "sim";
     }
-    for_each_topic!(push);
-    v
+    slice {
+    /// Lidar rotations: up to ~130k points each.
+    LidarScan: crate::LidarScanMeta, [crate::LidarPoint; 32_768] = "sensors/lidar", depth 4, writer "velodyne";
+    /// Camera images (bytes).
+    CameraFrame: crate::CameraFrameMeta, [u8; 1280 * 720 * 3] = "sensors/camera", depth 4, writer "camera";
+    /// Hydrophone blocks (interleaved int16).
+    Hydrophones: crate::HydrophoneBlockMeta, [i16; 4 * 25_000] = "sensors/hydrophones", depth 4, writer "hydrophones";
+    /// The helm's combined objective grid (f32 utilities).
+    HelmGrid: crate::HelmGridMeta, [f32; 360 * 21] = "helm/grid", depth 4, writer "helm";
+    }
+}
+
+/// Every topic name, in table order.
+pub fn all_names() -> Vec<&'static str> {
+    TABLE.iter().map(|t| t.name).collect()
+}
+
+/// The table's entry for `name`.
+pub fn info(name: &str) -> Option<&'static TopicInfo> {
+    TABLE.iter().find(|t| t.name == name)
 }
 
 #[cfg(test)]

@@ -1,16 +1,18 @@
-//! The vehicle's pose for perception, from the navigation messages.
+//! Navigation: the one node that turns `nav/fix` and `nav/heading` into `nav/state`
+//! ([`NavNode`]), and what every other node uses to read it ([`NavPorts`], [`NavSource`]).
 //!
-//! Perception nodes need the pose at a sensor's time. It comes from `nav/state` when a valid one
-//! has arrived (a navigation filter's output); otherwise from `nav/fix` (made local with the
-//! course's ENU origin) and `nav/heading`, which is all the simulator and the raw drivers
-//! publish. A fix's position carries white noise (a V102: a third of a metre each fix) that
-//! would move every world-frame detection by that much from frame to frame, so fixes go
-//! through [`FixSmoother`], over [`POSE_TAU_S`]: long, so that a buoy placed by the lidar a few
-//! seconds ago is still where the helm thinks, seen from the boat. Neither source carries roll
-//! or pitch: the pose is level.
+//! A fix's position carries white noise (a V102: a third of a metre each fix) that would move
+//! every world-frame detection by that much from frame to frame, so fixes go through
+//! [`FixSmoother`], over [`POSE_TAU_S`]: long, so that a buoy placed by the lidar a few seconds
+//! ago is still where the helm thinks, seen from the boat. The pose is level (no roll or pitch).
+//! One smoother for the whole stack means the lidar, the camera, the hydrophones and the helm
+//! all place things with the same pose.
 
+mod node;
+
+pub use node::{FIX_STALE_S, HEADING_STALE_S, NavNode, NavStats};
 use robotx_bus::{BusError, Context, Input, Setup, Trigger};
-use robotx_msgs::{FixQuality, GeoOrigin, GpsFix, Heading, NavState, Stamp, topic, wrap_pi};
+use robotx_msgs::{NavState, Stamp, topic, wrap_pi};
 
 /// The vehicle's pose and motion at a time.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -140,20 +142,16 @@ impl FixSmoother {
     }
 }
 
-/// The newest navigation messages, and the pose they give.
-#[derive(Clone, Copy, Debug)]
+/// The newest `nav/state`, and the pose it gives.
+#[derive(Clone, Copy, Debug, Default)]
 pub struct NavSource {
-    origin: GeoOrigin,
     nav: Option<NavState>,
-    fix: Option<GpsFix>,
-    heading: Option<Heading>,
-    smoother: FixSmoother,
 }
 
 impl NavSource {
-    /// A source that makes fixes local with `origin`.
-    pub fn new(origin: GeoOrigin) -> Self {
-        Self { origin, nav: None, fix: None, heading: None, smoother: FixSmoother::new(POSE_TAU_S) }
+    /// A source with nothing yet.
+    pub fn new() -> Self {
+        Self::default()
     }
 
     /// Takes a `nav/state`.
@@ -161,36 +159,10 @@ impl NavSource {
         self.nav = Some(n);
     }
 
-    /// Takes a `nav/fix`.
-    pub fn on_fix(&mut self, f: GpsFix) {
-        self.fix = Some(f);
-    }
-
-    /// Takes a `nav/heading`.
-    pub fn on_heading(&mut self, h: Heading) {
-        self.heading = Some(h);
-    }
-
-    /// The pose from the newest messages, if there is one: a valid `nav/state`, else the newest
-    /// fix (smoothed, with a fix) and heading (brought to the fix's time with its rate).
-    pub fn pose(&mut self) -> Option<NavPose> {
-        if let Some(nav) = self.nav.filter(|n| n.valid) {
-            return Some(NavPose::from_state(&nav));
-        }
-        let (fix, heading) = (self.fix?, self.heading?);
-        if fix.quality == FixQuality::NoFix || !(fix.lat_deg.is_finite() && fix.lon_deg.is_finite()) {
-            return None;
-        }
-        let (x, y) = self.origin.to_enu(fix.lat_deg, fix.lon_deg);
-        let rate = if heading.rate_valid { heading.yaw_rate as f64 } else { 0.0 };
-        let yaw = heading.yaw + rate * fix.stamp.secs_since(heading.stamp);
-        let over_ground = fix.velocity_valid.then(|| {
-            let (s, c) = (fix.cog_rad as f64).sin_cos();
-            [fix.sog_mps as f64 * c, fix.sog_mps as f64 * s]
-        });
-        let velocity = over_ground.unwrap_or([0.0, 0.0]);
-        let [x, y] = self.smoother.update(fix.stamp, [x, y], over_ground);
-        yaw.is_finite().then_some(NavPose { stamp: fix.stamp, x, y, yaw: wrap_pi(yaw), velocity, yaw_rate: rate })
+    /// The pose of the newest state, if it is valid (an invalid one, stale or without a
+    /// heading, gives none: better no detection than one placed with a pose from before).
+    pub fn pose(&self) -> Option<NavPose> {
+        self.nav.filter(|n| n.valid).map(|n| NavPose::from_state(&n))
     }
 }
 
@@ -290,50 +262,37 @@ mod tests {
     }
 
     #[test]
-    fn a_valid_state_wins_and_a_fix_without_heading_gives_nothing() {
-        let mut n = NavSource::new(GeoOrigin::default());
-        n.on_fix(GpsFix { quality: FixQuality::Gps, ..Default::default() });
-        assert!(n.pose().is_none(), "no heading yet");
-        n.on_heading(Heading { yaw: 1.0, ..Default::default() });
-        assert!((n.pose().unwrap().yaw - 1.0).abs() < 1e-6);
-        let mut s = NavState { valid: true, ..Default::default() };
+    fn only_a_valid_state_gives_a_pose() {
+        let mut n = NavSource::new();
+        assert!(n.pose().is_none());
+        let mut s = NavState { valid: false, ..Default::default() };
         s.pose.x = 7.0;
         n.on_state(s);
+        assert!(n.pose().is_none(), "a stale state is no pose");
+        n.on_state(NavState { valid: true, ..s });
         assert_eq!(n.pose().unwrap().x, 7.0);
         let extrapolated = NavPose { velocity: [1.0, 0.0], ..Default::default() }.at(Stamp::from_secs_f64(2.0));
         assert!((extrapolated.x - 2.0).abs() < 1e-12);
     }
 }
 
-/// A node's subscriptions to the navigation topics (`nav/state`, `nav/fix`, `nav/heading`),
-/// polled: the node reads the newest of each into its [`NavSource`] before it uses the pose.
+/// A node's subscription to `nav/state`, polled: the node reads the newest into its
+/// [`NavSource`] before it uses the pose.
 #[derive(Clone, Copy, Debug)]
 pub struct NavPorts {
     state: Input<topic::NavState>,
-    fix: Input<topic::Fix>,
-    heading: Input<topic::Heading>,
 }
 
 impl NavPorts {
-    /// Subscribes to the three topics.
+    /// Subscribes to `nav/state`.
     pub fn setup(s: &mut Setup<'_>) -> Result<Self, BusError> {
-        Ok(Self {
-            state: s.subscribe::<topic::NavState>(Trigger::Poll)?,
-            fix: s.subscribe::<topic::Fix>(Trigger::Poll)?,
-            heading: s.subscribe::<topic::Heading>(Trigger::Poll)?,
-        })
+        Ok(Self { state: s.subscribe::<topic::NavState>(Trigger::Poll)? })
     }
 
-    /// The newest of each into `nav`.
+    /// The newest state into `nav`.
     pub fn read(&self, ctx: &mut Context<'_>, nav: &mut NavSource) {
         if let Some(n) = ctx.latest(&self.state) {
             nav.on_state(n);
-        }
-        if let Some(f) = ctx.latest(&self.fix) {
-            nav.on_fix(f);
-        }
-        if let Some(h) = ctx.latest(&self.heading) {
-            nav.on_heading(h);
         }
     }
 }

@@ -30,6 +30,7 @@ fn full_sim(c: &mut Criterion) {
         Some((0.8 + turn, 0.8 - turn))
     }))
     .expect("weave");
+    ls.add(robotx_drivers::estop::EStopChain::new(robotx_drivers::estop::ChainParams::default())).expect("chain");
     ls.add(sim).expect("sim");
     let counts = Rc::new([Cell::new(0u64), Cell::new(0), Cell::new(0), Cell::new(0)]);
     let k = counts.clone();

@@ -1,6 +1,7 @@
 //! A scripted helmsman for tests and benchmarks: differential thrust at 10 Hz from a function of
 //! simulated time, `None` meaning silence (so the thrusters' command timeout can be tested).
-//! Until the helm exists (issue 9), this is what drives the boat in simulation.
+//! It stands where the helm would: its commands reach the simulator through the e-stop chain
+//! (`robotx_drivers::EStopChain`), which a run must include, as on the boat.
 
 use robotx_bus::{BusError, Context, Node, NodeError, Output, Setup};
 use robotx_msgs::{ThrustCommand, ThrustSource, topic};
@@ -12,7 +13,7 @@ pub type ThrustScript = Box<dyn FnMut(f64) -> Option<(f32, f32)> + Send>;
 /// Publishes `control/thrust_auto` every 100 ms from a script.
 pub struct Helmsman {
     script: ThrustScript,
-    out: Option<Output<topic::Thrust>>,
+    out: Option<Output<topic::ThrustAuto>>,
 }
 
 impl Helmsman {
@@ -33,7 +34,7 @@ impl Node for Helmsman {
     }
 
     fn setup(&mut self, s: &mut Setup<'_>) -> Result<(), BusError> {
-        self.out = Some(s.publish::<topic::Thrust>()?);
+        self.out = Some(s.publish::<topic::ThrustAuto>()?);
         s.period(Duration::from_millis(100));
         Ok(())
     }

@@ -15,7 +15,7 @@ use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, Slice
 use robotx_calib::Calibration;
 use robotx_msgs::{
     CameraFrameMeta, FixedStr, GpsFix, Heading, HydrophoneBlockMeta, LidarHits, LidarPoint, LidarScanMeta, NavState,
-    Point2, Pose2, SimContact, Stamp, TaskId, ThrustSource, TruthObject, TruthObjects, topic, wrap_pi,
+    Point2, Pose2, SimContact, SimScore, Stamp, TaskId, ThrustSource, TruthObject, TruthObjects, topic, wrap_pi,
 };
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -84,6 +84,7 @@ struct Ports {
     objects: Output<topic::TruthObjects>,
     contacts: Output<topic::Contacts>,
     briefing: Output<topic::Briefing>,
+    score: Output<topic::Score>,
     sensors: Option<SensorPorts>,
 }
 
@@ -135,6 +136,8 @@ pub struct SimNode {
     /// Publish the announcement (off: a test plays the judges itself, or none at all).
     announce: bool,
     log: Arc<Mutex<JudgesLog>>,
+    /// The card last published on `sim/score`.
+    last_score: Option<SimScore>,
 }
 
 /// Which task an object belongs to, from its field path in the course.
@@ -154,24 +157,7 @@ fn task_of_path(path: &str) -> Option<TaskId> {
 impl SimNode {
     /// A simulator of `course` in `env`, judged with the default rules.
     pub fn new(course: &Course, env: Environment) -> Result<(Self, SimHandle), SimNodeError> {
-        let world = SimWorld::robotx(course, env)?;
-        let judge = Arc::new(Mutex::new(Judge::new(course, JudgeConfig::default())?));
-        let task_of = world.objects().iter().map(|o| task_of_path(&o.path)).collect();
-        let briefing = course.briefing(JudgeConfig::default().dock_dwell_s);
-        let node = Self {
-            world,
-            judge: judge.clone(),
-            task_of,
-            ports: None,
-            ticks: 0,
-            objects_every: 10,
-            sensors: None,
-            briefing,
-            announce: true,
-            log: Arc::default(),
-        };
-        let log = node.log.clone();
-        Ok((node, SimHandle { judge, log }))
+        Self::from_world(SimWorld::robotx(course, env)?, course)
     }
 
     /// A simulator of a world built by hand (`SimWorld::from_objects`: a test's buoy field, a
@@ -191,6 +177,7 @@ impl SimNode {
             briefing,
             announce: true,
             log: Arc::default(),
+            last_score: None,
         };
         let log = node.log.clone();
         Ok((node, SimHandle { judge, log }))
@@ -282,6 +269,7 @@ impl Node for SimNode {
             objects: s.publish::<topic::TruthObjects>()?,
             contacts: s.publish::<topic::Contacts>()?,
             briefing: s.publish::<topic::Briefing>()?,
+            score: s.publish::<topic::Score>()?,
             sensors: match self.sensors {
                 Some(_) => Some(SensorPorts {
                     fix: s.publish::<topic::Fix>()?,
@@ -302,6 +290,7 @@ impl Node for SimNode {
         let Some(ports) = self.ports.as_ref() else { return Err("sim node not set up".into()) };
         let (thrust, reports, status) = (ports.thrust, ports.reports, ports.status);
         let (truth, objects, contacts, briefing) = (ports.truth, ports.objects, ports.contacts, ports.briefing);
+        let score = ports.score;
         let sensor_ports = ports.sensors;
         let now = ctx.now();
         // Commands: the newest wins; an e-stop command is zero thrust. No command for the
@@ -334,7 +323,15 @@ impl Node for SimNode {
             })
             .collect();
         judge.observe(t, self.world.boat().pose(), &events);
+        // The card on `sim/score` when it changes, and every second for late subscribers.
+        let every = (1.0 / self.world.boat().dt()).round().max(1.0) as u64;
+        let card = judge.scorecard().to_msg(now);
         drop(judge);
+        let changed = self.last_score.is_none_or(|l| SimScore { stamp: now, ..l } != card);
+        if changed || self.ticks % every == 1 {
+            ctx.publish(&score, &card);
+            self.last_score = Some(card);
+        }
         let mut log = match self.log.lock() {
             Ok(l) => l,
             Err(p) => p.into_inner(),
@@ -355,7 +352,6 @@ impl Node for SimNode {
         }
         drop(log);
         // The judges' announcement, at the start and every second after (a retained message).
-        let every = (1.0 / self.world.boat().dt()).round().max(1.0) as u64;
         if self.announce && self.ticks % every == 1 {
             self.briefing.stamp = now;
             ctx.publish(&briefing, &self.briefing);

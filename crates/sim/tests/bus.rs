@@ -27,6 +27,7 @@ fn run_on(
     let (sim, handle) = SimNode::new(&course, Environment::CALM).unwrap();
     let mut ls = LockStep::new();
     ls.add(Helmsman::new(move |t| (t < stop_at).then_some((1.0, 1.0)))).unwrap();
+    ls.add(robotx_drivers::estop::EStopChain::new(robotx_drivers::estop::ChainParams::default())).unwrap();
     ls.add(sim).unwrap();
     let track: Rc<RefCell<Vec<(Stamp, f64, f64)>>> = Rc::default();
     let t2 = track.clone();
@@ -80,7 +81,8 @@ fn thrust_from_the_bus_drives_the_boat_through_both_gates_and_the_judge_scores_t
     let (_, x40, y40) = track[4000];
     assert!((50.0..62.0).contains(&x40), "x at 40 s: {x40}");
     assert!(y40.abs() < 0.5, "y at 40 s: {y40}");
-    // Commands stop at 40 s: after the 1 s timeout the thrusters stop and the boat coasts down.
+    // Commands stop at 40 s: after the e-stop chain's 0.5 s timeout the motors get zero and the
+    // boat coasts down.
     let (_, x50, _) = track[5000];
     let (_, x49, _) = track[4900];
     assert!(x50 - x49 < 0.1, "still under way at {} m/s", (x50 - x49) / 1.0);
@@ -101,5 +103,7 @@ fn two_simulated_runs_write_identical_logs() {
     let log = Log::read(&a).unwrap();
     assert_eq!(log.decode::<topic::TruthNav>().unwrap().len(), 1001);
     assert_eq!(log.decode::<topic::TruthObjects>().unwrap().len(), 101);
-    assert_eq!(log.decode::<topic::Thrust>().unwrap().len(), 50);
+    // The helmsman's 10 Hz requests, and the chain's 20 Hz choice the simulator obeys.
+    assert_eq!(log.decode::<topic::ThrustAuto>().unwrap().len(), 50);
+    assert_eq!(log.decode::<topic::Thrust>().unwrap().len(), 201);
 }

@@ -3,7 +3,9 @@
 //! `cargo bench -p robotx-tracking --bench tracking`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use robotx_msgs::{Colour, ColourVote, ColourVotes, Feature, FeatureList, GateList, ObstacleList, Point2, Stamp};
+use robotx_msgs::{
+    Colour, ColourVote, ColourVotes, Feature, FeatureList, GateList, ObstacleList, Point2, Stamp, TrackList,
+};
 use robotx_tracking::{GateFinder, GateParams, ObstacleManager, ObstacleParams, Tracker, TrackerParams};
 use std::hint::black_box;
 
@@ -33,7 +35,7 @@ fn run(c: &mut Criterion, name: &str, renumber: bool) {
     let mut tracker = Tracker::new(TrackerParams::default());
     let mut obstacles = ObstacleManager::new(ObstacleParams::default());
     let mut gates = GateFinder::new(GateParams::default());
-    let (mut ol, mut gl, mut tl) = (ObstacleList::default(), GateList::default(), FeatureList::default());
+    let (mut ol, mut gl, mut tl) = (ObstacleList::default(), GateList::default(), TrackList::default());
     let cycle = |k: u64| {
         let mut l = cycle(k);
         if renumber {

@@ -5,7 +5,7 @@ use crate::gate::{GateFinder, GateParams};
 use crate::obstacle::{ObstacleManager, ObstacleParams};
 use crate::track::{Tracker, TrackerParams};
 use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, Trigger};
-use robotx_msgs::{FeatureList, GateList, ObstacleList, topic};
+use robotx_msgs::{GateList, ObstacleList, TrackList, topic};
 
 #[derive(Clone, Copy)]
 struct Ports {
@@ -22,7 +22,7 @@ pub struct TrackingNode {
     obstacles: ObstacleManager,
     gates: GateFinder,
     ports: Option<Ports>,
-    out_tracks: Box<FeatureList>,
+    out_tracks: Box<TrackList>,
     out_obstacles: Box<ObstacleList>,
     out_gates: Box<GateList>,
 }

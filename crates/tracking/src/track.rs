@@ -22,7 +22,7 @@
 //! id, weighted by their confidence; the decision is the heaviest colour, its confidence the
 //! share of the weight it has.
 
-use robotx_msgs::{Colour, ColourVotes, Feature, FeatureList, Point2, Stamp};
+use robotx_msgs::{Colour, ColourVotes, Feature, FeatureList, Point2, Stamp, TrackList};
 
 /// Parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -382,28 +382,32 @@ impl Tracker {
         }
     }
 
-    /// The tracks as a feature list (`tracking/features`): id, smoothed position, hits, the
-    /// colour decision. At most the list's capacity, the most seen first.
-    pub fn to_msg(&mut self, stamp: Stamp, out: &mut FeatureList) {
+    /// The tracks as `tracking/features`: id, smoothed position, hits, the colour decision, the
+    /// last sighting's size. At most the list's capacity, the most seen first.
+    pub fn to_msg(&mut self, stamp: Stamp, out: &mut TrackList) {
         out.stamp = stamp;
-        out.features.clear();
+        out.tracks.clear();
         self.order.clear();
         self.order.extend(0..self.tracks.len());
         let tracks = &self.tracks;
         self.order.sort_unstable_by(|&a, &b| tracks[b].hits.cmp(&tracks[a].hits).then(tracks[a].id.cmp(&tracks[b].id)));
         for t in self.order.iter().map(|&i| &tracks[i]) {
             let (colour, colour_confidence) = t.colour();
-            let f = Feature {
+            let f = &t.feature;
+            let m = robotx_msgs::Track {
                 id: t.id,
+                feature_id: f.id,
                 stamp: t.last_seen,
                 position: Point2 { x: t.position[0], y: t.position[1] },
+                z: f.z,
+                extent: f.extent,
+                height: f.height,
                 hits: t.hits,
-                point_count: 0,
                 colour,
                 colour_confidence,
-                ..t.feature
+                confidence: f.confidence,
             };
-            if out.features.push(f).is_err() {
+            if out.tracks.push(m).is_err() {
                 break;
             }
         }
@@ -520,10 +524,11 @@ mod tests {
         ended.extend_from_slice(tr2.ended());
         assert_eq!(ended, [1]);
         // The message: the decision, the smoothed position, the most seen first.
-        let mut out = FeatureList::default();
+        let mut out = TrackList::default();
         tr.to_msg(Stamp::from_secs_f64(3.0), &mut out);
-        assert_eq!(out.features.len(), 1);
-        assert_eq!((out.features.as_slice()[0].colour, out.features.as_slice()[0].hits), (Colour::Red, 31));
+        assert_eq!(out.tracks.len(), 1);
+        let t = out.tracks.as_slice()[0];
+        assert_eq!((t.colour, t.hits, t.feature_id), (Colour::Red, 31, 7));
     }
 
     #[test]

@@ -13,7 +13,7 @@
 use robotx_bus::LockStep;
 use robotx_calib::Calibration;
 use robotx_lidar::{LidarConfig, LidarNode};
-use robotx_msgs::{Colour, FeatureList, GateList, NavState, ObstacleList, Point2, TruthObjects, topic};
+use robotx_msgs::{Colour, GateList, NavState, ObstacleList, Point2, TrackList, TruthObjects, topic};
 use robotx_nav::NavSource;
 use robotx_sim::course::Placed;
 use robotx_sim::sensors::config::SensorConfig;
@@ -37,7 +37,7 @@ struct State {
     /// The polygons' gap and the footprints' gap at each check.
     passage: Vec<(f64, f64)>,
     last_gates: Option<GateList>,
-    last_tracks: Option<FeatureList>,
+    last_tracks: Option<TrackList>,
 }
 
 impl State {
@@ -104,18 +104,17 @@ fn ten_minutes_of_drifting_buoys_keep_their_ids_hulls_and_gates() {
     let (sim, _) = SimNode::with_sensors(&course, env, sensors, &calib, 9).unwrap();
     let mut ls = LockStep::new();
     ls.add(sim).unwrap();
+    ls.add(robotx_nav::NavNode::new(course.origin)).unwrap();
     // A slow circle among the first gates.
     ls.add(Helmsman::constant(0.32, 0.2)).unwrap();
-    ls.add(
-        LidarNode::new(LidarConfig { boundary_enu_m: course.boundary_m.clone(), ..Default::default() }, course.origin)
-            .unwrap(),
-    )
-    .unwrap();
-    ls.add(ColourNode::new(calib.camera("front").unwrap().clone(), course.origin)).unwrap();
+    ls.add(robotx_drivers::estop::EStopChain::new(robotx_drivers::estop::ChainParams::default())).unwrap();
+    ls.add(LidarNode::new(LidarConfig { boundary_enu_m: course.boundary_m.clone(), ..Default::default() }).unwrap())
+        .unwrap();
+    ls.add(ColourNode::new(calib.camera("front").unwrap().clone())).unwrap();
     ls.add(TrackingNode::new(TrackerParams::default(), ObstacleParams::default(), GateParams::default())).unwrap();
     let state = Rc::new(RefCell::new(State {
         truth: None,
-        nav: NavSource::new(course.origin),
+        nav: NavSource::new(),
         truth_nav: None,
         ids: BTreeMap::new(),
         lists: 0,
@@ -130,9 +129,7 @@ fn ten_minutes_of_drifting_buoys_keep_their_ids_hulls_and_gates() {
     let st = state.clone();
     ls.tap::<topic::TruthNav>(move |_, m| st.borrow_mut().truth_nav = Some(*m)).unwrap();
     let st = state.clone();
-    ls.tap::<topic::Fix>(move |_, m| st.borrow_mut().nav.on_fix(*m)).unwrap();
-    let st = state.clone();
-    ls.tap::<topic::Heading>(move |_, m| st.borrow_mut().nav.on_heading(*m)).unwrap();
+    ls.tap::<topic::NavState>(move |_, m| st.borrow_mut().nav.on_state(*m)).unwrap();
     let st = state.clone();
     ls.tap::<topic::Tracks>(move |_, m| {
         let mut s = st.borrow_mut();
@@ -150,7 +147,7 @@ fn ten_minutes_of_drifting_buoys_keep_their_ids_hulls_and_gates() {
             // Confirmed tracks only (10 sightings): a tentative id is provisional, and one that
             // a far buoy seen twice got may lapse before it is seen again.
             let near = m
-                .features
+                .tracks
                 .iter()
                 .filter(|f| f.hits >= TrackerParams::default().confirm_hits)
                 .map(|f| ((f.position.x - o.position.x).hypot(f.position.y - o.position.y), f.id))
@@ -181,7 +178,7 @@ fn ten_minutes_of_drifting_buoys_keep_their_ids_hulls_and_gates() {
             if (o.position.x - boat.x).hypot(o.position.y - boat.y) > 60.0 {
                 continue;
             }
-            let Some(t) = tracks.features.iter().find(|f| (f.position.x - o.position.x).hypot(f.position.y - o.position.y) < 1.0) else { continue };
+            let Some(t) = tracks.tracks.iter().find(|f| (f.position.x - o.position.x).hypot(f.position.y - o.position.y) < 1.0) else { continue };
             let Some(ob) = m.obstacles.iter().find(|ob| ob.id == t.id) else { continue };
             s.hulls_checked += 1;
             let ok = (0..16).all(|a| {
@@ -195,7 +192,7 @@ fn ten_minutes_of_drifting_buoys_keep_their_ids_hulls_and_gates() {
         }
         // The passage between the pair's polygons.
         let near_pair = |p: [f64; 2]| {
-            let t = tracks.features.iter().find(|f| (f.position.x - p[0]).hypot(f.position.y - p[1]) < 1.5)?;
+            let t = tracks.tracks.iter().find(|f| (f.position.x - p[0]).hypot(f.position.y - p[1]) < 1.5)?;
             m.obstacles.iter().find(|ob| ob.id == t.id)
         };
         if let (Some(a), Some(b)) = (near_pair(pair[0]), near_pair(pair[1])) {

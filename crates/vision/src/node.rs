@@ -12,7 +12,7 @@ use crate::window::{Margin, ObjectExtent, feature_window};
 use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, SliceInput, Trigger};
 use robotx_calib::CameraCalib;
 use robotx_msgs::{
-    CameraFrameMeta, Colour, ColourVote, ColourVotes, FeatureList, GeoOrigin, LightSequence as LightMsg, PixelFormat,
+    CameraFrameMeta, Colour, ColourVote, ColourVotes, FeatureList, LightSequence as LightMsg, PixelFormat,
     PlacardDetection, PlacardDetections, topic,
 };
 use robotx_nav::{NavPorts, NavSource};
@@ -56,14 +56,14 @@ pub struct ColourNode {
 }
 
 impl ColourNode {
-    /// A node for the camera `calib`; `origin` makes `nav/fix` local.
-    pub fn new(calib: CameraCalib, origin: GeoOrigin) -> Self {
+    /// A node for the camera `calib`.
+    pub fn new(calib: CameraCalib) -> Self {
         Self {
             cam: CameraModel::new(calib),
             params: ColourParams::default(),
             margin: Margin::default(),
             max_range_m: 40.0,
-            nav: NavSource::new(origin),
+            nav: NavSource::new(),
             features: FeatureList::default(),
             locator: Locator::default(),
             ports: None,
@@ -199,14 +199,13 @@ struct LightPorts {
 const RETARGET_M: f64 = 3.0;
 
 impl LightNode {
-    /// A node watching panels of `design` with the camera `calib`; `origin` makes `nav/fix`
-    /// local.
-    pub fn new(calib: CameraCalib, origin: GeoOrigin, design: PanelDesign) -> Self {
+    /// A node watching panels of `design` with the camera `calib`.
+    pub fn new(calib: CameraCalib, design: PanelDesign) -> Self {
         Self {
             cam: CameraModel::new(calib),
             design,
             target: None,
-            nav: NavSource::new(origin),
+            nav: NavSource::new(),
             algo: LightSequence::new(SequenceParams::default(), LedThresholds::default()),
             ports: None,
             frames: 0,

@@ -41,10 +41,12 @@ fn run(course: &Course, seconds: f64, thrust: (f32, f32)) -> Seen {
     .unwrap();
     ls.add(sim).unwrap();
     ls.add(Helmsman::constant(thrust.0, thrust.1)).unwrap();
+    ls.add(robotx_drivers::estop::EStopChain::new(robotx_drivers::estop::ChainParams::default())).unwrap();
     let lidar = LidarConfig { boundary_enu_m: course.boundary_m.clone(), ..Default::default() };
-    ls.add(LidarNode::new(lidar, course.origin).unwrap()).unwrap();
-    ls.add(ColourNode::new(camera.clone(), course.origin)).unwrap();
-    ls.add(LightNode::new(camera.clone(), course.origin, PanelDesign::default())).unwrap();
+    ls.add(robotx_nav::NavNode::new(course.origin)).unwrap();
+    ls.add(LidarNode::new(lidar).unwrap()).unwrap();
+    ls.add(ColourNode::new(camera.clone())).unwrap();
+    ls.add(LightNode::new(camera.clone(), PanelDesign::default())).unwrap();
     ls.add(PlacardNode::new(camera, PlacardParams::default(), 5.0)).unwrap();
     let seen: Rc<RefCell<Seen>> = Rc::default();
     let s = seen.clone();

@@ -101,39 +101,20 @@ struct CarriedData<M> {
     data: String,
 }
 
-macro_rules! native_fixed {
-    ($($t:ident),* $(,)?) => { $(impl FixedFormat for topic::$t {})* };
+/// Every topic of the table gets our own format unless it has a Foxglove one (an arm here and
+/// an `impl` below): a topic added to the table is logged without a line written here.
+macro_rules! native_format {
+    (fixed Fix) => {};
+    (fixed Obstacles) => {};
+    (slice LidarScan) => {};
+    (slice CameraFrame) => {};
+    (fixed $t:ident) => {
+        impl FixedFormat for topic::$t {}
+    };
+    (slice $t:ident) => {
+        native_slice!($t);
+    };
 }
-native_fixed!(
-    Clock,
-    Heading,
-    NavState,
-    LidarFeatures,
-    Colours,
-    Placards,
-    LightSequence,
-    Bearing,
-    Pinger,
-    Tracks,
-    Gates,
-    HelmCommand,
-    HelmDecision,
-    ThrustAuto,
-    ThrustManual,
-    Thrust,
-    TaskStatus,
-    TaskReport,
-    Briefing,
-    LightTarget,
-    Dock,
-    Heartbeat,
-    EStop,
-    Health,
-    TruthNav,
-    TruthObjects,
-    Contacts,
-    LidarHits,
-);
 
 impl FixedFormat for topic::Fix {
     fn schema_name() -> String {
@@ -327,16 +308,16 @@ impl SliceFormat for topic::CameraFrame {
 
 /// Our own format for slice topics without a Foxglove counterpart: `{"meta": {..}, "data": b64}`.
 macro_rules! native_slice {
-    ($($t:ident => $name:literal),* $(,)?) => {$(
+    ($t:ident) => {
         impl SliceFormat for topic::$t {
             fn schema_name() -> String {
-                $name.into()
+                format!("robotx.{}", <<Self as SliceTopic>::Meta as schemars::JsonSchema>::schema_name().trim_end_matches("Meta"))
             }
             fn schema() -> String {
                 let meta = native_schema::<<Self as SliceTopic>::Meta>();
                 format!(
                     r#"{{"title":"{}","type":"object","description":"Metadata plus the little-endian element bytes, base64","properties":{{"robotx":{meta},"data":{{"type":"string","contentEncoding":"base64"}}}}}}"#,
-                    $name
+                    Self::schema_name()
                 )
             }
             fn encode(meta: &<Self as SliceTopic>::Meta, data: &[<Self as SliceTopic>::Elem], out: &mut Vec<u8>) -> Result<(), BusError> {
@@ -351,6 +332,7 @@ macro_rules! native_slice {
                 Ok((c.robotx, b64_elems(Self::NAME, &c.data)?))
             }
         }
-    )*};
+    };
 }
-native_slice!(Hydrophones => "robotx.HydrophoneBlock", HelmGrid => "robotx.HelmGrid");
+
+robotx_msgs::for_each_topic!(native_format);

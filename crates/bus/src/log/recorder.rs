@@ -132,6 +132,9 @@ struct ChannelInfo {
     topic: &'static str,
     schema_name: fn() -> String,
     schema: fn() -> String,
+    /// The table's writer and queue depth, kept as channel metadata.
+    writer: &'static str,
+    depth: usize,
 }
 
 struct Item {
@@ -193,7 +196,13 @@ impl RecordSink {
 
     /// Records a fixed-size message; false when it was dropped.
     pub fn record<T: FixedFormat>(&self, log_time: Stamp, publish_time: Stamp, m: &T::Msg) -> bool {
-        let channel = ChannelInfo { topic: T::NAME, schema_name: T::schema_name, schema: T::schema };
+        let channel = ChannelInfo {
+            topic: T::NAME,
+            schema_name: T::schema_name,
+            schema: T::schema,
+            writer: T::WRITER,
+            depth: T::DEPTH,
+        };
         let size = core::mem::size_of::<T::Msg>() as u64;
         self.submit(channel, log_time, publish_time, size, || Box::new(FixedItem::<T>(*m)))
     }
@@ -206,7 +215,13 @@ impl RecordSink {
         meta: &T::Meta,
         data: &[T::Elem],
     ) -> bool {
-        let channel = ChannelInfo { topic: T::NAME, schema_name: T::schema_name, schema: T::schema };
+        let channel = ChannelInfo {
+            topic: T::NAME,
+            schema_name: T::schema_name,
+            schema: T::schema,
+            writer: T::WRITER,
+            depth: T::DEPTH,
+        };
         let size = (core::mem::size_of::<T::Meta>() + core::mem::size_of_val(data)) as u64;
         self.submit(channel, log_time, publish_time, size, || Box::new(SliceItem::<T>(*meta, data.to_vec())))
     }
@@ -317,7 +332,11 @@ fn write_loop(
                     None => {
                         let schema =
                             w.add_schema(&(c.schema_name)(), "jsonschema", (c.schema)().as_bytes()).map_err(err)?;
-                        let id = w.add_channel(schema, c.topic, "json", &Default::default()).map_err(err)?;
+                        let meta = std::collections::BTreeMap::from([
+                            ("writer".to_string(), c.writer.to_string()),
+                            ("queue_depth".to_string(), c.depth.to_string()),
+                        ]);
+                        let id = w.add_channel(schema, c.topic, "json", &meta).map_err(err)?;
                         channels.insert(c.topic, id);
                         id
                     }

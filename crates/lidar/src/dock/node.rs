@@ -17,7 +17,7 @@ use crate::grid::Bounds;
 use crate::math::{LevelPoint, Transform};
 use crate::world::VehiclePose;
 use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, SliceInput, Trigger};
-use robotx_msgs::{DockEstimate, GeoOrigin, LidarPoint, LidarScanMeta, Point2, Region, Stamp, TaskId, topic};
+use robotx_msgs::{DockEstimate, LidarPoint, LidarScanMeta, Point2, Region, Stamp, TaskId, topic};
 use robotx_nav::{NavPorts, NavSource};
 
 /// A scan more than this from the navigation pose's time is not fitted, ns.
@@ -47,8 +47,8 @@ pub struct DockNode {
 }
 
 impl DockNode {
-    /// A node running `config`; `origin` makes `nav/fix` local when no `nav/state` comes.
-    pub fn new(config: DockConfig, origin: GeoOrigin) -> Result<Self, ConfigError> {
+    /// A node running `config`.
+    pub fn new(config: DockConfig) -> Result<Self, ConfigError> {
         config.validate()?;
         let model = DockModel::from_config(&config.model)?;
         Ok(Self {
@@ -56,7 +56,7 @@ impl DockNode {
             cull: CullConfig::params(&config.cull),
             node: config.node,
             ports: None,
-            nav: NavSource::new(origin),
+            nav: NavSource::new(),
             area: None,
             level: Vec::new(),
             world: Vec::new(),
@@ -188,7 +188,7 @@ mod tests {
     use super::*;
 
     fn node_with_area() -> DockNode {
-        let mut n = DockNode::new(DockConfig::default(), GeoOrigin::default()).unwrap();
+        let mut n = DockNode::new(DockConfig::default()).unwrap();
         n.area = Some(Region::from_corners(&[[-20.0, -25.0], [30.0, -25.0], [30.0, 25.0], [-20.0, 25.0]]));
         n
     }

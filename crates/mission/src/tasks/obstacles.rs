@@ -261,7 +261,7 @@ impl TaskMachine for Obstacles {
 mod tests {
     use super::*;
     use crate::world::World;
-    use robotx_msgs::{Briefing, GeoOrigin, HelmGoal};
+    use robotx_msgs::{Briefing, HelmGoal};
     use robotx_nav::{NavPose, NavSource};
 
     fn square(c: [f64; 2], h: f64) -> Region {
@@ -276,7 +276,7 @@ mod tests {
         for c in [[-100.0, -100.0], [100.0, -100.0], [100.0, 100.0], [-100.0, 100.0]] {
             brief.boundary.push(robotx_msgs::Point2 { x: c[0], y: c[1] }).unwrap();
         }
-        let world = World::new(NavSource::new(GeoOrigin::default()));
+        let world = World::new(NavSource::new());
         let plan = crate::plan::MissionPlan::default();
         // In the field, crossing: 20 m short of the exit gates' looking point (42, 0), 12 m
         // off the line, where a detour round a buoy left the boat.
@@ -318,7 +318,7 @@ mod tests {
     fn out_through_the_exit_gate_the_boat_goes_on_until_its_hull_is_clear_of_the_buoys() {
         let brief =
             Briefing { entry_area: square([0.0, 0.0], 8.0), exit_area: square([50.0, 0.0], 8.0), ..Default::default() };
-        let world = World::new(NavSource::new(GeoOrigin::default()));
+        let world = World::new(NavSource::new());
         let plan = crate::plan::MissionPlan::default();
         // The exit gate at x = 50, its buoys 4 m either side of the line, passed eastward.
         let target = Target {

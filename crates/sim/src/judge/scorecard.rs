@@ -1,7 +1,7 @@
 //! The judge's result: one line per task, a total, printable as a table and serialisable to JSON
 //! as `{"tasks": [{"task", "name", "score", "max", "contacts", "notes"}, ...], "total", "max_total"}`.
 
-use robotx_msgs::TaskId;
+use robotx_msgs::{FixedStr, SimScore, Stamp, TaskId, TaskScoreLine};
 use serde::Serialize;
 use std::fmt;
 
@@ -60,6 +60,56 @@ impl Scorecard {
         self.tasks.iter().find(|t| t.task == task_key(task))
     }
 
+    /// The card as a `sim/score` message at `stamp`. Notes go one a line; those that do not fit
+    /// are cut, and a last line `...` says so.
+    pub fn to_msg(&self, stamp: Stamp) -> SimScore {
+        let mut m = SimScore { stamp, total: self.total, max_total: self.max_total, ..Default::default() };
+        for t in &self.tasks {
+            let cap = FixedStr::<1000>::CAPACITY;
+            let mut notes = String::new();
+            for (k, n) in t.notes.iter().enumerate() {
+                // Room for this note, and for the cut mark after it unless it is the last.
+                let mark = if k + 1 < t.notes.len() { 4 } else { 0 };
+                if notes.len() + usize::from(k > 0) + n.len() + mark > cap {
+                    notes.push_str(if k > 0 { "\n..." } else { "..." });
+                    break;
+                }
+                if k > 0 {
+                    notes.push('\n');
+                }
+                notes.push_str(n);
+            }
+            let line = TaskScoreLine {
+                task: task_of_key(&t.task),
+                score: t.score,
+                max: t.max,
+                contacts: t.contacts,
+                notes: FixedStr::truncated(&notes),
+            };
+            if m.tasks.push(line).is_err() {
+                break;
+            }
+        }
+        m
+    }
+
+    /// The card a `sim/score` message carries.
+    pub fn from_msg(m: &SimScore) -> Self {
+        let tasks = m
+            .tasks
+            .iter()
+            .map(|l| TaskScore {
+                task: task_key(l.task).to_owned(),
+                name: task_name(l.task).to_owned(),
+                score: l.score,
+                max: l.max,
+                contacts: l.contacts,
+                notes: l.notes.as_str().lines().filter(|n| !n.is_empty()).map(str::to_owned).collect(),
+            })
+            .collect();
+        Scorecard { tasks, total: m.total, max_total: m.max_total }
+    }
+
     /// The JSON form (see the module docs).
     pub fn to_json(&self) -> Result<String, serde_json::Error> {
         serde_json::to_string(self)
@@ -88,6 +138,14 @@ pub fn task_key(task: TaskId) -> &'static str {
     }
 }
 
+/// The task of a scorecard key (`none` for one that is not a task's).
+fn task_of_key(key: &str) -> TaskId {
+    [TaskId::Navigation, TaskId::Acoustic, TaskId::Docking, TaskId::LightBuoy, TaskId::Obstacles]
+        .into_iter()
+        .find(|&t| task_key(t) == key)
+        .unwrap_or(TaskId::None)
+}
+
 fn task_name(task: TaskId) -> &'static str {
     match task {
         TaskId::None => "none",
@@ -96,5 +154,30 @@ fn task_name(task: TaskId) -> &'static str {
         TaskId::Docking => "docking",
         TaskId::LightBuoy => "light buoy sequence",
         TaskId::Obstacles => "obstacle field",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_card_survives_its_message_and_long_notes_are_cut_visibly() {
+        let mut nav = TaskScore::new(TaskId::Navigation, 21.0);
+        nav.score = 21.0;
+        nav.notes = vec!["entered gate 1 at 12.0 s".into(), "left gate 2 at 40.5 s".into()];
+        let mut obs = TaskScore::new(TaskId::Obstacles, 30.0);
+        obs.contacts = 2;
+        obs.notes = (0..100).map(|k| format!("contact {k} with a black buoy at (1.0, 2.0)")).collect();
+        let card = Scorecard::new(vec![nav, obs]);
+        let m = card.to_msg(Stamp::from_secs_f64(3.0));
+        let back = Scorecard::from_msg(&m);
+        assert_eq!(back.tasks[0], card.tasks[0]);
+        assert_eq!((back.total, back.max_total), (21.0, 51.0));
+        assert_eq!((back.tasks[1].task.as_str(), back.tasks[1].contacts), ("obstacles", 2));
+        let notes = &back.tasks[1].notes;
+        assert!(notes.len() > 10 && notes.len() < 100, "{} notes", notes.len());
+        assert_eq!(notes.last().map(String::as_str), Some("..."));
+        assert_eq!(notes[..notes.len() - 1], card.tasks[1].notes[..notes.len() - 1]);
     }
 }
