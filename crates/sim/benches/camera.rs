@@ -1,11 +1,13 @@
 //! One full 1280x720 frame of the simulated camera on the robotx2014 course, default parameters
 //! (noise, auto exposure, motion blur on, 2 render threads): from the start pose looking down the
 //! gates, and from 20 m off the dock looking at the placards. Target: at most 5 ms a frame.
+//! `png_encode_1280x720_dock` encodes one such rendered frame (noise on) as a PNG, what
+//! `robotx sim --frames` does for every saved frame.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use robotx_calib::Calibration;
 use robotx_msgs::Stamp;
-use robotx_sim::sensors::camera::{CameraParams, CameraSim};
+use robotx_sim::sensors::camera::{CameraParams, CameraSim, encode_png};
 use robotx_sim::sensors::motion::{BodyPose3, BodyState};
 use robotx_sim::sensors::scene::{Scene, SceneBuilder};
 use robotx_sim::{Catalogue, Course, Environment, SimWorld};
@@ -32,6 +34,15 @@ fn camera(c: &mut Criterion) {
             })
         });
     }
+    let mut cam = CameraSim::new(calib.clone(), CameraParams::default(), 1).expect("camera");
+    let body = BodyState { pose: BodyPose3 { x: 140.0, ..Default::default() }, ..Default::default() };
+    let mut rgb = Vec::new();
+    cam.render(&scene, &body, Stamp::ZERO, &mut rgb);
+    let size = encode_png(calib.width, calib.height, &rgb).expect("frame size").len();
+    eprintln!("png: {size} bytes for {} raw ({:.2})", rgb.len(), size as f64 / rgb.len() as f64);
+    c.bench_function("png_encode_1280x720_dock", |b| {
+        b.iter(|| black_box(encode_png(calib.width, calib.height, black_box(&rgb)).map(|v| v.len())))
+    });
 }
 
 criterion_group!(benches, camera);

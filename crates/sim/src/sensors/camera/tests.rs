@@ -414,3 +414,41 @@ fn a_part_reaching_behind_the_camera_is_cast_wherever_it_shows() {
         assert!(area < (w * h) as u64, "{centre:?}: the rectangle is the whole image");
     }
 }
+
+/// FNV-1a over a frame's bytes: a change anywhere in the renderer (or the noise stream it
+/// draws from) shows as another value.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
+}
+
+/// Refactors of the renderer and of its random streams must keep frames bit for bit: these are
+/// the hashes of seeded robotx2014 frames (still, turning with blur, the dock) as rendered when
+/// the background was one module and the noise a hand-written xoshiro256++.
+#[test]
+fn seeded_frames_keep_their_recorded_hashes() {
+    let course = Course::robotx2014().unwrap();
+    let world = SimWorld::robotx(&course, Environment::CALM).unwrap();
+    let b = SceneBuilder::new(&world, &Catalogue::robotx().unwrap(), &course, 1);
+    let mut scene = Scene::default();
+    b.update(&world, &mut scene);
+    let c = calib();
+    let mut cam = CameraSim::new(c, CameraParams::default(), 11).unwrap();
+    let mut turning = body(0.0, 0.0, 0.2);
+    turning.yaw_rate = 0.5;
+    let poses = [body(0.0, 0.0, 0.0), body(0.0, 0.0, 0.0), turning, body(140.0, 0.0, 0.0), body(60.0, -20.0, 1.2)];
+    let mut img = Vec::new();
+    let mut got = Vec::new();
+    for (k, pose) in poses.iter().enumerate() {
+        scene.time_s = k as f64 * 0.1;
+        cam.render(&scene, pose, Stamp::from_secs_f64(scene.time_s), &mut img);
+        got.push(fnv1a(&img));
+    }
+    let want: [u64; 5] = [
+        0xf84f_85dd_9f16_f73c,
+        0x64be_f170_32ba_8551,
+        0x8c5e_3f37_b264_6362,
+        0xfe2f_158d_c76f_5387,
+        0x7b41_b1e7_f24f_1573,
+    ];
+    assert_eq!(got, want, "rendered frames changed: {got:#018x?}");
+}
