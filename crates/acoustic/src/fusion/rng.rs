@@ -1,48 +1,27 @@
-//! A small seeded generator: xoshiro256++ (Blackman and Vigna, 2019) seeded through SplitMix64.
-//!
-//! The filter must give the same particles for the same seed and bearings on every machine, with
-//! no wall clock and no `rand` dependency. SplitMix64 spreads a 64-bit seed over the 256-bit
-//! state (`z = x + 0x9e3779b97f4a7c15`, then two xor-shift-multiply rounds); xoshiro256++ then
-//! gives `rotl(s0 + s3, 23) + s0` per step. Uniforms take the top 53 bits: `u = (x >> 11) 2^-53`
-//! in `[0, 1)`.
+//! The filter's seeded generator: xoshiro256++ (Blackman and Vigna, 2019) from `rand_xoshiro`,
+//! seeded through SplitMix64 (`seed_from_u64`), so the filter gives the same particles for the
+//! same seed and bearings on every machine, with no wall clock. What is here is only what the
+//! filter draws on top of the 64-bit outputs: uniforms (`u = (x >> 11) 2^-53` in `[0, 1)`),
+//! Box-Muller normals and the cheap roughening pair.
 
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rand_xoshiro::rand_core::{RngCore, SeedableRng};
 use std::f64::consts::TAU;
-
-/// One SplitMix64 step: advances `state` and returns the next output.
-pub fn splitmix64(state: &mut u64) -> u64 {
-    *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
 
 /// xoshiro256++ with helpers for the distributions the filter draws from.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Rng {
-    s: [u64; 4],
-}
+pub struct Rng(Xoshiro256PlusPlus);
 
 impl Rng {
     /// A generator whose state is four SplitMix64 outputs from `seed` (never all zero).
     pub fn new(seed: u64) -> Self {
-        let mut sm = seed;
-        Self { s: [splitmix64(&mut sm), splitmix64(&mut sm), splitmix64(&mut sm), splitmix64(&mut sm)] }
+        Self(Xoshiro256PlusPlus::seed_from_u64(seed))
     }
 
     /// The next 64 random bits.
     #[inline]
     pub fn next_u64(&mut self) -> u64 {
-        let s = &mut self.s;
-        let out = s[0].wrapping_add(s[3]).rotate_left(23).wrapping_add(s[0]);
-        let t = s[1] << 17;
-        s[2] ^= s[0];
-        s[3] ^= s[1];
-        s[1] ^= s[2];
-        s[0] ^= s[3];
-        s[2] ^= t;
-        s[3] = s[3].rotate_left(45);
-        out
+        self.0.next_u64()
     }
 
     /// Uniform in `[0, 1)`.
@@ -82,12 +61,18 @@ impl Rng {
 mod tests {
     use super::*;
 
+    /// The crate's stream is the hand-written one it replaced (the same seeding and outputs),
+    /// so the filter's seeded figures stay: for seed 7 the first three outputs, and an FNV-1a
+    /// fold of the next 997, as the reference algorithm gives them.
     #[test]
-    fn splitmix64_matches_the_reference_sequence() {
-        // The first outputs of the reference C implementation from state 0.
-        let mut s = 0u64;
-        assert_eq!(splitmix64(&mut s), 0xe220_a839_7b1d_cdaf);
-        assert_eq!(splitmix64(&mut s), 0x6e78_9e6a_a1b9_65f4);
+    fn seed_7_gives_the_reference_outputs() {
+        let mut r = Rng::new(7);
+        assert_eq!(
+            [r.next_u64(), r.next_u64(), r.next_u64()],
+            [0x0e2c_1a00_2aae_913d, 0x2c0f_c8dd_fa4e_9e14, 0xb7b3_11b3_b0d4_5872]
+        );
+        let fold = (3..1000).fold(0xcbf2_9ce4_8422_2325u64, |h, _| (h ^ r.next_u64()).wrapping_mul(0x0100_0000_01b3));
+        assert_eq!(fold, 0x7181_e236_a1c6_559e);
     }
 
     #[test]

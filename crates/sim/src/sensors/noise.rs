@@ -1,27 +1,24 @@
 //! Fast seeded noise for the sensor models: millions of draws per simulated second, so a
-//! small-state generator (xoshiro256++) rather than ChaCha, seeded from the run's seed so a run
-//! is repeatable bit for bit.
+//! small-state generator (xoshiro256++, `rand_xoshiro`) rather than ChaCha, seeded from the
+//! run's seed so a run is repeatable bit for bit. What is here is only what the sensors draw on
+//! top of its 64-bit outputs: uniforms, Box-Muller normals and cheap Irwin-Hall deviates.
+
+use rand::Rng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rand_xoshiro::rand_core::{RngCore, SeedableRng};
 
 /// xoshiro256++ (Blackman and Vigna): 256 bits of state, 2^256 - 1 period, passes BigCrush.
 #[derive(Clone, Debug)]
 pub struct FastRng {
-    s: [u64; 4],
+    bits: Xoshiro256PlusPlus,
     /// A second normal deviate from the last Box-Muller pair.
     spare: Option<f64>,
 }
 
 impl FastRng {
-    /// A generator from `seed`, its state filled by SplitMix64 (never all zero).
+    /// A generator from `seed`, its state four SplitMix64 outputs (`seed_from_u64`).
     pub fn new(seed: u64) -> Self {
-        let mut z = seed;
-        let mut next = || {
-            z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut x = z;
-            x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            x ^ (x >> 31)
-        };
-        Self { s: [next(), next(), next(), next()], spare: None }
+        Self { bits: Xoshiro256PlusPlus::seed_from_u64(seed), spare: None }
     }
 
     /// A generator for stream `stream` of `seed`: independent sensors draw from separate streams.
@@ -32,22 +29,13 @@ impl FastRng {
     /// 64 random bits.
     #[inline]
     pub fn next_u64(&mut self) -> u64 {
-        let s = &mut self.s;
-        let out = s[0].wrapping_add(s[3]).rotate_left(23).wrapping_add(s[0]);
-        let t = s[1] << 17;
-        s[2] ^= s[0];
-        s[3] ^= s[1];
-        s[1] ^= s[2];
-        s[0] ^= s[3];
-        s[2] ^= t;
-        s[3] = s[3].rotate_left(45);
-        out
+        self.bits.next_u64()
     }
 
-    /// Uniform in [0, 1).
+    /// Uniform in [0, 1): the top 53 bits over 2^53.
     #[inline]
     pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+        self.bits.random()
     }
 
     /// Uniform in [lo, hi).
@@ -97,6 +85,24 @@ impl FastRng {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The stream is the one of the hand-written generator this replaced (SplitMix64 seeding,
+    /// xoshiro256++ outputs, uniforms from the top 53 bits), so seeded figures stay as they were:
+    /// outputs 1-3 and 1000 by the reference algorithm.
+    #[test]
+    fn the_stream_is_the_reference_xoshiro256pp_seeded_by_splitmix64() {
+        let want: [(u64, [u64; 3], u64); 2] = [
+            (0, [0x5317_5d61_490b_23df, 0x61da_6f3d_c380_d507, 0x5c0f_df91_ec9a_7bfc], 0x3763_00fa_032f_6483),
+            (7, [0x0e2c_1a00_2aae_913d, 0x2c0f_c8dd_fa4e_9e14, 0xb7b3_11b3_b0d4_5872], 0x0e99_781d_434a_21d9),
+        ];
+        for (seed, first, thousandth) in want {
+            let mut r = FastRng::new(seed);
+            let got: Vec<u64> = (0..1000).map(|_| r.next_u64()).collect();
+            assert_eq!((&got[..3], got[999]), (&first[..], thousandth), "seed {seed}");
+        }
+        let (mut a, mut b) = (FastRng::new(5), FastRng::new(5));
+        assert!((0..1000).all(|_| a.uniform() == (b.next_u64() >> 11) as f64 / (1u64 << 53) as f64));
+    }
 
     #[test]
     fn same_seed_same_stream_and_streams_differ() {

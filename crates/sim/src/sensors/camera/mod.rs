@@ -15,6 +15,9 @@
 //! - [`post`]: optional motion blur (the image moves `f * omega * exposure` pixels during an
 //!   exposure), auto exposure with a slow random walk, vignetting, sRGB encoding and Gaussian-like
 //!   sensor noise of `noise_sigma` of full scale.
+//! - [`light`] and [`samples`]: what the background and the objects share, the frame's light and
+//!   haze and the background's sample rows (the objects mirror themselves into them), so the
+//!   objects use nothing of the background; the background calls the objects for reflections.
 //!
 //! Radiance units: linear RGB scaled so a white Lambertian surface facing the sun reads about 1
 //! at the reference exposure [`CameraParams::exposure_s`] and unit gain.
@@ -48,11 +51,11 @@
 /// nothing else aliases them and vectorises the loops; every build gives the same bits (no fused
 /// multiply-adds unless asked for).
 macro_rules! simd_kernel {
-    ($(#[$m:meta])* fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $body:block) => {
+    ($(#[$m:meta])* $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $body:block) => {
         $(#[$m])*
         #[allow(clippy::too_many_arguments)]
         #[inline(always)]
-        fn $name(simd: $crate::sensors::camera::Simd, $($arg: $ty),*) {
+        $vis fn $name(simd: $crate::sensors::camera::Simd, $($arg: $ty),*) {
             #[inline(always)]
             #[allow(clippy::too_many_arguments)]
             fn body($($arg: $ty),*) $body
@@ -88,9 +91,11 @@ macro_rules! simd_kernel {
 pub(crate) use simd_kernel;
 
 mod background;
+mod light;
 mod objects;
 mod png;
 mod post;
+mod samples;
 
 use crate::sensors::geometry::OriginCast;
 use crate::sensors::motion::BodyState;
@@ -120,6 +125,9 @@ pub enum CameraError {
         /// Bytes given.
         len: usize,
     },
+    /// A PNG could not be encoded.
+    #[error("cannot encode the frame as PNG: {0}")]
+    Png(#[from] ::png::EncodingError),
     /// A PNG could not be written.
     #[error("cannot write {path}: {source}")]
     Io {
@@ -273,6 +281,7 @@ pub struct CameraSim {
 #[derive(Default)]
 struct Scratch {
     rows: objects::RowBuffers,
+    soa: background::RowSoa,
     post: post::PostScratch,
 }
 
@@ -286,7 +295,7 @@ pub(crate) struct FrameCtx<'a> {
     /// Camera centre, world, m.
     pub eye: [f64; 3],
     pub scene: &'a Scene,
-    pub sky: background::SkyFrame,
+    pub sky: light::SkyFrame,
     pub background: &'a Background,
     pub shore: &'a ShoreColumns,
     pub rects: &'a [ObjectRect],
@@ -418,7 +427,7 @@ impl CameraSim {
             gw: self.gw,
             eye,
             scene,
-            sky: background::SkyFrame::new(scene),
+            sky: light::SkyFrame::new(scene, self.background.haze_k()),
             background: &self.background,
             shore: &self.shore,
             rects: &self.rects,
@@ -576,6 +585,7 @@ fn render_chunk_impl(ctx: &FrameCtx, y0: usize, bytes: &mut [u8], s: &mut Scratc
     let rows = bytes.len() / (w * 3);
     let [_, vblur] = ctx.expose.blur;
     s.rows.resize(w);
+    s.soa.resize(w);
     let mut meter = (0.0, 0u64);
     let mut fresh = [false; 2];
     #[inline(always)]
@@ -583,16 +593,17 @@ fn render_chunk_impl(ctx: &FrameCtx, y0: usize, bytes: &mut [u8], s: &mut Scratc
         ctx: &FrameCtx,
         y: usize,
         rows: &mut objects::RowBuffers,
+        soa: &mut background::RowSoa,
         meter: &mut (f64, u64),
         fresh: &mut [bool; 2],
     ) {
-        background::render_row(ctx, y, rows, fresh);
+        background::render_row(ctx, y, rows, soa, fresh);
         let parts = objects::render_row(ctx, y, rows);
         if y.is_multiple_of(4) {
             let m = if ctx.display {
                 // Linear light: the background's from its sample row (at `y`: `y` is even), the
                 // parts' before they are encoded.
-                background::meter_row(rows, y, parts.clone(), ctx.width)
+                background::meter_row(rows, soa, y, parts.clone(), ctx.width)
             } else {
                 post::meter_row(&rows.rgb, ctx.width)
             };
@@ -607,7 +618,7 @@ fn render_chunk_impl(ctx: &FrameCtx, y0: usize, bytes: &mut [u8], s: &mut Scratc
     if vblur <= 1 {
         for (r, out_row) in bytes.chunks_mut(w * 3).enumerate() {
             let y = y0 + r;
-            render_row(ctx, y, &mut s.rows, &mut meter, &mut fresh);
+            render_row(ctx, y, &mut s.rows, &mut s.soa, &mut meter, &mut fresh);
             ctx.post.finish_row(ctx, y, &mut s.rows.rgb, &mut s.post, out_row);
         }
         return meter;
@@ -620,7 +631,7 @@ fn render_chunk_impl(ctx: &FrameCtx, y0: usize, bytes: &mut [u8], s: &mut Scratc
     let first = y0.saturating_sub(a);
     let last = (y0 + rows + b).min(ctx.height); // exclusive
     for y in first..last {
-        render_row(ctx, y, &mut s.rows, &mut meter, &mut fresh);
+        render_row(ctx, y, &mut s.rows, &mut s.soa, &mut meter, &mut fresh);
         s.post.ring_push(y, &s.rows.rgb);
         // Output the row whose window ends here.
         if y >= b && y - b >= y0 && y - b < y0 + rows {

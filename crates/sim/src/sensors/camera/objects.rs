@@ -16,19 +16,22 @@
 //! footprint on the board: `coverage = clamp(1/2 - sd / footprint)`.
 
 use super::FrameCtx;
-use super::background::SampleRow;
+use super::light::HAZE;
+use super::samples::SampleRow;
 use crate::sensors::geometry::{self, OriginCast, Shape3};
 use crate::sensors::scene::{Prim, Scene, Surface};
 use robotx_calib::{CameraCalib, Iso3};
 use robotx_msgs::Shape;
 
-/// One row's working buffers.
+/// One row's working buffers: the background is drawn into them, then the parts over it.
 #[derive(Default)]
 pub(crate) struct RowBuffers {
     /// Linear RGB at the reference exposure, one plane per channel.
     pub rgb: [Vec<f32>; 3],
     /// Range to what the pixel shows, m.
     pub depth: Vec<f32>,
+    /// Unit world ray of every pixel (where the parts' rectangles cover the row).
+    pub d: [Vec<f32>; 3],
     /// The nearest part each pixel's ray meets (`u32::MAX`: none).
     hit_prim: Vec<u32>,
     /// The hit's outward normal (world) and point in the part's frame.
@@ -36,8 +39,6 @@ pub(crate) struct RowBuffers {
     l: [Vec<f32>; 3],
     /// The hits' surfaces.
     materials: Materials,
-    /// The background's working arrays.
-    pub soa: super::background::RowSoa,
 }
 
 impl RowBuffers {
@@ -57,11 +58,10 @@ impl RowBuffers {
         }
         self.depth.resize(w, 0.0);
         self.hit_prim.resize(w, u32::MAX);
-        for v in self.n.iter_mut().chain(self.l.iter_mut()) {
+        for v in self.d.iter_mut().chain(self.n.iter_mut()).chain(self.l.iter_mut()) {
             v.resize(w, 0.0);
         }
         self.materials.resize(w);
-        self.soa.resize(w);
     }
 }
 
@@ -238,7 +238,7 @@ pub(crate) fn render_row(ctx: &FrameCtx, y: usize, rows: &mut RowBuffers) -> std
             }
             (lo, hi) = (lo.min(x0), hi.max(x1));
         }
-        let [dx, dy, dz] = &rows.soa.d;
+        let [dx, dy, dz] = &rows.d;
         let [n0, n1, n2] = &mut rows.n;
         let [l0, l1, l2] = &mut rows.l;
         let out = SpanHits {
@@ -255,7 +255,7 @@ pub(crate) fn render_row(ctx: &FrameCtx, y: usize, rows: &mut RowBuffers) -> std
     let span = lo..hi;
     let hits = HitView { prim: &rows.hit_prim, t: &rows.depth, n: rows.n.each_ref(), l: rows.l.each_ref() };
     let [c0, c1, c2] = &mut rows.rgb;
-    shade_span(ctx, span.clone(), hits, rows.soa.d.each_ref(), &mut rows.materials, [c0, c1, c2]);
+    shade_span(ctx, span.clone(), hits, rows.d.each_ref(), &mut rows.materials, [c0, c1, c2]);
     span
 }
 
@@ -351,8 +351,8 @@ impl Light {
             sun_rgb: sky.sun_rgb,
             sky_ambient: sky.sky_ambient,
             water_ambient: sky.water_ambient,
-            haze: super::background::haze_rgb(),
-            haze_k: ctx.background.haze_k(),
+            haze: HAZE,
+            haze_k: sky.haze_k,
         }
     }
 

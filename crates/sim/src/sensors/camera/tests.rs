@@ -35,6 +35,16 @@ fn scene_of(objects: &[(String, Placed)]) -> Scene {
     scene
 }
 
+/// The whole robotx2014 course at its start.
+fn robotx2014_scene() -> Scene {
+    let course = Course::robotx2014().unwrap();
+    let world = SimWorld::robotx(&course, Environment::CALM).unwrap();
+    let b = SceneBuilder::new(&world, &Catalogue::robotx().unwrap(), &course, 1);
+    let mut scene = Scene::default();
+    b.update(&world, &mut scene);
+    scene
+}
+
 #[test]
 fn a_buoys_rendered_centroid_lands_where_the_calibration_predicts() {
     let c = calib();
@@ -354,11 +364,7 @@ fn bad_parameters_are_refused_by_field() {
 
 #[test]
 fn the_simd_build_renders_the_same_bits_as_the_baseline() {
-    let course = Course::robotx2014().unwrap();
-    let world = SimWorld::robotx(&course, Environment::CALM).unwrap();
-    let b = SceneBuilder::new(&world, &Catalogue::robotx().unwrap(), &course, 1);
-    let mut scene = Scene::default();
-    b.update(&world, &mut scene);
+    let scene = robotx2014_scene();
     let c = calib();
     // Still (the background encoded at its samples) and turning (motion blur: every pixel
     // encoded after the blur).
@@ -426,11 +432,7 @@ fn fnv1a(bytes: &[u8]) -> u64 {
 /// the background was one module and the noise a hand-written xoshiro256++.
 #[test]
 fn seeded_frames_keep_their_recorded_hashes() {
-    let course = Course::robotx2014().unwrap();
-    let world = SimWorld::robotx(&course, Environment::CALM).unwrap();
-    let b = SceneBuilder::new(&world, &Catalogue::robotx().unwrap(), &course, 1);
-    let mut scene = Scene::default();
-    b.update(&world, &mut scene);
+    let mut scene = robotx2014_scene();
     let c = calib();
     let mut cam = CameraSim::new(c, CameraParams::default(), 11).unwrap();
     let mut turning = body(0.0, 0.0, 0.2);
