@@ -143,7 +143,7 @@ impl FixedFormat for topic::Fix {
         fox_schema(
             "foxglove.LocationFix",
             "A navigation satellite fix",
-            r#""timestamp":$TIME,"frame_id":{"type":"string"},"latitude":{"type":"number"},"longitude":{"type":"number"},"altitude":{"type":"number"},"position_covariance":{"type":"array","items":{"type":"number"},"minItems":9,"maxItems":9},"position_covariance_type":{"title":"foxglove.PositionCovarianceType","oneOf":[{"title":"UNKNOWN","const":0},{"title":"APPROXIMATED","const":1},{"title":"DIAGONAL_KNOWN","const":2},{"title":"KNOWN","const":3}]}"#,
+            r#""timestamp":$TIME,"frame_id":{"type":"string"},"latitude":{"type":"number"},"longitude":{"type":"number"},"altitude":{"type":"number"},"position_covariance":{"type":"array","items":{"type":"number"},"minItems":9,"maxItems":9},"position_covariance_type":{"title":"foxglove.PositionCovarianceType","oneOf":[{"title":"UNKNOWN","const":0},{"title":"APPROXIMATED","const":1},{"title":"DIAGONAL_KNOWN","const":2},{"title":"KNOWN","const":3}]},"heading":{"type":"number"},"velocity":$VEC3,"color":$COLOR,"metadata":{"type":"array","items":{"type":"object","properties":{"key":{"type":"string"},"value":{"type":"string"}}}}"#,
             "robotx.GpsFix",
         )
     }
@@ -174,8 +174,15 @@ impl FixedFormat for topic::Obstacles {
     }
     fn schema() -> String {
         let line = r#"{"type":"object","properties":{"type":{"title":"foxglove.LineType","oneOf":[{"title":"LINE_STRIP","const":0},{"title":"LINE_LOOP","const":1},{"title":"LINE_LIST","const":2}]},"pose":$POSE,"thickness":{"type":"number"},"scale_invariant":{"type":"boolean"},"points":{"type":"array","items":$VEC3},"color":$COLOR,"colors":{"type":"array","items":$COLOR},"indices":{"type":"array","items":{"type":"integer","minimum":0}}}}"#;
+        // The other primitives, which the log never writes, typed so the schema is Foxglove's.
+        let arrow = r#"{"type":"object","properties":{"pose":$POSE,"shaft_length":{"type":"number"},"shaft_diameter":{"type":"number"},"head_length":{"type":"number"},"head_diameter":{"type":"number"},"color":$COLOR}}"#;
+        let solid = r#"{"type":"object","properties":{"pose":$POSE,"size":$VEC3,"color":$COLOR}}"#;
+        let cylinder = r#"{"type":"object","properties":{"pose":$POSE,"size":$VEC3,"bottom_scale":{"type":"number"},"top_scale":{"type":"number"},"color":$COLOR}}"#;
+        let triangles = r#"{"type":"object","properties":{"pose":$POSE,"points":{"type":"array","items":$VEC3},"color":$COLOR,"colors":{"type":"array","items":$COLOR},"indices":{"type":"array","items":{"type":"integer","minimum":0}}}}"#;
+        let text = r#"{"type":"object","properties":{"pose":$POSE,"billboard":{"type":"boolean"},"font_size":{"type":"number"},"scale_invariant":{"type":"boolean"},"color":$COLOR,"text":{"type":"string"}}}"#;
+        let model = r#"{"type":"object","properties":{"pose":$POSE,"scale":$VEC3,"color":$COLOR,"override_color":{"type":"boolean"},"url":{"type":"string"},"media_type":{"type":"string"},"data":{"type":"string","contentEncoding":"base64"}}}"#;
         let entity = format!(
-            r#"{{"type":"object","properties":{{"timestamp":$TIME,"frame_id":{{"type":"string"}},"id":{{"type":"string"}},"lifetime":{{"type":"object","properties":{{"sec":{{"type":"integer"}},"nsec":{{"type":"integer"}}}}}},"frame_locked":{{"type":"boolean"}},"metadata":{{"type":"array","items":{{"type":"object","properties":{{"key":{{"type":"string"}},"value":{{"type":"string"}}}}}}}},"arrows":{{"type":"array"}},"cubes":{{"type":"array"}},"spheres":{{"type":"array"}},"cylinders":{{"type":"array"}},"lines":{{"type":"array","items":{line}}},"triangles":{{"type":"array"}},"texts":{{"type":"array"}},"models":{{"type":"array"}}}}}}"#
+            r#"{{"type":"object","properties":{{"timestamp":$TIME,"frame_id":{{"type":"string"}},"id":{{"type":"string"}},"lifetime":{{"type":"object","properties":{{"sec":{{"type":"integer"}},"nsec":{{"type":"integer"}}}}}},"frame_locked":{{"type":"boolean"}},"metadata":{{"type":"array","items":{{"type":"object","properties":{{"key":{{"type":"string"}},"value":{{"type":"string"}}}}}}}},"arrows":{{"type":"array","items":{arrow}}},"cubes":{{"type":"array","items":{solid}}},"spheres":{{"type":"array","items":{solid}}},"cylinders":{{"type":"array","items":{cylinder}}},"lines":{{"type":"array","items":{line}}},"triangles":{{"type":"array","items":{triangles}}},"texts":{{"type":"array","items":{text}}},"models":{{"type":"array","items":{model}}}}}}}"#
         );
         let props = format!(
             r#""deletions":{{"type":"array","items":{{"type":"object","properties":{{"timestamp":$TIME,"type":{{"title":"foxglove.SceneEntityDeletionType","oneOf":[{{"title":"MATCHING_ID","const":0}},{{"title":"ALL","const":1}}]}},"id":{{"type":"string"}}}}}}}},"entities":{{"type":"array","items":{entity}}}"#
