@@ -86,47 +86,19 @@ impl ObstacleManager {
         let p = self.params;
         let n = tracks.len().min(robotx_msgs::MAX_OBSTACLES);
         let tracks = &tracks[..n];
-        self.shapes.clear();
-        self.by_x.clear();
-        let (mut max_spread, mut max_full) = (0.0f64, 0.0f64);
-        for (i, t) in tracks.iter().enumerate() {
-            let half = if t.size > 0.0 { 0.5 * t.size } else { p.default_half_m };
-            let mut s = Shape { full: half + p.buffer_m, floor: half + p.min_buffer_m, ..Shape::default() };
-            shape_of(t.history(), &self.dirs, &mut s);
-            max_spread = max_spread.max(s.spread);
-            max_full = max_full.max(s.full);
-            self.by_x.push((s.centre[0], i));
-            self.shapes.push(s);
-        }
+        let widest_half = self.prepare(tracks);
         self.radius.clear();
         self.radius.extend(self.shapes.iter().map(|s| s.full));
-        // Passages: a pair matters when its full buffers could close a gap of `passage_m`, so
-        // its bounding circles come within `reach`; the sweep along x finds those pairs.
-        self.by_x.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-        let widest = 2.0 * (max_spread + max_full) + p.passage_m;
-        for (k, &(xi, i)) in self.by_x.iter().enumerate() {
-            for &(xj, j) in self.by_x[k + 1..].iter().take_while(|e| e.0 - xi <= widest) {
-                let (a, b) = (&self.shapes[i], &self.shapes[j]);
-                let reach = a.spread + b.spread + a.full + b.full + p.passage_m;
-                let dy = a.centre[1] - b.centre[1];
-                if (xj - xi).powi(2) + dy * dy > reach * reach {
-                    continue;
-                }
-                // Along each sampled direction the hulls are at least this far apart.
-                let lower =
-                    (0..SIDES).map(|k| -(a.support[k] + b.support[(k + SIDES / 2) % SIDES])).fold(f64::MIN, f64::max);
-                if lower - a.full - b.full >= p.passage_m {
-                    continue;
-                }
-                let v0 = [a.centre[0] - b.centre[0], a.centre[1] - b.centre[1]];
-                let Some(g) = gap_from(tracks[i].history(), tracks[j].history(), v0) else { continue };
-                if g >= p.passage_m && g - a.full - b.full < p.passage_m {
-                    let each = 0.5 * (g - p.passage_m);
-                    self.radius[i] = self.radius[i].min(each.max(a.floor));
-                    self.radius[j] = self.radius[j].min(each.max(b.floor));
-                }
+        let (shapes, radius) = (&self.shapes, &mut self.radius);
+        for_each_gap_query(&mut self.by_x, shapes, &p, widest_half, |i, j, v0| {
+            let (a, b) = (&shapes[i], &shapes[j]);
+            let Some(g) = gap_from(tracks[i].history(), tracks[j].history(), v0) else { return };
+            if g >= p.passage_m && g - a.full - b.full < p.passage_m {
+                let each = 0.5 * (g - p.passage_m);
+                radius[i] = radius[i].min(each.max(a.floor));
+                radius[j] = radius[j].min(each.max(b.floor));
             }
-        }
+        });
         out.stamp = stamp;
         out.obstacles.clear();
         out.resolved.clear();
@@ -151,10 +123,72 @@ impl ObstacleManager {
             }
         }
     }
+
+    /// The gap queries [`Self::update`] would make on `tracks`: per pair `(i, j, v0)`, GJK on
+    /// their histories started along `v0` ([`gap_from`]). For benchmarks and tests.
+    pub fn gap_queries(&mut self, tracks: &[Track]) -> Vec<(usize, usize, [f64; 2])> {
+        let tracks = &tracks[..tracks.len().min(robotx_msgs::MAX_OBSTACLES)];
+        let widest_half = self.prepare(tracks);
+        let mut out = Vec::new();
+        for_each_gap_query(&mut self.by_x, &self.shapes, &self.params, widest_half, |i, j, v0| out.push((i, j, v0)));
+        out
+    }
+
+    /// The shapes of `tracks` into `shapes` and `by_x` (unsorted); returns the largest spread
+    /// plus the largest full buffer.
+    fn prepare(&mut self, tracks: &[Track]) -> f64 {
+        let p = self.params;
+        self.shapes.clear();
+        self.by_x.clear();
+        let (mut max_spread, mut max_full) = (0.0f64, 0.0f64);
+        for (i, t) in tracks.iter().enumerate() {
+            let half = if t.size > 0.0 { 0.5 * t.size } else { p.default_half_m };
+            let mut s = Shape { full: half + p.buffer_m, floor: half + p.min_buffer_m, ..Shape::default() };
+            shape_of(t.history(), &self.dirs, &mut s);
+            max_spread = max_spread.max(s.spread);
+            max_full = max_full.max(s.full);
+            self.by_x.push((s.centre[0], i));
+            self.shapes.push(s);
+        }
+        max_spread + max_full
+    }
+}
+
+/// Calls `f(i, j, v0)` for each pair of `shapes` whose gap decides a passage: a sweep along x
+/// (`by_x`, sorted here), then the bounding circles, then the sampled directions' lower bound.
+/// `widest_half` bounds every shape's spread plus full buffer.
+fn for_each_gap_query(
+    by_x: &mut [(f64, usize)],
+    shapes: &[Shape],
+    p: &ObstacleParams,
+    widest_half: f64,
+    mut f: impl FnMut(usize, usize, [f64; 2]),
+) {
+    // A pair matters when its full buffers could close a gap of `passage_m`, so its bounding
+    // circles come within `reach`; the sweep along x finds those pairs.
+    by_x.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+    let widest = 2.0 * widest_half + p.passage_m;
+    for (k, &(xi, i)) in by_x.iter().enumerate() {
+        for &(xj, j) in by_x[k + 1..].iter().take_while(|e| e.0 - xi <= widest) {
+            let (a, b) = (&shapes[i], &shapes[j]);
+            let reach = a.spread + b.spread + a.full + b.full + p.passage_m;
+            let dy = a.centre[1] - b.centre[1];
+            if (xj - xi).powi(2) + dy * dy > reach * reach {
+                continue;
+            }
+            // Along each sampled direction the hulls are at least this far apart.
+            let lower =
+                (0..SIDES).map(|k| -(a.support[k] + b.support[(k + SIDES / 2) % SIDES])).fold(f64::MIN, f64::max);
+            if lower - a.full - b.full >= p.passage_m {
+                continue;
+            }
+            f(i, j, [a.centre[0] - b.centre[0], a.centre[1] - b.centre[1]]);
+        }
+    }
 }
 
 /// The unit vectors at angles `(k + 1/2) 2 pi / SIDES`.
-fn directions() -> [[f64; 2]; SIDES] {
+pub fn directions() -> [[f64; 2]; SIDES] {
     let step = std::f64::consts::TAU / SIDES as f64;
     std::array::from_fn(|k| {
         let (s, c) = ((k as f64 + 0.5) * step).sin_cos();
@@ -205,6 +239,14 @@ fn polygon(support: &[f64; SIDES], r: f64, dirs: &[[f64; 2]; SIDES], mut emit: i
     }
 }
 
+/// The support values `h(u_k) = max_i p_i . u_k` of `pts` along [`directions`] (`-inf` with no
+/// finite point), as the manager computes them.
+pub fn support_values(pts: &[[f64; 2]]) -> [f64; SIDES] {
+    let mut s = Shape::default();
+    shape_of(pts, &directions(), &mut s);
+    s.support
+}
+
 /// The polygon of [`SIDES`] half-planes around the points `pts` grown by `r` (what
 /// [`ObstacleManager`] publishes for one track).
 pub fn buffered(pts: &[[f64; 2]], r: f64) -> Vec<[f64; 2]> {
@@ -228,7 +270,7 @@ pub fn gap(a: &[[f64; 2]], b: &[[f64; 2]]) -> Option<f64> {
 
 /// [`gap`], starting from the support point of `A - B` along `-v0` (the line between the two
 /// objects' centres is where the nearest points usually are: one or two steps then suffice).
-fn gap_from(a: &[[f64; 2]], b: &[[f64; 2]], v0: [f64; 2]) -> Option<f64> {
+pub fn gap_from(a: &[[f64; 2]], b: &[[f64; 2]], v0: [f64; 2]) -> Option<f64> {
     let sub = |p: [f64; 2], q: [f64; 2]| [p[0] - q[0], p[1] - q[1]];
     let w_of = |v: [f64; 2]| Some(sub(support(a, [-v[0], -v[1]])?, support(b, v)?));
     let mut s = [w_of(v0)?; 3];

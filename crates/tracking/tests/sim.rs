@@ -225,11 +225,16 @@ fn ten_minutes_of_drifting_buoys_keep_their_ids_hulls_and_gates() {
     let (pmin, at) = s.passage.iter().copied().fold((f64::MAX, 0.0), |m, p| if p.0 < m.0 { p } else { m });
     let wmin = s.passage.iter().map(|p| p.1).fold(f64::MAX, f64::min);
     eprintln!("passage: {pn} checks, narrowest {pmin:.2} m (the water then {at:.2} m; at its narrowest {wmin:.2} m)");
-    assert!(s.ids.len() >= 8, "only {} buoys tracked", s.ids.len());
+    // The README's figures: the run is deterministic (seeded wind, sensors and simulator), so
+    // they are held exactly: 17 buoys, 1,697 hull checks, the passage at its narrowest 2.92 m
+    // (for 4.00 m of water).
+    assert_eq!(s.ids.len(), 17, "buoys tracked");
     assert!(switched.is_empty(), "{switched:?}");
-    assert!(s.hulls_checked > 500, "{}", s.hulls_checked);
+    assert_eq!(s.hulls_checked, 1697, "hull checks");
     assert!(s.hull_misses.is_empty(), "{:?}", s.hull_misses);
     assert!(pn > 50, "the pair was seen in {pn} checks");
+    assert!((pmin - 2.92).abs() < 0.005, "the passage at its narrowest {pmin} m, not 2.92");
+    assert!((at - 4.00).abs() < 0.005, "the water then {at} m, not 4.00");
     assert!(pmin >= robotx_sim::WAMV_BEAM_M + 0.1, "the passage closed to {pmin} m");
     // Gates: each one's left buoy green and right one red in truth, passing east-ish.
     let gates = s.last_gates.expect("a gate list");
