@@ -195,8 +195,9 @@ impl SortedKeys {
     }
 }
 
-/// Sorts `(key << 32) | index` values by their key's low `bits` (at most 32), stable.
-fn radix_sort(v: &mut Vec<u64>, tmp: &mut Vec<u64>, bits: u32) {
+/// Sorts `(key << 32) | index` values by their key's low `bits` (at most 32), stable; `tmp`
+/// is scratch. What [`SortedKeys::sort`] uses for keys of up to 32 bits.
+pub fn radix_sort(v: &mut Vec<u64>, tmp: &mut Vec<u64>, bits: u32) {
     const DIGIT: u32 = 11;
     const BUCKETS: usize = 1 << DIGIT;
     const PASSES: usize = 3;
