@@ -169,11 +169,10 @@ impl ParryHull {
     pub fn new(pts: &[Vector]) -> Option<Self> {
         let first = *pts.first()?;
         // parry's hull asserts two distinct points.
-        let Some(far) =
-            pts.iter().copied().max_by(|a, b| (*a - first).length_squared().total_cmp(&(*b - first).length_squared()))
-        else {
-            return None;
-        };
+        let far = pts
+            .iter()
+            .copied()
+            .max_by(|a, b| (*a - first).length_squared().total_cmp(&(*b - first).length_squared()))?;
         if far == first {
             return Some(Self { pose: Pose::from_translation(first), shape: SharedShape::ball(0.0) });
         }
