@@ -292,17 +292,20 @@ fn fields_of_30_random_buoys_are_crossed_without_contact() {
     );
     assert_eq!(results.len(), 100);
     assert!(good >= 100, "{good} of 100: {bad:?}");
+    // The README's times (the runs are deterministic): mean 92 s, slowest 140 s.
+    assert_eq!((mean_t.round(), slowest.round()), (92.0, 140.0), "mean {mean_t:.1} s, slowest {slowest:.1} s");
 }
 
-/// The README's figures on seeds the avoidance parameters were not tuned on: 97 of 100 on
-/// seeds 100-199 and 99 of 100 on 300-399.
+/// The README's figures on seeds the avoidance parameters were not tuned on: 100 of 100 on
+/// seeds 100-199 and on 300-399. The runs are deterministic, so the misses (none) are held
+/// exactly.
 #[test]
 fn fields_on_untuned_seeds_are_crossed_as_the_readme_says() {
-    for (seed0, least) in [(100, 97), (300, 99)] {
+    for seed0 in [100, 300] {
         let results = cross_fields(seed0, 100, |_| {});
-        let good = results.iter().filter(|r| r.1 == 0 && r.2).count();
         let bad: Vec<_> = results.iter().filter(|r| !(r.1 == 0 && r.2)).collect();
-        assert!(good >= least, "seeds {seed0}..: {good} of 100: {bad:?}");
+        assert_eq!(results.len(), 100);
+        assert!(bad.is_empty(), "seeds {seed0}..: the misses (seed, contacts, crossed, s): {bad:?}");
     }
 }
 
@@ -491,6 +494,10 @@ fn observation_mode_turns_in_place_to_the_hold_heading() {
     assert!(o.decisions.iter().skip(2).all(|(_, d)| d.mode == HelmMode::Observation));
 }
 
+/// The field test over `N` seeds from `SEED0`, avoid parameters from the environment (`SWEEP=0`
+/// turns the hull's sweep check off). With `EXPECT=k` it asserts that `k` fields were crossed
+/// without contact, and with `MISSES=a,b,..` that those seeds were the misses: the README's
+/// figures for other settings are reproduced so.
 #[test]
 #[ignore = "a tool: the field test over N seeds from SEED0, with avoid parameters from the environment"]
 fn field_sweep() {
@@ -503,6 +510,7 @@ fn field_sweep() {
         a.bow_m = env("BOW", a.bow_m);
         a.half_beam_m = env("HB", a.half_beam_m);
         a.others_share = env("SHARE", a.others_share);
+        a.sweep_m = env("SWEEP", a.sweep_m);
         s.helm.turn.rate = env("RATE", s.helm.turn.rate);
         s.helm.persistence_weight = env("PERSIST", s.helm.persistence_weight);
         s.helm.route.clearance_m = env("CLR", s.helm.route.clearance_m);
@@ -511,6 +519,15 @@ fn field_sweep() {
     let good = results.iter().filter(|r| r.1 == 0 && r.2).count();
     let bad: Vec<_> = results.iter().filter(|r| !(r.1 == 0 && r.2)).collect();
     println!("SWEEP {good}/{} {bad:?}", results.len());
+    if let Some(want) = std::env::var("EXPECT").ok().and_then(|s| s.parse::<usize>().ok()) {
+        assert_eq!(good, want, "crossed without contact; the misses: {bad:?}");
+    }
+    if let Ok(want) = std::env::var("MISSES") {
+        let want: Vec<u64> = want.split(',').filter_map(|s| s.trim().parse().ok()).collect();
+        let mut got: Vec<u64> = bad.iter().map(|r| r.0).collect();
+        got.sort_unstable();
+        assert_eq!(got, want, "the seeds missed: {bad:?}");
+    }
 }
 
 /// The turn model's skid against the simulated WAM-V: thrust held for a hard left turn in
