@@ -4,6 +4,7 @@ use anyhow::{Context as _, Result, bail};
 use clap::{Parser, Subcommand};
 use robotx_bus::log::{Log, Pace, Recorder, RecorderOptions, record_bus, replay_to_bus};
 use robotx_bus::{Bus, BusConfig};
+use robotx_config::Config as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};

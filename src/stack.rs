@@ -8,6 +8,7 @@
 use anyhow::{Context as _, Result};
 use robotx_bus::Node;
 use robotx_calib::Calibration;
+use robotx_config::Config as _;
 use robotx_msgs::Briefing;
 use std::time::Duration;
 

@@ -1,60 +1,37 @@
 //! Every parameter of the acoustic nodes in one file: the water, the compass, the detector and
 //! the filter, with units in the names (`data/acoustic/acoustic.toml`, embedded as the
-//! defaults).
+//! defaults). Loaded by [`robotx_config::Config`]: every key may be left out (its default),
+//! unknown keys are refused.
 
 use crate::detect::DetectorParams;
-use crate::fusion::{FusionParams, Likelihood};
+use crate::fusion::{FusionError, FusionParams, Likelihood};
 use crate::node::BearingParams;
+use robotx_config::{Checks, Config, Range};
 use serde::Deserialize;
-use std::path::Path;
+
+pub use robotx_config::ConfigError;
 
 /// The defaults as a file, embedded.
 pub const ACOUSTIC_TOML: &str = include_str!("../../../data/acoustic/acoustic.toml");
 
-/// Why a configuration was refused.
-#[derive(Debug, thiserror::Error)]
-pub enum ConfigError {
-    /// A value outside its range; `field` names it.
-    #[error("acoustic config: {field}: {reason}")]
-    Invalid {
-        /// The field's name.
-        field: &'static str,
-        /// What is wrong with it.
-        reason: String,
-    },
-    /// Not TOML, or unknown or mistyped keys.
-    #[error("acoustic config: {0}")]
-    Parse(#[from] toml::de::Error),
-    /// The file could not be read.
-    #[error("acoustic config: {path}: {source}")]
-    Io {
-        /// The file.
-        path: String,
-        /// The error.
-        source: std::io::Error,
-    },
+/// [`Likelihood::Distance`]'s sigma when the file does not give one, m.
+const DISTANCE_SIGMA_M: f64 = 2.0;
+
+/// The file's `likelihood`.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum LikelihoodName {
+    Angular,
+    Distance,
 }
 
-/// The file's `[detector]` table.
+/// The file's `[fusion]` table: [`FusionParams`] in degrees, the likelihood by name.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct DetectorFile {
-    frequency_hz: Option<f64>,
-    search_hz: [f64; 2],
-    step_hz: f64,
-    ping_length_s: f64,
-    false_alarm: f64,
-    min_snr_db: f64,
-    holdoff_s: f64,
-}
-
-/// The file's `[fusion]` table.
-#[derive(Clone, Debug, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 struct FusionFile {
     particles: usize,
     sigma_floor_deg: f64,
-    likelihood: String,
+    likelihood: LikelihoodName,
     outlier_share: f64,
     distance_sigma_m: f64,
     resample_share: f64,
@@ -64,62 +41,62 @@ struct FusionFile {
     seed: u64,
 }
 
+impl Default for FusionFile {
+    fn default() -> Self {
+        let u = FusionParams::default();
+        let (likelihood, distance_sigma_m) = match u.likelihood {
+            Likelihood::Angular => (LikelihoodName::Angular, DISTANCE_SIGMA_M),
+            Likelihood::Distance { sigma_m } => (LikelihoodName::Distance, sigma_m),
+        };
+        Self {
+            particles: u.particles,
+            sigma_floor_deg: u.sigma_floor_rad.to_degrees(),
+            likelihood,
+            outlier_share: u.outlier_share,
+            distance_sigma_m,
+            resample_share: u.resample_share,
+            roughening_m: u.roughening_m,
+            init_uniform_share: u.init_uniform_share,
+            converged_semi_major_m: u.converged_semi_major_m,
+            seed: u.seed,
+        }
+    }
+}
+
 /// The file.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 struct File {
     sound_speed_m_s: f64,
     heading_sigma_deg: f64,
     min_quality: f32,
-    detector: DetectorFile,
+    detector: DetectorParams,
     fusion: FusionFile,
 }
 
-/// The acoustic nodes' parameters.
-#[derive(Clone, Debug, PartialEq)]
-pub struct AcousticConfig {
-    /// The bearing node's.
-    pub bearing: BearingParams,
-    /// The pinger node's filter.
-    pub fusion: FusionParams,
-    /// Bearings under this quality are not fused.
-    pub min_quality: f32,
-}
-
-impl Default for AcousticConfig {
-    /// `data/acoustic/acoustic.toml`.
+impl Default for File {
     fn default() -> Self {
-        Self { bearing: BearingParams::default(), fusion: FusionParams::default(), min_quality: 0.1 }
+        let c = AcousticConfig::default();
+        Self {
+            sound_speed_m_s: c.bearing.sound_speed_m_s,
+            heading_sigma_deg: c.bearing.heading_sigma_rad.to_degrees(),
+            min_quality: c.min_quality,
+            detector: c.bearing.detector,
+            fusion: FusionFile::default(),
+        }
     }
 }
 
-impl AcousticConfig {
-    /// From TOML text: every key present, none unknown, every value in range.
-    pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
-        let f: File = toml::from_str(text)?;
-        let d = f.detector;
+impl From<File> for AcousticConfig {
+    fn from(f: File) -> Self {
         let u = f.fusion;
-        let likelihood = match u.likelihood.as_str() {
-            "angular" => Likelihood::Angular,
-            "distance" => Likelihood::Distance { sigma_m: u.distance_sigma_m },
-            other => {
-                return Err(ConfigError::Invalid {
-                    field: "fusion.likelihood",
-                    reason: format!("{other:?} is neither \"angular\" nor \"distance\""),
-                });
-            }
+        let likelihood = match u.likelihood {
+            LikelihoodName::Angular => Likelihood::Angular,
+            LikelihoodName::Distance => Likelihood::Distance { sigma_m: u.distance_sigma_m },
         };
-        let c = Self {
+        Self {
             bearing: BearingParams {
-                detector: DetectorParams {
-                    frequency_hz: d.frequency_hz,
-                    search_hz: d.search_hz,
-                    step_hz: d.step_hz,
-                    ping_length_s: d.ping_length_s,
-                    false_alarm: d.false_alarm,
-                    min_snr_db: d.min_snr_db,
-                    holdoff_s: d.holdoff_s,
-                },
+                detector: f.detector,
                 sound_speed_m_s: f.sound_speed_m_s,
                 heading_sigma_rad: f.heading_sigma_deg.to_radians(),
             },
@@ -135,43 +112,61 @@ impl AcousticConfig {
                 seed: u.seed,
             },
             min_quality: f.min_quality,
-        };
-        c.validate()?;
-        Ok(c)
+        }
     }
+}
 
-    /// From a file.
-    pub fn from_file(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| ConfigError::Io { path: path.display().to_string(), source })?;
-        Self::from_toml_str(&text)
+/// The acoustic nodes' parameters.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(from = "File")]
+pub struct AcousticConfig {
+    /// The bearing node's.
+    pub bearing: BearingParams,
+    /// The pinger node's filter.
+    pub fusion: FusionParams,
+    /// Bearings under this quality are not fused (range [`Range::SHARE`]).
+    pub min_quality: f32,
+}
+
+impl Default for AcousticConfig {
+    /// `data/acoustic/acoustic.toml`.
+    fn default() -> Self {
+        Self { bearing: BearingParams::default(), fusion: FusionParams::default(), min_quality: 0.1 }
     }
+}
 
-    /// Every value in range: the detector's and the filter's own checks, and the water's.
-    pub fn validate(&self) -> Result<(), ConfigError> {
+impl AcousticConfig {
+    /// Range of [`BearingParams::sound_speed_m_s`], m/s: any water, nothing like air.
+    pub const SOUND_SPEED_M_S: Range = Range::new(1300.0, 1700.0);
+    /// Range of the file's `heading_sigma_deg` ([`BearingParams::heading_sigma_rad`]), degrees.
+    pub const HEADING_SIGMA_DEG: Range = Range::new(0.0, 28.0);
+}
+
+impl Config for AcousticConfig {
+    const NAME: &'static str = "acoustic config";
+
+    /// The water's and the compass's ranges, then the detector's and the filter's own checks.
+    fn check(&self, c: &mut Checks) {
         let b = &self.bearing;
-        if !(b.sound_speed_m_s.is_finite() && (1300.0..=1700.0).contains(&b.sound_speed_m_s)) {
-            return Err(ConfigError::Invalid {
-                field: "sound_speed_m_s",
-                reason: format!("{} is outside 1300..=1700", b.sound_speed_m_s),
-            });
-        }
-        if !(b.heading_sigma_rad.is_finite() && (0.0..=0.5).contains(&b.heading_sigma_rad)) {
-            return Err(ConfigError::Invalid {
-                field: "heading_sigma_deg",
-                reason: format!("{} deg is outside 0..=28", b.heading_sigma_rad.to_degrees()),
-            });
-        }
-        if !(0.0..=1.0).contains(&self.min_quality) {
-            return Err(ConfigError::Invalid {
-                field: "min_quality",
-                reason: format!("{} is outside 0..=1", self.min_quality),
-            });
-        }
+        c.range("sound_speed_m_s", b.sound_speed_m_s, Self::SOUND_SPEED_M_S);
+        c.range("heading_sigma_deg", b.heading_sigma_rad.to_degrees(), Self::HEADING_SIGMA_DEG);
+        c.range("min_quality", self.min_quality, Range::SHARE);
         // The detector checks itself at a sample rate; a typical one here.
-        crate::detect::PingDetector::new(b.detector.clone(), 250e3, 4)
-            .map_err(|e| ConfigError::Invalid { field: "detector", reason: e.to_string() })?;
-        self.fusion.validate().map_err(|e| ConfigError::Invalid { field: "fusion", reason: e.to_string() })
+        if let Err(e) = crate::detect::PingDetector::new(b.detector.clone(), 250e3, 4) {
+            c.refuse("detector", e.to_string());
+        }
+        match self.fusion.validate() {
+            Err(FusionError::Param { field, reason }) => {
+                let key = match field {
+                    "sigma_floor_rad" => "sigma_floor_deg",
+                    "likelihood.sigma_m" => "distance_sigma_m",
+                    f => f,
+                };
+                c.refuse(&format!("fusion.{key}"), reason);
+            }
+            Err(e) => c.refuse("fusion", e.to_string()),
+            Ok(()) => {}
+        }
     }
 }
 
@@ -181,29 +176,34 @@ mod tests {
 
     #[test]
     fn the_embedded_file_is_the_defaults() {
-        assert_eq!(AcousticConfig::from_toml_str(ACOUSTIC_TOML).unwrap(), AcousticConfig::default());
+        let c = AcousticConfig::from_toml_named("data/acoustic/acoustic.toml", ACOUSTIC_TOML).unwrap();
+        assert_eq!(c, AcousticConfig::default());
+        let c = AcousticConfig::from_toml_str("[fusion]\nlikelihood = \"distance\"\n").unwrap();
+        assert_eq!(
+            c.fusion.likelihood,
+            Likelihood::Distance { sigma_m: DISTANCE_SIGMA_M },
+            "every key has its default"
+        );
     }
 
     #[test]
-    fn bad_files_are_refused_naming_the_field() {
-        let edit = |from: &str, to: &str| ACOUSTIC_TOML.replace(from, to);
-        let e =
-            AcousticConfig::from_toml_str(&edit("sound_speed_m_s = 1534.0", "sound_speed_m_s = 340.0")).unwrap_err();
-        assert!(e.to_string().contains("sound_speed_m_s"), "{e}");
-        let e =
-            AcousticConfig::from_toml_str(&edit("likelihood = \"angular\"", "likelihood = \"gaussian\"")).unwrap_err();
-        assert!(e.to_string().contains("fusion.likelihood"), "{e}");
-        let e = AcousticConfig::from_toml_str(&edit("particles = 5000", "particles = 3")).unwrap_err();
-        assert!(e.to_string().contains("particles"), "{e}");
-        let e = AcousticConfig::from_toml_str(&edit("step_hz = 500.0", "step_hz = -1.0")).unwrap_err();
-        assert!(e.to_string().contains("detector"), "{e}");
-        let e = AcousticConfig::from_toml_str(&edit("min_quality = 0.1", "min_quality = 0.1\nmin_qualty = 0.2"))
-            .unwrap_err();
-        assert!(e.to_string().contains("min_qualty"), "{e}");
-        let e = AcousticConfig::from_toml_str(&edit("min_quality = 0.1", "")).unwrap_err();
-        assert!(e.to_string().contains("min_quality"), "{e}");
+    fn bad_files_are_refused_by_line_and_field() {
+        let line = |s: &str| robotx_config::line_of(ACOUSTIC_TOML, ACOUSTIC_TOML.find(s).unwrap());
+        for (from, to, field) in [
+            ("sound_speed_m_s = 1534.0", "sound_speed_m_s = 340.0", "sound_speed_m_s"),
+            ("likelihood = \"angular\"", "likelihood = \"gaussian\"", "fusion.likelihood"),
+            ("particles = 5000", "particles = 3", "fusion.particles"),
+            ("sigma_floor_deg = 1.0", "sigma_floor_deg = 0.0", "fusion.sigma_floor_deg"),
+            ("step_hz = 500.0", "step_hz = -1.0", "detector"),
+            ("min_quality = 0.1", "min_qualty = 0.2", "min_qualty"),
+        ] {
+            let want = if field == "detector" { line("[detector]") } else { line(from) };
+            robotx_config::refusal::<AcousticConfig>(&ACOUSTIC_TOML.replacen(from, to, 1), want, field).unwrap();
+        }
         // A known frequency parses.
-        let c = AcousticConfig::from_toml_str(&edit("# frequency_hz = 37000.0", "frequency_hz = 37000.0")).unwrap();
+        let c =
+            AcousticConfig::from_toml_str(&ACOUSTIC_TOML.replace("# frequency_hz = 37000.0", "frequency_hz = 37000.0"))
+                .unwrap();
         assert_eq!(c.bearing.detector.frequency_hz, Some(37000.0));
     }
 }

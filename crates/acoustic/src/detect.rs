@@ -21,8 +21,9 @@
 use crate::bank::Bank;
 use std::f64::consts::TAU;
 
-/// Detection parameters.
-#[derive(Clone, Debug, PartialEq)]
+/// Detection parameters; the acoustic file's `[detector]` table, every key optional.
+#[derive(Clone, Debug, PartialEq, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct DetectorParams {
     /// The pinger's frequency, Hz; `None`: search `search_hz` in `step_hz` steps.
     pub frequency_hz: Option<f64>,

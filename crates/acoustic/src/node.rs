@@ -15,10 +15,11 @@ use robotx_nav::{NavPorts, NavSource};
 pub struct BearingParams {
     /// Ping detection.
     pub detector: DetectorParams,
-    /// Speed of sound, m/s (sea water about 1534, fresh about 1482; the task's water).
+    /// Speed of sound, m/s (sea water about 1534, fresh about 1482; the task's water; range
+    /// [`crate::AcousticConfig::SOUND_SPEED_M_S`]).
     pub sound_speed_m_s: f64,
     /// The heading's 1-sigma error, rad: an ENU bearing's sigma is the beam's and this, in
-    /// quadrature.
+    /// quadrature (in degrees, range [`crate::AcousticConfig::HEADING_SIGMA_DEG`]).
     pub heading_sigma_rad: f64,
 }
 

@@ -13,6 +13,7 @@
 
 use crate::mount::MountCalib;
 use crate::rotation::{Iso3, Rot3};
+use robotx_config::Range;
 use serde::Deserialize;
 
 /// Sensor frame (x forward, y left, z up) to optical frame (x right, y down, z forward).
@@ -22,19 +23,19 @@ const OPTICAL_FROM_SENSOR: Rot3 = Rot3([[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraCalib {
-    /// Image width, px.
+    /// Image width, px (range [`Self::SIZE_PX`]).
     pub width: u32,
-    /// Image height, px.
+    /// Image height, px (range [`Self::SIZE_PX`]).
     pub height: u32,
-    /// Focal length along x, px.
+    /// Focal length along x, px (range [`Self::FOCAL_PX`]).
     pub fx: f64,
-    /// Focal length along y, px.
+    /// Focal length along y, px (range [`Self::FOCAL_PX`]).
     pub fy: f64,
     /// Principal point x, px.
     pub cx: f64,
     /// Principal point y, px.
     pub cy: f64,
-    /// `[k1, k2, p1, p2, k3]`.
+    /// `[k1, k2, p1, p2, k3]`, finite, the radial part monotonic out past the image corners.
     #[serde(default)]
     pub distortion: [f64; 5],
     /// Mounting on the body (the sensor frame: x along the optical axis, y left, z up).
@@ -42,6 +43,11 @@ pub struct CameraCalib {
 }
 
 impl CameraCalib {
+    /// Range of the image's width and height, px.
+    pub const SIZE_PX: Range = Range::new(1.0, 16384.0);
+    /// Range of a focal length, px.
+    pub const FOCAL_PX: Range = Range::above(1.0);
+
     /// An undistorted camera of `width x height` with horizontal field of view `hfov_rad`,
     /// square pixels and the principal point at the image centre.
     pub fn ideal(width: u32, height: u32, hfov_rad: f64, mount: MountCalib) -> Self {
@@ -60,12 +66,14 @@ impl CameraCalib {
 
     /// Checks the numbers; `field` prefixes the names in the error.
     pub fn validate(&self, field: &str) -> Result<(), String> {
-        if self.width == 0 || self.height == 0 || self.width > 16384 || self.height > 16384 {
-            return Err(format!("{field}.width/height: {}x{} is not an image size", self.width, self.height));
+        for (name, v) in [("width", self.width), ("height", self.height)] {
+            if !Self::SIZE_PX.contains(f64::from(v)) {
+                return Err(format!("{field}.{name}: {v} is outside {}", Self::SIZE_PX));
+            }
         }
         for (name, v) in [("fx", self.fx), ("fy", self.fy)] {
-            if !(v.is_finite() && v > 1.0) {
-                return Err(format!("{field}.{name}: {v} must be a focal length in pixels, > 1"));
+            if !Self::FOCAL_PX.contains(v) {
+                return Err(format!("{field}.{name}: {v} must be a focal length in pixels, {}", Self::FOCAL_PX));
             }
         }
         for (name, v) in [("cx", self.cx), ("cy", self.cy)] {

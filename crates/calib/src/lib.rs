@@ -15,30 +15,21 @@ pub use mount::MountCalib;
 pub use pose::Pose3;
 pub use rotation::{Iso3, Rot3};
 
+use robotx_config::{Checks, Config, Range};
 use serde::Deserialize;
 use std::collections::BTreeMap;
-use std::path::Path;
+
+pub use robotx_config::ConfigError;
 
 /// The WAM-V's calibration file, embedded.
 pub const WAMV_TOML: &str = include_str!("../../../data/calib/wamv.toml");
 
-/// Why a calibration file was refused.
+/// Why a calibration could not give a sensor (a refused file is a [`ConfigError`]).
 #[derive(Debug, thiserror::Error)]
 pub enum CalibError {
-    /// Not readable.
-    #[error("cannot read {path}: {source}")]
-    Io {
-        /// The file.
-        path: String,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// Not valid TOML, or a key of the wrong type or unknown.
-    #[error("calibration: {0}")]
-    Parse(String),
-    /// A value out of range; the message names the field.
-    #[error("calibration: {0}")]
-    Invalid(String),
+    /// The calibration file was refused.
+    #[error(transparent)]
+    File(#[from] ConfigError),
     /// A sensor asked for by name is not in the file.
     #[error("calibration has no {kind} `{name}`")]
     Missing {
@@ -75,11 +66,16 @@ pub struct LidarCalib {
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HydrophoneArrayCalib {
-    /// Element positions (body frame, m; z negative below the waterline), in channel order.
+    /// Element positions (body frame, m, each coordinate in [`MountCalib::OFFSET_M`]; z
+    /// negative below the waterline), in channel order, [`Self::ELEMENTS`] of them, no two at
+    /// one place.
     pub elements_m: Vec<[f64; 3]>,
 }
 
 impl HydrophoneArrayCalib {
+    /// How many elements.
+    pub const ELEMENTS: Range = Range::new(2.0, 16.0);
+
     /// The centroid of the elements, body frame, m.
     pub fn centre_m(&self) -> [f64; 3] {
         let n = self.elements_m.len().max(1) as f64;
@@ -108,52 +104,38 @@ pub struct Calibration {
     pub hydrophones: BTreeMap<String, HydrophoneArrayCalib>,
 }
 
-impl Calibration {
-    /// The WAM-V's calibration (`data/calib/wamv.toml`, embedded).
-    pub fn wamv() -> Result<Self, CalibError> {
-        Self::from_toml_str(WAMV_TOML)
-    }
+impl Config for Calibration {
+    const NAME: &'static str = "calibration";
 
-    /// Parses and validates a calibration.
-    pub fn from_toml_str(text: &str) -> Result<Self, CalibError> {
-        let c: Calibration = toml::from_str(text).map_err(|e| CalibError::Parse(e.to_string()))?;
-        c.validate()?;
-        Ok(c)
-    }
-
-    /// Reads, parses and validates a calibration file.
-    pub fn from_file(path: &Path) -> Result<Self, CalibError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| CalibError::Io { path: path.display().to_string(), source })?;
-        Self::from_toml_str(&text)
-    }
-
-    /// Checks every value.
-    pub fn validate(&self) -> Result<(), CalibError> {
-        for (name, c) in &self.cameras {
-            c.validate(&format!("cameras.{name}")).map_err(CalibError::Invalid)?;
+    fn check(&self, c: &mut Checks) {
+        for (name, cam) in &self.cameras {
+            c.message(cam.validate(&format!("cameras.{name}")));
         }
         for (name, l) in &self.lidars {
-            l.mount.validate(&format!("lidars.{name}.mount")).map_err(CalibError::Invalid)?;
+            c.message(l.mount.validate(&format!("lidars.{name}.mount")));
         }
         for (name, h) in &self.hydrophones {
             let field = format!("hydrophones.{name}.elements_m");
-            if h.elements_m.len() < 2 || h.elements_m.len() > 16 {
-                return Err(CalibError::Invalid(format!("{field}: {} elements (2..=16)", h.elements_m.len())));
-            }
+            c.range(&field, h.elements_m.len(), HydrophoneArrayCalib::ELEMENTS);
             for (i, e) in h.elements_m.iter().enumerate() {
-                if e.iter().any(|v| !v.is_finite() || v.abs() > 20.0) {
-                    return Err(CalibError::Invalid(format!("{field}[{i}]: {e:?} is not within 20 m of the hull")));
+                for (k, &v) in e.iter().enumerate() {
+                    c.range(&format!("{field}[{i}][{k}]"), v, MountCalib::OFFSET_M);
                 }
                 for (j, f) in h.elements_m.iter().enumerate().take(i) {
                     let d = ((e[0] - f[0]).powi(2) + (e[1] - f[1]).powi(2) + (e[2] - f[2]).powi(2)).sqrt();
                     if d < 1e-4 {
-                        return Err(CalibError::Invalid(format!("{field}[{i}]: at the place of element {j}")));
+                        c.refuse(&format!("{field}[{i}]"), format!("at the place of element {j}"));
                     }
                 }
             }
         }
-        Ok(())
+    }
+}
+
+impl Calibration {
+    /// The WAM-V's calibration (`data/calib/wamv.toml`, embedded).
+    pub fn wamv() -> Result<Self, ConfigError> {
+        Self::from_toml_named("data/calib/wamv.toml", WAMV_TOML)
     }
 
     /// The camera `name`.
@@ -184,14 +166,23 @@ mod tests {
         assert!((cam.hfov_rad().to_degrees() - 80.0).abs() < 0.5);
         assert_eq!(c.lidar("top").unwrap().model, LidarKind::Vlp16);
         assert_eq!(c.hydrophone_array("t_array").unwrap().elements_m.len(), 4);
+        assert!(matches!(c.camera("rear"), Err(CalibError::Missing { .. })));
     }
 
     #[test]
-    fn bad_files_are_refused_by_field() {
-        let bad = WAMV_TOML.replace("fx = ", "fx = -");
-        assert!(Calibration::from_toml_str(&bad).unwrap_err().to_string().contains("cameras.front.fx"));
-        let unknown = format!("{WAMV_TOML}\n[lidars.top.extra]\nx = 1\n");
-        assert!(Calibration::from_toml_str(&unknown).is_err());
-        assert!(matches!(Calibration::wamv().unwrap().camera("rear"), Err(CalibError::Missing { .. })));
+    fn bad_files_are_refused_by_line_and_field() {
+        let line = |s: &str| robotx_config::line_of(WAMV_TOML, WAMV_TOML.find(s).unwrap());
+        // (replace, with, the field refused, its line's offset from the replaced text's)
+        for (from, to, field, below) in [
+            ("fx = ", "fx = -", "cameras.front.fx", 0),
+            ("fy = 762.72", "fy = 762.72\nfz = 1.0", "cameras.front.fz", 1),
+            ("z_m = 1.8 }", "z_m = 21.8 }", "lidars.top.mount.z_m", 0),
+            ("z_m = 1.8 }", "zm = 1.8 }", "lidars.top.mount.zm", 0),
+            ("[0.019, 0.0, -0.6]", "[0.019, 0.0, -30.6]", "hydrophones.t_array.elements_m[3][2]", 0),
+            ("[0.019, 0.0, -0.6]", "[0.0, 0.0, -0.6]", "hydrophones.t_array.elements_m[3]", 0),
+        ] {
+            let text = WAMV_TOML.replacen(from, to, 1);
+            robotx_config::refusal::<Calibration>(&text, line(from) + below, field).unwrap();
+        }
     }
 }

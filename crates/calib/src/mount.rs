@@ -1,11 +1,13 @@
 //! Where a sensor sits on the body.
 
 use crate::rotation::{Iso3, Rot3};
+use robotx_config::Range;
 use serde::Deserialize;
 
 /// A sensor's pose on the body frame (x forward, y port, z up from the waterline at the hull
 /// centre): metres and degrees, as people write them. Attitude as in [`crate::rotation`]:
-/// positive pitch tips the sensor's x axis down.
+/// positive pitch tips the sensor's x axis down. Offsets are in [`Self::OFFSET_M`], angles in
+/// [`Self::ANGLE_DEG`]; a key left out is 0.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MountCalib {
@@ -54,18 +56,24 @@ impl MountCalib {
         }
     }
 
-    /// Checks the numbers: a sensor within 20 m of the hull centre, angles within a turn.
+    /// Each offset from the hull centre, m: a sensor is on the boat.
+    pub const OFFSET_M: Range = Range::within(20.0);
+    /// Each angle, degrees: within a turn.
+    pub const ANGLE_DEG: Range = Range::within(360.0);
+
+    /// Checks the numbers against [`Self::OFFSET_M`] and [`Self::ANGLE_DEG`]; `field` prefixes
+    /// the names in the error.
     pub fn validate(&self, field: &str) -> Result<(), String> {
-        for (name, v, lim) in [
-            ("x_m", self.x_m, 20.0),
-            ("y_m", self.y_m, 20.0),
-            ("z_m", self.z_m, 20.0),
-            ("roll_deg", self.roll_deg, 360.0),
-            ("pitch_deg", self.pitch_deg, 360.0),
-            ("yaw_deg", self.yaw_deg, 360.0),
+        for (name, v, r) in [
+            ("x_m", self.x_m, Self::OFFSET_M),
+            ("y_m", self.y_m, Self::OFFSET_M),
+            ("z_m", self.z_m, Self::OFFSET_M),
+            ("roll_deg", self.roll_deg, Self::ANGLE_DEG),
+            ("pitch_deg", self.pitch_deg, Self::ANGLE_DEG),
+            ("yaw_deg", self.yaw_deg, Self::ANGLE_DEG),
         ] {
-            if !(v.is_finite() && v.abs() <= lim) {
-                return Err(format!("{field}.{name}: {v} is outside +-{lim}"));
+            if !r.contains(v) {
+                return Err(format!("{field}.{name}: {v} is outside {r}"));
             }
         }
         Ok(())

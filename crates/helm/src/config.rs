@@ -1,56 +1,23 @@
-//! The helm's parameters from TOML (`data/helm/helm.toml`, embedded as [`HELM_TOML`]): every
-//! table optional (its defaults), unknown keys refused, then each value checked against its
-//! range with the field named in the error.
+//! The helm's parameters from TOML (`data/helm/helm.toml`, embedded as [`HELM_TOML`]), loaded
+//! by [`robotx_config::Config`]: every table and key may be left out (its default), unknown keys
+//! are refused, then each value is checked against its range with the field and line named.
+//! The ranges are the lists in [`HelmConfig`]'s `check`: lengths, times, speeds and gains > 0
+//! or >= 0, as each field's meaning allows.
 
+use crate::domain::Domain;
 use crate::helm::HelmConfig;
-use std::path::Path;
+use robotx_config::{Checks, Config, Range};
+
+pub use robotx_config::ConfigError;
 
 /// The defaults as a file, embedded.
 pub const HELM_TOML: &str = include_str!("../../../data/helm/helm.toml");
 
-/// Why a configuration was refused.
-#[derive(Debug, thiserror::Error)]
-pub enum ConfigError {
-    /// Not TOML, or an unknown or mistyped key.
-    #[error("helm config: {0}")]
-    Parse(#[from] toml::de::Error),
-    /// A value outside its range.
-    #[error("helm config: `{field}` is {value}, allowed: {allowed}")]
-    Invalid {
-        /// The dotted field name.
-        field: &'static str,
-        /// The value found.
-        value: f64,
-        /// The range, in words.
-        allowed: &'static str,
-    },
-    /// The file could not be read.
-    #[error("helm config: {path}: {source}")]
-    Io {
-        /// The file.
-        path: String,
-        /// The error.
-        source: std::io::Error,
-    },
-}
-
-impl HelmConfig {
-    /// Parses and checks a configuration's text.
-    pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
-        let c: Self = toml::from_str(text)?;
-        c.validate()?;
-        Ok(c)
-    }
-
-    /// Reads, parses and checks a file.
-    pub fn from_file(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| ConfigError::Io { path: path.display().to_string(), source })?;
-        Self::from_toml_str(&text)
-    }
+impl Config for HelmConfig {
+    const NAME: &'static str = "helm config";
 
     /// Every value within its range.
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    fn check(&self, c: &mut Checks) {
         let positive: &[(&'static str, f64)] = &[
             ("domain.speed_max", self.domain.speed_max),
             ("turn.rate", self.turn.rate),
@@ -101,9 +68,7 @@ impl HelmConfig {
             ("dock.half_length_m", self.dock.half_length_m),
         ];
         for &(field, value) in positive {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(ConfigError::Invalid { field, value, allowed: "a positive number" });
-            }
+            c.range(field, value, Range::POSITIVE);
         }
         let non_negative: &[(&'static str, f64)] = &[
             ("waypoint.turn_radius_m", self.waypoint.turn_radius_m),
@@ -124,8 +89,8 @@ impl HelmConfig {
             ("avoid.weight", self.avoid.weight),
             ("control.plant.x_u", self.control.plant.x_u),
             ("control.plant.x_uu", self.control.plant.x_uu),
-            ("avoid.clear_ttc_s", self.avoid.clear_ttc_s - self.avoid.allowable_ttc_s),
             ("persistence_weight", self.persistence_weight),
+            ("avoid.clear_ttc_s", self.avoid.clear_ttc_s),
             ("avoid.bow_m", self.avoid.bow_m),
             ("avoid.sweep_m", self.avoid.sweep_m),
             ("avoid.sweep_core_m", self.avoid.sweep_core_m),
@@ -137,61 +102,46 @@ impl HelmConfig {
             ("dock.max_offset_m", self.dock.max_offset_m),
             ("dock.max_crab", self.dock.max_crab),
             ("dock.max_entry_turn", self.dock.max_entry_turn),
-            ("dock.go_around_most_m", self.dock.go_around_most_m - self.dock.go_around_back_m),
         ];
         for &(field, value) in non_negative {
-            if !(value.is_finite() && value >= 0.0) {
-                let allowed = match field {
-                    "avoid.clear_ttc_s" => "at least avoid.allowable_ttc_s",
-                    "dock.go_around_most_m" => "at least dock.go_around_back_m",
-                    _ => "0 or more",
-                };
-                return Err(ConfigError::Invalid { field, value, allowed });
+            c.range(field, value, Range::NON_NEGATIVE);
+        }
+        let (a, d) = (&self.avoid, &self.dock);
+        for (field, v, lo, other) in [
+            ("avoid.clear_ttc_s", a.clear_ttc_s, a.allowable_ttc_s, "avoid.allowable_ttc_s"),
+            ("dock.go_around_most_m", d.go_around_most_m, d.go_around_back_m, "dock.go_around_back_m"),
+        ] {
+            if v.is_nan() || v < lo {
+                c.refuse(field, format!("{v} is not at least {other} ({lo})"));
             }
         }
-        let share = self.avoid.others_share;
-        if !(0.0..=1.0).contains(&share) {
-            return Err(ConfigError::Invalid { field: "avoid.others_share", value: share, allowed: "0 to 1" });
-        }
+        c.range("avoid.others_share", a.others_share, Range::SHARE);
         if self.station.inner_m >= self.station.outer_m {
-            return Err(ConfigError::Invalid {
-                field: "station.inner_m",
-                value: self.station.inner_m,
-                allowed: "less than station.outer_m",
-            });
+            c.refuse("station.inner_m", format!("{} is not less than station.outer_m", self.station.inner_m));
         }
-        if self.avoid.inner_m >= self.avoid.outer_m {
-            return Err(ConfigError::Invalid {
-                field: "avoid.inner_m",
-                value: self.avoid.inner_m,
-                allowed: "less than avoid.outer_m",
-            });
+        if a.inner_m >= a.outer_m {
+            c.refuse("avoid.inner_m", format!("{} is not less than avoid.outer_m", a.inner_m));
         }
-        if self.domain.checked().is_none() {
-            return Err(ConfigError::Invalid {
-                field: "domain",
-                value: self.domain.courses as f64,
-                allowed: "8..=4096 courses, 2..=256 speeds",
-            });
-        }
-        for (field, g) in [("control.heading", self.control.heading), ("control.speed", self.control.speed)] {
-            for v in [g.kp, g.ki, g.kd, g.i_limit] {
-                if !(v.is_finite() && v >= 0.0) {
-                    return Err(ConfigError::Invalid { field, value: v, allowed: "gains and limits 0 or more" });
+        c.range("domain.courses", self.domain.courses, Domain::COURSES);
+        c.range("domain.speeds", self.domain.speeds, Domain::SPEEDS);
+        for (table, g) in [("control.heading", self.control.heading), ("control.speed", self.control.speed)] {
+            c.under(table, |c| {
+                for (field, v) in [("kp", g.kp), ("ki", g.ki), ("kd", g.kd), ("i_limit", g.i_limit)] {
+                    c.range(field, v, Range::NON_NEGATIVE);
                 }
-            }
+            });
         }
-        Ok(())
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::path::Path;
 
     #[test]
-    fn the_embedded_file_is_the_default_and_bad_files_are_refused() {
-        let c = HelmConfig::from_toml_str(HELM_TOML).unwrap();
+    fn the_embedded_file_is_the_default() {
+        let c = HelmConfig::from_toml_named("data/helm/helm.toml", HELM_TOML).unwrap();
         let d = HelmConfig::default();
         let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
         assert!(close(c.hold_tolerance, d.hold_tolerance) && close(c.heading.peak, d.heading.peak));
@@ -203,24 +153,33 @@ mod tests {
         };
         assert_eq!(fix(c), d);
         assert_eq!(HelmConfig::from_toml_str("").unwrap(), d, "every table optional");
-        let e = HelmConfig::from_toml_str("[avoid]\nweigth = 3.0\n").unwrap_err();
-        assert!(e.to_string().contains("weigth"), "{e}");
-        let e = HelmConfig::from_toml_str("[turn]\nrate = -1.0\n").unwrap_err();
-        assert!(e.to_string().contains("turn.rate"), "{e}");
-        let e = HelmConfig::from_toml_str("[station]\ninner_m = 9.0\n").unwrap_err();
-        assert!(e.to_string().contains("station.inner_m"), "{e}");
-        let e = HelmConfig::from_toml_str("[control.heading]\nkp = 1.0\n").unwrap_err();
-        assert!(e.to_string().contains("ki"), "{e}");
-        // The drift's clamps are bounds: a negative one is refused here, not a panic in a tick.
-        for (table, field) in [("dock", "max_crab"), ("dock", "max_offset_m"), ("dock", "max_entry_turn")] {
-            let e = HelmConfig::from_toml_str(&format!("[{table}]\n{field} = -0.1\n")).unwrap_err();
-            assert!(e.to_string().contains(&format!("{table}.{field}")), "{e}");
+    }
+
+    #[test]
+    fn bad_files_are_refused_by_line_and_field() {
+        for (text, line, field) in [
+            ("[avoid]\nweigth = 3.0\n", 2, "avoid.weigth"),
+            ("[turn]\nrate = -1.0\n", 2, "turn.rate"),
+            ("[station]\ninner_m = 9.0\n", 2, "station.inner_m"),
+            // A PID's gains are one group: all five or none.
+            ("[control.heading]\nkp = 1.0\n", 1, "control.heading"),
+            ("[control.speed]\nkp = 1.0\nki = -1.0\nkd = 0.0\ni_limit = 1.0\nout_limit = 1.0\n", 3, "control.speed.ki"),
+            ("[domain]\ncourses = 4\n", 2, "domain.courses"),
+            // The drift's clamps are bounds: a negative one is refused here, not a panic in a tick.
+            ("[dock]\nmax_crab = -0.1\n", 2, "dock.max_crab"),
+            ("[dock]\nmax_offset_m = -0.1\n", 2, "dock.max_offset_m"),
+            ("[dock]\nmax_entry_turn = -0.1\n", 2, "dock.max_entry_turn"),
+            ("[dock]\ngo_around_most_m = 3.0\n", 2, "dock.go_around_most_m"),
+        ] {
+            robotx_config::refusal::<HelmConfig>(text, line, field).unwrap();
         }
         let e = HelmConfig::from_toml_str("[dock]\ngo_around_most_m = 3.0\n").unwrap_err();
         assert!(e.to_string().contains("at least dock.go_around_back_m"), "{e}");
+        let e = HelmConfig::from_toml_str("[control.heading]\nkp = 1.0\n").unwrap_err();
+        assert!(e.reason.contains("ki"), "{e}");
         for bad in ["1.5", "-0.1", "nan"] {
             let e = HelmConfig::from_toml_str(&format!("[avoid]\nothers_share = {bad}\n")).unwrap_err();
-            assert!(e.to_string().contains("avoid.others_share"), "{bad}: {e}");
+            assert_eq!(e.field.as_deref(), Some("avoid.others_share"), "{bad}: {e}");
         }
         assert!(HelmConfig::from_file(Path::new("/nonexistent/helm.toml")).is_err());
     }

@@ -6,13 +6,15 @@
 //! objective function is a dense grid of f32 utilities over it, row-major by course, each in
 //! 0..100: on a grid the weighted sum and its argmax are exact, and both vectorise.
 
+use robotx_config::Range;
+
 /// The decision space.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Domain {
-    /// Course samples over a full turn.
+    /// Course samples over a full turn (range [`Self::COURSES`]).
     pub courses: usize,
-    /// Speed samples from 0 to `speed_max` inclusive.
+    /// Speed samples from 0 to `speed_max` inclusive (range [`Self::SPEEDS`]).
     pub speeds: usize,
     /// Highest speed, m/s.
     pub speed_max: f64,
@@ -26,15 +28,19 @@ impl Default for Domain {
 }
 
 impl Domain {
-    /// `None` unless there are at least 8 courses and 2 speeds up to a positive, finite
-    /// `speed_max`, and at most 4096 x 256 cells.
+    /// `None` unless the courses are in [`Self::COURSES`], the speeds in [`Self::SPEEDS`] and
+    /// `speed_max` positive and finite.
     pub fn checked(self) -> Option<Self> {
-        let ok = (8..=4096).contains(&self.courses)
-            && (2..=256).contains(&self.speeds)
-            && self.speed_max.is_finite()
-            && self.speed_max > 0.0;
+        let ok = Self::COURSES.contains(self.courses as f64)
+            && Self::SPEEDS.contains(self.speeds as f64)
+            && Range::POSITIVE.contains(self.speed_max);
         ok.then_some(self)
     }
+
+    /// Range of [`Self::courses`].
+    pub const COURSES: Range = Range::new(8.0, 4096.0);
+    /// Range of [`Self::speeds`].
+    pub const SPEEDS: Range = Range::new(2.0, 256.0);
 
     /// Cells of a grid.
     pub fn cells(&self) -> usize {

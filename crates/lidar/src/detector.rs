@@ -10,6 +10,7 @@ use crate::math::{LevelPoint, Real, Transform};
 use crate::persist::{Observation, PersistParams, PersistentList};
 use crate::voxel::{Voxel, VoxelGrid};
 use crate::world::{VehiclePose, inside_polygon};
+use robotx_config::Config as _;
 use robotx_msgs::{Feature, FeatureList, LidarPoint, Mount, Point2, Stamp};
 
 /// What one scan came to, step by step.

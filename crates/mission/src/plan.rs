@@ -4,42 +4,19 @@
 //! Tasks are named by word (`"light_buoy"`), never by number, and each is a typed
 //! [`TaskId`]: the paper's team typed the wrong task number at the last minute and reported a
 //! guess on entering the light buoy; here a misspelt task is refused on load, naming its line.
-//! Every table is optional (its defaults), unknown keys are refused, and every value is checked
-//! against the range written on its field, the error naming the field and its line.
+//! Loaded by [`robotx_config::Config`]: every table and key is optional (its default) save
+//! `order`, the one choice a plan must make; unknown keys are refused; every value is checked
+//! against the range its field names, the error naming the field and its line.
 
-use robotx_config::{KeyLines, ParseFailure};
+use robotx_config::{Checks, Config, Range};
 use robotx_msgs::TaskId;
 use serde::Deserialize;
-use std::path::{Path, PathBuf};
 
 /// The default plan, embedded.
 pub const DEFAULT_TOML: &str = include_str!("../../../data/missions/default.toml");
 
 /// Why a mission file was refused.
-#[derive(Debug, thiserror::Error)]
-pub enum PlanError {
-    /// The file could not be read.
-    #[error("cannot read mission file {path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// Not TOML, an unknown key or task name, a value of the wrong type.
-    #[error("mission file does not parse: {0}")]
-    Parse(ParseFailure),
-    /// A value out of its range.
-    #[error("mission field `{field}`{}: {message}", line.map(|l| format!(" (line {l})")).unwrap_or_default())]
-    Invalid {
-        /// Dotted field.
-        field: String,
-        /// Its line, when the plan came from a file.
-        line: Option<usize>,
-        /// What is wrong.
-        message: String,
-    },
-}
+pub type PlanError = robotx_config::ConfigError;
 
 /// A task's name in a mission file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
@@ -80,9 +57,9 @@ pub fn task_key(t: TaskId) -> &'static str {
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct NavigationPlan {
-    /// Time budget from entering the task, s (10..=3600).
+    /// Time budget from entering the task, s (range [`MissionPlan::BUDGET_S`]).
     pub budget_s: f64,
-    /// Speed through the gates, m/s (0.3..=2.5).
+    /// Speed through the gates, m/s (range [`MissionPlan::SPEED_M_S`]).
     pub speed_m_s: f64,
 }
 
@@ -96,18 +73,19 @@ impl Default for NavigationPlan {
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct AcousticPlan {
-    /// Time budget, s (10..=3600).
+    /// Time budget, s (range [`MissionPlan::BUDGET_S`]).
     pub budget_s: f64,
-    /// Speed on the circle, m/s (0.3..=2.5).
+    /// Speed on the circle, m/s (range [`MissionPlan::SPEED_M_S`]).
     pub speed_m_s: f64,
-    /// Radius of the circle round the pinger, m (8..=40).
+    /// Radius of the circle round the pinger, m (range [`Self::CIRCLE_RADIUS_M`]).
     pub circle_radius_m: f64,
-    /// Bearings fused before a report, at least (3..=200).
+    /// Bearings fused before a report, at least (range [`Self::MIN_BEARINGS`]).
     pub min_bearings: u32,
-    /// The 95 % ellipse's semi-major axis under which the estimate is good enough, m
-    /// (0.3..=10).
+    /// The 95 % ellipse's semi-major axis under which the estimate is good enough, m (range
+    /// [`Self::ELLIPSE_M`]).
     pub ellipse_m: f64,
-    /// Least arc of the circle sailed before a report, rad (0..=6.3): bearings from one side
+    /// Least arc of the circle sailed before a report, rad (range [`Self::MIN_ARC`]): bearings
+    /// from one side
     /// only place the pinger along them.
     pub min_arc: f64,
 }
@@ -122,17 +100,18 @@ impl Default for AcousticPlan {
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DockingPlan {
-    /// Time budget, s (10..=3600).
+    /// Time budget, s (range [`MissionPlan::BUDGET_S`]).
     pub budget_s: f64,
-    /// Speed to the dock, m/s (0.3..=2.5).
+    /// Speed to the dock, m/s (range [`MissionPlan::SPEED_M_S`]).
     pub speed_m_s: f64,
-    /// Where the placards are read from: this far in front of the bays, m (8..=30).
+    /// Where the placards are read from: this far in front of the bays, m (range
+    /// [`Self::VIEW_DISTANCE_M`]).
     pub view_distance_m: f64,
-    /// Placard readings of the target in one bay before it is chosen (1..=100).
+    /// Placard readings of the target in one bay before it is chosen (range [`Self::MIN_VOTES`]).
     pub min_votes: u32,
-    /// Longest wait for the placards at one viewpoint, s (5..=300).
+    /// Longest wait for the placards at one viewpoint, s (range [`Self::VIEW_S`]).
     pub view_s: f64,
-    /// Seconds held in the bay beyond the judges' dwell (0..=60).
+    /// Seconds held in the bay beyond the judges' dwell (range [`Self::EXTRA_DWELL_S`]).
     pub extra_dwell_s: f64,
 }
 
@@ -146,15 +125,15 @@ impl Default for DockingPlan {
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct LightPlan {
-    /// Time budget, s (10..=3600).
+    /// Time budget, s (range [`MissionPlan::BUDGET_S`]).
     pub budget_s: f64,
-    /// Speed to the buoy, m/s (0.3..=2.5).
+    /// Speed to the buoy, m/s (range [`MissionPlan::SPEED_M_S`]).
     pub speed_m_s: f64,
-    /// Distance the sequence is watched from, m (6..=30).
+    /// Distance the sequence is watched from, m (range [`Self::STANDOFF_M`]).
     pub standoff_m: f64,
-    /// Complete readings that must agree before the report (1..=10).
+    /// Complete readings that must agree before the report (range [`Self::AGREE`]).
     pub agree: u32,
-    /// Longest watch from one side before moving round the buoy, s (5..=300).
+    /// Longest watch from one side before moving round the buoy, s (range [`Self::WATCH_S`]).
     pub watch_s: f64,
 }
 
@@ -168,12 +147,12 @@ impl Default for LightPlan {
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ObstaclePlan {
-    /// Time budget, s (10..=3600).
+    /// Time budget, s (range [`MissionPlan::BUDGET_S`]).
     pub budget_s: f64,
-    /// Speed across the field, m/s (0.3..=2.5).
+    /// Speed across the field, m/s (range [`MissionPlan::SPEED_M_S`]).
     pub speed_m_s: f64,
     /// Where the entry gates are looked for from: this far outside the entry area's centre, m
-    /// (8..=40).
+    /// (range [`Self::STAGE_DISTANCE_M`]).
     pub stage_distance_m: f64,
 }
 
@@ -184,11 +163,12 @@ impl Default for ObstaclePlan {
 }
 
 /// A whole mission file.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(from = "RawPlan")]
 pub struct MissionPlan {
     /// The tasks, in the order they are run (each at most once).
     pub order: Vec<TaskId>,
-    /// Speed between tasks, m/s (0.3..=2.5).
+    /// Speed between tasks, m/s (range [`Self::SPEED_M_S`]).
     pub cruise_speed_m_s: f64,
     /// Task 1.
     pub navigation: NavigationPlan,
@@ -224,6 +204,56 @@ fn default_cruise() -> f64 {
     1.4
 }
 
+impl From<RawPlan> for MissionPlan {
+    fn from(raw: RawPlan) -> Self {
+        MissionPlan {
+            order: raw.order.into_iter().map(TaskId::from).collect(),
+            cruise_speed_m_s: raw.cruise_speed_m_s,
+            navigation: raw.navigation,
+            acoustic: raw.acoustic,
+            docking: raw.docking,
+            light_buoy: raw.light_buoy,
+            obstacles: raw.obstacles,
+        }
+    }
+}
+
+impl AcousticPlan {
+    /// Range of [`Self::circle_radius_m`], m.
+    pub const CIRCLE_RADIUS_M: Range = Range::new(8.0, 40.0);
+    /// Range of [`Self::min_bearings`].
+    pub const MIN_BEARINGS: Range = Range::new(3.0, 200.0);
+    /// Range of [`Self::ellipse_m`], m.
+    pub const ELLIPSE_M: Range = Range::new(0.3, 10.0);
+    /// Range of [`Self::min_arc`], rad.
+    pub const MIN_ARC: Range = Range::new(0.0, 6.3);
+}
+
+impl DockingPlan {
+    /// Range of [`Self::view_distance_m`], m.
+    pub const VIEW_DISTANCE_M: Range = Range::new(8.0, 30.0);
+    /// Range of [`Self::min_votes`].
+    pub const MIN_VOTES: Range = Range::new(1.0, 100.0);
+    /// Range of [`Self::view_s`], s.
+    pub const VIEW_S: Range = Range::new(5.0, 300.0);
+    /// Range of [`Self::extra_dwell_s`], s.
+    pub const EXTRA_DWELL_S: Range = Range::new(0.0, 60.0);
+}
+
+impl LightPlan {
+    /// Range of [`Self::standoff_m`], m.
+    pub const STANDOFF_M: Range = Range::new(6.0, 30.0);
+    /// Range of [`Self::agree`].
+    pub const AGREE: Range = Range::new(1.0, 10.0);
+    /// Range of [`Self::watch_s`], s.
+    pub const WATCH_S: Range = Range::new(5.0, 300.0);
+}
+
+impl ObstaclePlan {
+    /// Range of [`Self::stage_distance_m`], m.
+    pub const STAGE_DISTANCE_M: Range = Range::new(8.0, 40.0);
+}
+
 impl Default for MissionPlan {
     /// The embedded plan; should it ever fail to load (its tests forbid it), the five tasks in
     /// the judges' order with every default.
@@ -240,95 +270,62 @@ impl Default for MissionPlan {
     }
 }
 
-fn invalid(field: impl Into<String>, message: impl Into<String>) -> PlanError {
-    PlanError::Invalid { field: field.into(), line: None, message: message.into() }
+impl MissionPlan {
+    /// Range of every task's budget, s.
+    pub const BUDGET_S: Range = Range::new(10.0, 3600.0);
+    /// Range of every speed, m/s.
+    pub const SPEED_M_S: Range = Range::new(0.3, 2.5);
 }
 
-fn range(field: &str, v: f64, lo: f64, hi: f64) -> Result<(), PlanError> {
-    if v.is_finite() && (lo..=hi).contains(&v) {
-        Ok(())
-    } else {
-        Err(invalid(field, format!("is {v}, allowed: {lo}..={hi}")))
+impl Config for MissionPlan {
+    const NAME: &'static str = "mission plan";
+
+    /// Every value within its range; the order names each task once.
+    fn check(&self, c: &mut Checks) {
+        if self.order.is_empty() {
+            c.refuse("order", "names no task");
+        }
+        for (i, t) in self.order.iter().enumerate() {
+            if self.order[..i].contains(t) {
+                c.refuse(&format!("order[{i}]"), format!("names `{}` twice", task_key(*t)));
+            }
+        }
+        c.range("cruise_speed_m_s", self.cruise_speed_m_s, Self::SPEED_M_S);
+        let (n, a, d, l, o) = (&self.navigation, &self.acoustic, &self.docking, &self.light_buoy, &self.obstacles);
+        for (task, budget_s, speed_m_s) in [
+            ("navigation", n.budget_s, n.speed_m_s),
+            ("acoustic", a.budget_s, a.speed_m_s),
+            ("docking", d.budget_s, d.speed_m_s),
+            ("light_buoy", l.budget_s, l.speed_m_s),
+            ("obstacles", o.budget_s, o.speed_m_s),
+        ] {
+            c.under(task, |c| {
+                c.range("budget_s", budget_s, Self::BUDGET_S);
+                c.range("speed_m_s", speed_m_s, Self::SPEED_M_S);
+            });
+        }
+        c.under("acoustic", |c| {
+            c.range("circle_radius_m", a.circle_radius_m, AcousticPlan::CIRCLE_RADIUS_M);
+            c.range("min_bearings", a.min_bearings, AcousticPlan::MIN_BEARINGS);
+            c.range("ellipse_m", a.ellipse_m, AcousticPlan::ELLIPSE_M);
+            c.range("min_arc", a.min_arc, AcousticPlan::MIN_ARC);
+        });
+        c.under("docking", |c| {
+            c.range("view_distance_m", d.view_distance_m, DockingPlan::VIEW_DISTANCE_M);
+            c.range("min_votes", d.min_votes, DockingPlan::MIN_VOTES);
+            c.range("view_s", d.view_s, DockingPlan::VIEW_S);
+            c.range("extra_dwell_s", d.extra_dwell_s, DockingPlan::EXTRA_DWELL_S);
+        });
+        c.under("light_buoy", |c| {
+            c.range("standoff_m", l.standoff_m, LightPlan::STANDOFF_M);
+            c.range("agree", l.agree, LightPlan::AGREE);
+            c.range("watch_s", l.watch_s, LightPlan::WATCH_S);
+        });
+        c.range("obstacles.stage_distance_m", o.stage_distance_m, ObstaclePlan::STAGE_DISTANCE_M);
     }
 }
 
 impl MissionPlan {
-    /// Parses and validates a mission file's text; errors name the field and its line.
-    pub fn from_toml_str(text: &str) -> Result<Self, PlanError> {
-        let raw: RawPlan = toml::from_str(text).map_err(|e| PlanError::Parse(ParseFailure::new(text, &e)))?;
-        let plan = MissionPlan {
-            order: raw.order.into_iter().map(TaskId::from).collect(),
-            cruise_speed_m_s: raw.cruise_speed_m_s,
-            navigation: raw.navigation,
-            acoustic: raw.acoustic,
-            docking: raw.docking,
-            light_buoy: raw.light_buoy,
-            obstacles: raw.obstacles,
-        };
-        plan.validate().map_err(|e| match e {
-            PlanError::Invalid { field, message, .. } => {
-                let line = KeyLines::new(text).line(&field).or_else(|| {
-                    // A value inside a table: the table's own line.
-                    field.rsplit_once('.').and_then(|(t, _)| KeyLines::new(text).line(t))
-                });
-                PlanError::Invalid { field, line, message }
-            }
-            e => e,
-        })?;
-        Ok(plan)
-    }
-
-    /// Reads, parses and validates a mission file.
-    pub fn from_file(path: &Path) -> Result<Self, PlanError> {
-        let text =
-            std::fs::read_to_string(path).map_err(|source| PlanError::Io { path: path.to_path_buf(), source })?;
-        Self::from_toml_str(&text)
-    }
-
-    /// Every value within its range; the order names each task once.
-    pub fn validate(&self) -> Result<(), PlanError> {
-        if self.order.is_empty() {
-            return Err(invalid("order", "names no task"));
-        }
-        for (i, t) in self.order.iter().enumerate() {
-            if self.order[..i].contains(t) {
-                return Err(invalid("order", format!("names `{}` twice", task_key(*t))));
-            }
-        }
-        range("cruise_speed_m_s", self.cruise_speed_m_s, 0.3, 2.5)?;
-        let (n, a, d, l, o) = (&self.navigation, &self.acoustic, &self.docking, &self.light_buoy, &self.obstacles);
-        for (field, v) in [
-            ("navigation.budget_s", n.budget_s),
-            ("acoustic.budget_s", a.budget_s),
-            ("docking.budget_s", d.budget_s),
-            ("light_buoy.budget_s", l.budget_s),
-            ("obstacles.budget_s", o.budget_s),
-        ] {
-            range(field, v, 10.0, 3600.0)?;
-        }
-        for (field, v) in [
-            ("navigation.speed_m_s", n.speed_m_s),
-            ("acoustic.speed_m_s", a.speed_m_s),
-            ("docking.speed_m_s", d.speed_m_s),
-            ("light_buoy.speed_m_s", l.speed_m_s),
-            ("obstacles.speed_m_s", o.speed_m_s),
-        ] {
-            range(field, v, 0.3, 2.5)?;
-        }
-        range("acoustic.circle_radius_m", a.circle_radius_m, 8.0, 40.0)?;
-        range("acoustic.min_bearings", f64::from(a.min_bearings), 3.0, 200.0)?;
-        range("acoustic.ellipse_m", a.ellipse_m, 0.3, 10.0)?;
-        range("acoustic.min_arc", a.min_arc, 0.0, 6.3)?;
-        range("docking.view_distance_m", d.view_distance_m, 8.0, 30.0)?;
-        range("docking.min_votes", f64::from(d.min_votes), 1.0, 100.0)?;
-        range("docking.view_s", d.view_s, 5.0, 300.0)?;
-        range("docking.extra_dwell_s", d.extra_dwell_s, 0.0, 60.0)?;
-        range("light_buoy.standoff_m", l.standoff_m, 6.0, 30.0)?;
-        range("light_buoy.agree", f64::from(l.agree), 1.0, 10.0)?;
-        range("light_buoy.watch_s", l.watch_s, 5.0, 300.0)?;
-        range("obstacles.stage_distance_m", o.stage_distance_m, 8.0, 40.0)
-    }
-
     /// The budget of `task`, s.
     pub fn budget_s(&self, task: TaskId) -> f64 {
         match task {
@@ -388,15 +385,19 @@ mod tests {
         assert!(e.contains("line 1") && e.contains("order"), "{e}");
         let e = MissionPlan::from_toml_str("order = [\"navigation\",\n \"light\"]").unwrap_err().to_string();
         assert!(e.contains("line 2") && e.contains("light"), "{e}");
-        let e = MissionPlan::from_toml_str("order = [\"docking\", \"docking\"]").unwrap_err().to_string();
-        assert!(e.contains("twice"), "{e}");
+        let e = MissionPlan::from_toml_str("order = [\"docking\",\n \"docking\"]").unwrap_err();
+        assert!(e.reason.contains("twice") && e.line == Some(2) && e.field.as_deref() == Some("order[1]"), "{e}");
         let e = MissionPlan::from_toml_str("order = []").unwrap_err().to_string();
         assert!(e.contains("no task"), "{e}");
         let text = "order = [\"acoustic\"]\n\n[acoustic]\nbudget_s = 100.0\ncircle_radius_m = 2.0\n";
         let e = MissionPlan::from_toml_str(text).unwrap_err().to_string();
         assert!(e.contains("acoustic.circle_radius_m") && e.contains("line 5") && e.contains("8..=40"), "{e}");
-        let e = MissionPlan::from_toml_str("order = [\"acoustic\"]\n[acoustic]\nbudget = 3\n").unwrap_err().to_string();
-        assert!(e.contains("budget") && e.contains("line 3"), "{e}");
+        let e = MissionPlan::from_toml_str("order = [\"acoustic\"]\n[acoustic]\nbudget = 3\n").unwrap_err();
+        assert_eq!((e.line, e.field.as_deref()), (Some(3), Some("acoustic.budget")), "{e}");
+        // A value left at its default is refused at its table.
+        let e = MissionPlan::from_toml_str("order = [\"acoustic\"]\n[light_buoy]\nstandoff_m = 6.0\nwatch_s = 1.0\n")
+            .unwrap_err();
+        assert_eq!((e.line, e.field.as_deref()), (Some(4), Some("light_buoy.watch_s")), "{e}");
         let e = MissionPlan::from_toml_str("order = [\"acoustic\"]\ncruise_speed_m_s = nan\n").unwrap_err().to_string();
         assert!(e.contains("cruise_speed_m_s"), "{e}");
         for text in ["", "order = \"navigation\"", "[[[", "\u{feff}order = [\"obstacles\"]\nx = 1"] {

@@ -8,47 +8,16 @@
 //! message crate's [`Colour`] classes, so what the simulator paints is what perception reports;
 //! each paint also has the RGB the camera model renders.
 
+use robotx_config::{Checks, Config, Range};
 use robotx_msgs::Colour;
 use serde::Deserialize;
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-
-use crate::spans::{KeyLines, ParseFailure};
 
 /// The catalogue, embedded so the simulator works without any file on disk.
 pub const CATALOGUE_TOML: &str = include_str!("../../../data/catalogue.toml");
 
 /// Why a catalogue file was refused.
-#[derive(Debug, thiserror::Error)]
-pub enum CatalogueError {
-    /// The file could not be read.
-    #[error("cannot read catalogue file {path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// Not valid TOML, a missing or unknown field, an unknown colour or a value of the wrong type.
-    #[error("catalogue file does not parse: {0}")]
-    Parse(ParseFailure),
-    /// A field's value is outside its allowed range.
-    #[error("catalogue field `{field}`{} is {value}, allowed: {allowed}", at_line(*.line))]
-    Invalid {
-        /// Dotted path of the field, e.g. `kinds.marker_buoy.mass_kg`.
-        field: String,
-        /// Its line in the file, when it came from one.
-        line: Option<usize>,
-        /// The value found.
-        value: String,
-        /// The allowed range, in words.
-        allowed: &'static str,
-    },
-}
-
-pub(crate) fn at_line(line: Option<usize>) -> String {
-    line.map(|l| format!(" (line {l})")).unwrap_or_default()
-}
+pub type CatalogueError = robotx_config::ConfigError;
 
 /// What an object is for; decides which task may use it and which extra data it needs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
@@ -68,7 +37,8 @@ pub enum Class {
     Pinger,
 }
 
-/// A 3D part, in the object frame (z up from the waterline).
+/// A 3D part, in the object frame (z up from the waterline). Sizes in [`Range::POSITIVE`],
+/// offsets finite.
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Solid {
@@ -100,7 +70,8 @@ pub enum Solid {
     },
 }
 
-/// A 2D collision part, in the object frame (top view).
+/// A 2D collision part, in the object frame (top view). Sizes in [`Range::POSITIVE`], offsets
+/// finite.
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Flat {
@@ -146,7 +117,7 @@ pub struct Paint {
     /// The colour class perception should report.
     #[serde(deserialize_with = "names::colour")]
     pub colour: Colour,
-    /// What the camera model renders, RGB 0..1.
+    /// What the camera model renders, RGB, each in [`Range::SHARE`].
     pub rgb: [f64; 3],
 }
 
@@ -155,9 +126,11 @@ pub struct Paint {
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Mooring {
-    /// Stiffness of the mooring spring that pulls the buoy toward its anchor, `F = -k (p - anchor)`, N/m.
+    /// Stiffness of the mooring spring that pulls the buoy toward its anchor, `F = -k (p - anchor)`,
+    /// N/m ([`Range::POSITIVE`]).
     pub stiffness_n_per_m: f64,
-    /// Length of the rope: the buoy can never drift farther than this from its anchor, m.
+    /// Length of the rope: the buoy can never drift farther than this from its anchor, m
+    /// ([`Range::NON_NEGATIVE`]).
     pub swing_radius_m: f64,
 }
 
@@ -226,7 +199,7 @@ pub struct ObjectKind {
     pub solids: Vec<Solid>,
     /// 2D collision shape for physics; empty: nothing collides with it.
     pub footprint: Vec<Flat>,
-    /// Mass, kg; `None`: static.
+    /// Mass, kg ([`Range::POSITIVE`]); `None`: static. Required of a floating class.
     #[serde(default)]
     pub mass_kg: Option<f64>,
     /// The colours it comes in.
@@ -269,157 +242,109 @@ pub struct Catalogue {
 impl Catalogue {
     /// The embedded catalogue ([`CATALOGUE_TOML`]).
     pub fn robotx() -> Result<Self, CatalogueError> {
-        Self::from_toml_str(CATALOGUE_TOML)
-    }
-
-    /// Parses and validates a catalogue file's text.
-    pub fn from_toml_str(text: &str) -> Result<Self, CatalogueError> {
-        let c: Self = toml::from_str(text).map_err(|e| CatalogueError::Parse(ParseFailure::new(text, &e)))?;
-        c.validate().map_err(|e| match e {
-            CatalogueError::Invalid { field, value, allowed, .. } => {
-                let line = KeyLines::new(text).line(&field);
-                CatalogueError::Invalid { field, line, value, allowed }
-            }
-            e => e,
-        })?;
-        Ok(c)
-    }
-
-    /// Reads, parses and validates a catalogue file.
-    pub fn from_file(path: &Path) -> Result<Self, CatalogueError> {
-        let text =
-            std::fs::read_to_string(path).map_err(|source| CatalogueError::Io { path: path.to_path_buf(), source })?;
-        Self::from_toml_str(&text)
+        Self::from_toml_named("data/catalogue.toml", CATALOGUE_TOML)
     }
 
     /// The kind called `name`.
     pub fn get(&self, name: &str) -> Option<&ObjectKind> {
         self.kinds.get(name)
     }
+}
 
-    /// Checks every kind.
-    pub fn validate(&self) -> Result<(), CatalogueError> {
+impl Config for Catalogue {
+    const NAME: &'static str = "catalogue";
+
+    /// Checks every kind: sizes finite and > 0, offsets finite, RGB in 0..1, and the extra data
+    /// each class needs present (and only there).
+    fn check(&self, c: &mut Checks) {
         for (name, k) in &self.kinds {
-            let f = |s: &str| format!("kinds.{name}.{s}");
-            if k.solids.is_empty() {
-                return Err(invalid(f("solids"), "an empty list", "at least one solid"));
-            }
-            for (i, s) in k.solids.iter().enumerate() {
-                let (dims, at): (&[f64], &[f64]) = match s {
-                    Solid::Sphere { radius_m, at_m } => (std::slice::from_ref(radius_m), at_m),
-                    Solid::Cylinder { radius_m, height_m, at_m } => (&[*radius_m, *height_m][..], at_m),
-                    Solid::Box { size_m, at_m } => (size_m, at_m),
-                };
-                check_dims(&f(&format!("solids[{i}]")), dims, at)?;
-            }
-            for (i, p) in k.footprint.iter().enumerate() {
-                let field = f(&format!("footprint[{i}]"));
-                match p {
-                    Flat::Circle { radius_m, at_m } => check_dims(&field, &[*radius_m], at_m)?,
-                    Flat::Rect { size_m, at_m } => check_dims(&field, size_m, at_m)?,
-                }
-            }
-            if let Some(m) = k.mass_kg {
-                positive(&f("mass_kg"), m)?;
-            }
-            if k.paints.is_empty() {
-                return Err(invalid(f("paints"), "an empty list", "at least one paint"));
-            }
-            for (i, p) in k.paints.iter().enumerate() {
-                check_rgb(&f(&format!("paints[{i}].rgb")), p.rgb)?;
-            }
-            let floating = matches!(k.class, Class::Buoy | Class::Totem | Class::LightBuoy);
-            if floating {
-                if k.mass_kg.is_none() {
-                    return Err(invalid(f("mass_kg"), "missing", "a mass for a floating object"));
-                }
-                if k.footprint.is_empty() {
-                    return Err(invalid(f("footprint"), "an empty list", "a footprint for a floating object"));
-                }
-                let Some(m) = k.mooring else {
-                    return Err(invalid(f("mooring"), "missing", "a mooring for a floating object"));
-                };
-                positive(&f("mooring.stiffness_n_per_m"), m.stiffness_n_per_m)?;
-                non_negative(&f("mooring.swing_radius_m"), m.swing_radius_m)?;
-            }
-            match (k.class, &k.light) {
-                (Class::LightBuoy, None) => return Err(invalid(f("light"), "missing", "LED panels for a light buoy")),
-                (Class::LightBuoy, Some(l)) => {
-                    if l.panels == 0 {
-                        return Err(invalid(f("light.panels"), 0, ">= 1"));
-                    }
-                    check_dims(&f("light.panel_size_m"), &l.panel_size_m, &[l.panel_z_m])?;
-                    if l.leds.is_empty() {
-                        return Err(invalid(f("light.leds"), "an empty list", "at least one LED colour"));
-                    }
-                    for (i, p) in l.leds.iter().enumerate() {
-                        check_rgb(&f(&format!("light.leds[{i}].rgb")), p.rgb)?;
-                    }
-                }
-                (_, Some(_)) => return Err(invalid(f("light"), "present", "only on a light_buoy")),
-                _ => {}
-            }
-            match (k.class, &k.dock) {
-                (Class::Dock, None) => return Err(invalid(f("dock"), "missing", "bays for a dock")),
-                (Class::Dock, Some(d)) => {
-                    if d.bays.is_empty() {
-                        return Err(invalid(f("dock.bays"), "an empty list", "at least one bay"));
-                    }
-                    if self.kinds.get(&d.placard_kind).map(|p| p.class) != Some(Class::Placard) {
-                        return Err(invalid(f("dock.placard_kind"), &d.placard_kind, "a kind of class placard"));
-                    }
-                    for (i, b) in d.bays.iter().enumerate() {
-                        let bf = f(&format!("dock.bays[{i}]"));
-                        check_dims(&bf, &[b.clear_width_m, b.depth_m], &b.centre_m)?;
-                        check_dims(&bf, &[1.0], &b.placard_at_m)?;
-                    }
-                }
-                (_, Some(_)) => return Err(invalid(f("dock"), "present", "only on a dock")),
-                _ => {}
-            }
-            match (k.class, &k.placard) {
-                (Class::Placard, None) => return Err(invalid(f("placard"), "missing", "symbol sizes for a placard")),
-                (Class::Placard, Some(p)) => {
-                    check_rgb(&f("placard.symbol_rgb"), p.symbol_rgb)?;
-                    let d = [p.circle_radius_m, p.cross_bar_m[0], p.cross_bar_m[1], p.triangle_side_m];
-                    check_dims(&f("placard"), &d, &[])?;
-                }
-                (_, Some(_)) => return Err(invalid(f("placard"), "present", "only on a placard")),
-                _ => {}
-            }
+            c.under(&format!("kinds.{name}"), |c| self.check_kind(c, k));
         }
-        Ok(())
     }
 }
 
-fn invalid(field: String, value: impl ToString, allowed: &'static str) -> CatalogueError {
-    CatalogueError::Invalid { field, line: None, value: value.to_string(), allowed }
-}
-
-fn positive(field: &str, v: f64) -> Result<(), CatalogueError> {
-    if v.is_finite() && v > 0.0 { Ok(()) } else { Err(invalid(field.to_owned(), v, "finite and > 0")) }
-}
-
-fn non_negative(field: &str, v: f64) -> Result<(), CatalogueError> {
-    if v.is_finite() && v >= 0.0 { Ok(()) } else { Err(invalid(field.to_owned(), v, "finite and >= 0")) }
+impl Catalogue {
+    fn check_kind(&self, c: &mut Checks, k: &ObjectKind) {
+        let need = |c: &mut Checks, ok: bool, field: &str, what: &str| {
+            if !ok {
+                c.refuse(field, what.to_owned());
+            }
+        };
+        need(c, !k.solids.is_empty(), "solids", "an empty list; at least one solid");
+        for (i, s) in k.solids.iter().enumerate() {
+            let (dims, at): (&[f64], &[f64]) = match s {
+                Solid::Sphere { radius_m, at_m } => (std::slice::from_ref(radius_m), at_m),
+                Solid::Cylinder { radius_m, height_m, at_m } => (&[*radius_m, *height_m][..], at_m),
+                Solid::Box { size_m, at_m } => (size_m, at_m),
+            };
+            check_dims(c, &format!("solids[{i}]"), dims, at);
+        }
+        for (i, p) in k.footprint.iter().enumerate() {
+            let field = format!("footprint[{i}]");
+            match p {
+                Flat::Circle { radius_m, at_m } => check_dims(c, &field, &[*radius_m], at_m),
+                Flat::Rect { size_m, at_m } => check_dims(c, &field, size_m, at_m),
+            }
+        }
+        if let Some(m) = k.mass_kg {
+            c.range("mass_kg", m, Range::POSITIVE);
+        }
+        need(c, !k.paints.is_empty(), "paints", "an empty list; at least one paint");
+        for (i, p) in k.paints.iter().enumerate() {
+            check_rgb(c, &format!("paints[{i}].rgb"), p.rgb);
+        }
+        if matches!(k.class, Class::Buoy | Class::Totem | Class::LightBuoy) {
+            need(c, k.mass_kg.is_some(), "mass_kg", "missing; a floating object needs a mass");
+            need(c, !k.footprint.is_empty(), "footprint", "an empty list; a floating object needs a footprint");
+            need(c, k.mooring.is_some(), "mooring", "missing; a floating object needs a mooring");
+            if let Some(m) = k.mooring {
+                c.range("mooring.stiffness_n_per_m", m.stiffness_n_per_m, Range::POSITIVE);
+                c.range("mooring.swing_radius_m", m.swing_radius_m, Range::NON_NEGATIVE);
+            }
+        }
+        let is = |class: Class| k.class == class;
+        need(c, is(Class::LightBuoy) == k.light.is_some(), "light", "LED panels on a light_buoy, and only there");
+        if let Some(l) = &k.light {
+            need(c, l.panels >= 1, "light.panels", "0; at least 1");
+            check_dims(c, "light.panel_size_m", &l.panel_size_m, &[l.panel_z_m]);
+            need(c, !l.leds.is_empty(), "light.leds", "an empty list; at least one LED colour");
+            for (i, p) in l.leds.iter().enumerate() {
+                check_rgb(c, &format!("light.leds[{i}].rgb"), p.rgb);
+            }
+        }
+        need(c, is(Class::Dock) == k.dock.is_some(), "dock", "bays on a dock, and only there");
+        if let Some(d) = &k.dock {
+            need(c, !d.bays.is_empty(), "dock.bays", "an empty list; at least one bay");
+            let placard = self.kinds.get(&d.placard_kind).map(|p| p.class) == Some(Class::Placard);
+            need(c, placard, "dock.placard_kind", &format!("`{}` is not a kind of class placard", d.placard_kind));
+            for (i, b) in d.bays.iter().enumerate() {
+                let bf = format!("dock.bays[{i}]");
+                check_dims(c, &bf, &[b.clear_width_m, b.depth_m], &b.centre_m);
+                check_dims(c, &bf, &[1.0], &b.placard_at_m);
+            }
+        }
+        need(c, is(Class::Placard) == k.placard.is_some(), "placard", "symbol sizes on a placard, and only there");
+        if let Some(p) = &k.placard {
+            check_rgb(c, "placard.symbol_rgb", p.symbol_rgb);
+            let d = [p.circle_radius_m, p.cross_bar_m[0], p.cross_bar_m[1], p.triangle_side_m];
+            check_dims(c, "placard", &d, &[]);
+        }
+    }
 }
 
 /// Sizes finite and > 0, offsets finite.
-fn check_dims(field: &str, dims: &[f64], at: &[f64]) -> Result<(), CatalogueError> {
-    if let Some(d) = dims.iter().find(|d| !(d.is_finite() && **d > 0.0)) {
-        return Err(invalid(field.to_owned(), d, "sizes finite and > 0"));
+fn check_dims(c: &mut Checks, field: &str, dims: &[f64], at: &[f64]) {
+    if let Some(d) = dims.iter().find(|d| !Range::POSITIVE.contains(**d)) {
+        c.refuse(field, format!("{d}; sizes finite and > 0"));
     }
     if let Some(a) = at.iter().find(|a| !a.is_finite()) {
-        return Err(invalid(field.to_owned(), a, "finite offsets"));
+        c.refuse(field, format!("{a}; offsets finite"));
     }
-    Ok(())
 }
 
-fn check_rgb(field: &str, rgb: [f64; 3]) -> Result<(), CatalogueError> {
-    if rgb.iter().all(|c| (0.0..=1.0).contains(c)) {
-        Ok(())
-    } else {
-        Err(invalid(field.to_owned(), format!("{rgb:?}"), "each channel in 0..1"))
+fn check_rgb(c: &mut Checks, field: &str, rgb: [f64; 3]) {
+    if !rgb.iter().all(|&v| Range::SHARE.contains(v)) {
+        c.refuse(field, format!("{rgb:?}; each channel in 0..1"));
     }
 }
 
@@ -512,7 +437,7 @@ mod tests {
         assert!(bays.iter().all(|b| b.clear_width_m == 4.0));
         assert!(c.get("pinger").unwrap().footprint.is_empty());
         let on_disk = concat!(env!("CARGO_MANIFEST_DIR"), "/../../data/catalogue.toml");
-        assert_eq!(Catalogue::from_file(Path::new(on_disk)).unwrap(), c);
+        assert_eq!(Catalogue::from_file(std::path::Path::new(on_disk)).unwrap(), c);
     }
 
     fn refused(from: &str, to: &str) -> String {
@@ -530,5 +455,8 @@ mod tests {
         assert!(m.contains("mass_lb") && m.contains("line 24"), "{m}");
         let m = refused("mooring = { stiffness_n_per_m = 40.0, swing_radius_m = 1.0 }", "");
         assert!(m.contains("kinds.marker_buoy.mooring"), "{m}");
+        let e = Catalogue::from_toml_str(&CATALOGUE_TOML.replacen("mass_kg = 20.0", "mass_kg = -20.0", 1)).unwrap_err();
+        assert_eq!((e.line, e.field.as_deref()), (Some(23), Some("kinds.marker_buoy.mass_kg")), "{e}");
+        assert_eq!(e.to_string(), "catalogue: line 23, field `kinds.marker_buoy.mass_kg`: -20 is not > 0");
     }
 }

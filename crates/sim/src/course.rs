@@ -14,10 +14,9 @@
 
 use robotx_msgs::{Colour, GeoOrigin, Shape};
 use serde::Deserialize;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use crate::catalogue::{Catalogue, CatalogueError, Flat, at_line, names};
-use crate::spans::{KeyLines, ParseFailure};
+use crate::catalogue::{Catalogue, Flat, names};
 
 mod random;
 mod validate;
@@ -33,35 +32,11 @@ pub const PINGER_HZ: std::ops::RangeInclusive<u32> = 25_000..=40_000;
 /// Pinger frequency step, Hz.
 pub const PINGER_STEP_HZ: u32 = 500;
 
-/// Why a course was refused.
-#[derive(Debug, thiserror::Error)]
-pub enum CourseError {
-    /// The file could not be read.
-    #[error("cannot read course file {path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// Not valid TOML, a missing or unknown field, an unknown colour or symbol, a value of the
-    /// wrong type.
-    #[error("course file does not parse: {0}")]
-    Parse(ParseFailure),
-    /// The catalogue the course is checked against is itself invalid.
-    #[error(transparent)]
-    Catalogue(#[from] CatalogueError),
-    /// The course parsed but is not a course one can run.
-    #[error("course field `{field}`{}: {message}", at_line(*.line))]
-    Invalid {
-        /// Dotted path of the field, e.g. `tasks.obstacles.buoys[3]`.
-        field: String,
-        /// Its line in the file, when the course came from one.
-        line: Option<usize>,
-        /// What is wrong.
-        message: String,
-    },
-}
+/// Why a course was refused: the shared config error, its reason the course's own words.
+pub type CourseError = robotx_config::ConfigError;
+
+/// What a course's text without a path is called in errors.
+const NAME: &str = "course";
 
 /// A pose in the course frame.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Deserialize)]
@@ -458,32 +433,30 @@ impl Course {
     /// The embedded RobotX 2014 course ([`ROBOTX2014_TOML`]), checked against the embedded
     /// catalogue and the WAM-V's beam.
     pub fn robotx2014() -> Result<Self, CourseError> {
-        Self::from_toml_str(ROBOTX2014_TOML, &Catalogue::robotx()?, WAMV_BEAM_M)
+        Self::from_toml_named("data/courses/robotx2014.toml", ROBOTX2014_TOML, &Catalogue::robotx()?, WAMV_BEAM_M)
     }
 
     /// Parses a course file's text and validates it; errors name the field and its line.
     pub fn from_toml_str(text: &str, catalogue: &Catalogue, beam_m: f64) -> Result<Self, CourseError> {
-        let c = Self::parse(text)?;
-        c.validate(catalogue, beam_m).map_err(|e| match e {
-            CourseError::Invalid { field, message, .. } => {
-                let line = KeyLines::new(text).line(&field);
-                CourseError::Invalid { field, line, message }
-            }
-            e => e,
-        })?;
+        Self::from_toml_named(NAME, text, catalogue, beam_m)
+    }
+
+    /// As [`Self::from_toml_str`], the text called `file` in errors.
+    fn from_toml_named(file: &str, text: &str, catalogue: &Catalogue, beam_m: f64) -> Result<Self, CourseError> {
+        let c: Self = robotx_config::parse(file, text)?;
+        c.validate(catalogue, beam_m).map_err(|e| e.in_text(file, text))?;
         Ok(c)
     }
 
     /// Parses a course file's text without validating it.
     pub fn parse(text: &str) -> Result<Self, CourseError> {
-        toml::from_str(text).map_err(|e| CourseError::Parse(ParseFailure::new(text, &e)))
+        robotx_config::parse(NAME, text)
     }
 
     /// Reads, parses and validates a course file.
     pub fn from_file(path: &Path, catalogue: &Catalogue, beam_m: f64) -> Result<Self, CourseError> {
-        let text =
-            std::fs::read_to_string(path).map_err(|source| CourseError::Io { path: path.to_path_buf(), source })?;
-        Self::from_toml_str(&text, catalogue, beam_m)
+        let text = robotx_config::read(path)?;
+        Self::from_toml_named(&path.display().to_string(), &text, catalogue, beam_m)
     }
 
     /// The announcement as the teams receive it (`mission/briefing`): the boundary, the run's

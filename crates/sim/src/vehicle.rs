@@ -1,42 +1,19 @@
 //! The vehicle file: mass, inertia, hull, hydrodynamic damping, air drag and thrusters of a
 //! catamaran, read from TOML (`data/vehicles/wamv.toml`, also embedded as [`WAMV_TOML`]).
 //!
-//! A file is parsed with unknown keys refused (so a typo is an error) and then validated field by
-//! field: every rejection names the field and its allowed range ([`VehicleError::Invalid`]).
+//! Loaded by [`robotx_config::Config`]: every key required (a vehicle has no default), unknown
+//! keys refused (so a typo is an error), then validated field by field: every rejection names
+//! the field, its line and its allowed range.
 //! Units are SI; the body frame has x forward, y to port (left), z up, origin at the centre of mass.
 
+use robotx_config::{Checks, Config, Range};
 use serde::Deserialize;
-use std::path::{Path, PathBuf};
 
 /// The WAM-V vehicle file, embedded so the simulator works without any file on disk.
 pub const WAMV_TOML: &str = include_str!("../../../data/vehicles/wamv.toml");
 
 /// Why a vehicle file was refused.
-#[derive(Debug, thiserror::Error)]
-pub enum VehicleError {
-    /// The file could not be read.
-    #[error("cannot read vehicle file {path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// Not valid TOML, a missing or unknown field, or a value of the wrong type; the message
-    /// names the field.
-    #[error("vehicle file does not parse: {0}")]
-    Parse(#[from] toml::de::Error),
-    /// A field's value is outside its allowed range.
-    #[error("vehicle field `{field}` is {value}, allowed: {allowed}")]
-    Invalid {
-        /// Dotted path of the field, e.g. `hull.pontoons[1].radius_m`.
-        field: String,
-        /// The value found.
-        value: String,
-        /// The allowed range, in words.
-        allowed: &'static str,
-    },
-}
+pub type VehicleError = robotx_config::ConfigError;
 
 /// Everything the dynamics need to know about one vehicle.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
@@ -44,9 +21,9 @@ pub enum VehicleError {
 pub struct VehicleParams {
     /// Name, for logs.
     pub name: String,
-    /// Total mass, kg.
+    /// Total mass, kg (range [`Range::POSITIVE`]).
     pub mass_kg: f64,
-    /// Yaw moment of inertia about the centre of mass, kg m^2.
+    /// Yaw moment of inertia about the centre of mass, kg m^2 (range [`Range::POSITIVE`]).
     pub izz_kg_m2: f64,
     /// Hull geometry (colliders).
     pub hull: Hull,
@@ -62,11 +39,11 @@ pub struct VehicleParams {
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Hull {
-    /// Bounding box along body x, m.
+    /// Bounding box along body x, m (range [`Range::POSITIVE`]).
     pub length_m: f64,
-    /// Bounding box along body y, m.
+    /// Bounding box along body y, m (range [`Range::POSITIVE`]).
     pub beam_m: f64,
-    /// The pontoons, one collider each.
+    /// The pontoons, one collider each (at least one).
     pub pontoons: Vec<Pontoon>,
 }
 
@@ -75,11 +52,11 @@ pub struct Hull {
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Pontoon {
-    /// Lateral position of its centre line, m (positive to port).
+    /// Lateral position of its centre line, m (positive to port; within half the beam).
     pub y_m: f64,
-    /// Overall length, m.
+    /// Overall length, m (from `2 radius_m` to the hull's length).
     pub length_m: f64,
-    /// Radius, m.
+    /// Radius, m (range [`Range::POSITIVE`]).
     pub radius_m: f64,
 }
 
@@ -92,7 +69,7 @@ pub struct Pontoon {
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Damping {
-    /// Surge, linear, N per m/s.
+    /// Surge, linear, N per m/s (range [`Range::NON_NEGATIVE`]); so are the others.
     pub x_u: f64,
     /// Surge, quadratic, N per (m/s)^2.
     pub x_uu: f64,
@@ -112,7 +89,7 @@ pub struct Damping {
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WindDrag {
-    /// N per (m/s)^2; 0.5 is VRX's `0.5 * v|v|`.
+    /// N per (m/s)^2 (range [`Range::NON_NEGATIVE`]); 0.5 is VRX's `0.5 * v|v|`.
     pub coeff_n_s2_per_m2: f64,
 }
 
@@ -120,13 +97,13 @@ pub struct WindDrag {
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Thrusters {
-    /// `[x, y]` of the left (port) thruster, m.
+    /// `[x, y]` of the left (port) thruster, m (on the hull: within half its length and beam).
     pub left_m: [f64; 2],
     /// `[x, y]` of the right (starboard) thruster, m.
     pub right_m: [f64; 2],
-    /// First-order lag of the force, `dF/dt = (F_cmd - F) / tau`, s; 0 means none.
+    /// First-order lag of the force, `dF/dt = (F_cmd - F) / tau`, s (range [`Range::NON_NEGATIVE`]); 0 means none.
     pub time_constant_s: f64,
-    /// Without a new command for this long, the commanded thrust becomes zero, s.
+    /// Without a new command for this long, the commanded thrust becomes zero, s (range [`Range::POSITIVE`]).
     pub command_timeout_s: f64,
     /// Force of one thruster against its command.
     pub curve: ThrustCurve,
@@ -173,118 +150,92 @@ impl ThrustCurve {
 impl VehicleParams {
     /// The embedded WAM-V ([`WAMV_TOML`]).
     pub fn wamv() -> Result<Self, VehicleError> {
-        Self::from_toml_str(WAMV_TOML)
+        Self::from_toml_named("data/vehicles/wamv.toml", WAMV_TOML)
     }
 
-    /// Parses and validates a vehicle file's text.
-    pub fn from_toml_str(text: &str) -> Result<Self, VehicleError> {
-        let p: Self = toml::from_str(text)?;
-        p.validate()?;
-        Ok(p)
+    /// Checks every field ([`Config::validate`], callable without the trait in scope).
+    pub fn validate(&self) -> Result<(), VehicleError> {
+        Config::validate(self)
     }
+}
 
-    /// Reads, parses and validates a vehicle file.
-    pub fn from_file(path: &Path) -> Result<Self, VehicleError> {
-        let text =
-            std::fs::read_to_string(path).map_err(|source| VehicleError::Io { path: path.to_path_buf(), source })?;
-        Self::from_toml_str(&text)
-    }
+impl Config for VehicleParams {
+    const NAME: &'static str = "vehicle";
 
     /// Checks every field against its allowed range.
-    pub fn validate(&self) -> Result<(), VehicleError> {
-        positive("mass_kg", self.mass_kg)?;
-        positive("izz_kg_m2", self.izz_kg_m2)?;
+    fn check(&self, c: &mut Checks) {
+        c.range("mass_kg", self.mass_kg, Range::POSITIVE);
+        c.range("izz_kg_m2", self.izz_kg_m2, Range::POSITIVE);
 
         let h = &self.hull;
-        positive("hull.length_m", h.length_m)?;
-        positive("hull.beam_m", h.beam_m)?;
+        c.range("hull.length_m", h.length_m, Range::POSITIVE);
+        c.range("hull.beam_m", h.beam_m, Range::POSITIVE);
         if h.pontoons.is_empty() {
-            return Err(invalid("hull.pontoons", "an empty list", "at least one pontoon"));
+            c.refuse("hull.pontoons", "an empty list; at least one pontoon");
         }
         for (i, p) in h.pontoons.iter().enumerate() {
-            within(&format!("hull.pontoons[{i}].y_m"), p.y_m, h.beam_m / 2.0, "finite, |y| <= hull.beam_m / 2")?;
-            positive(&format!("hull.pontoons[{i}].radius_m"), p.radius_m)?;
-            let f = format!("hull.pontoons[{i}].length_m");
-            if !(p.length_m.is_finite() && p.length_m >= 2.0 * p.radius_m && p.length_m <= h.length_m) {
-                return Err(invalid(&f, p.length_m, "2 * radius_m <= length <= hull.length_m"));
-            }
+            c.under(&format!("hull.pontoons[{i}]"), |c| {
+                c.range("y_m", p.y_m, Range::within(h.beam_m / 2.0));
+                c.range("radius_m", p.radius_m, Range::POSITIVE);
+                c.range("length_m", p.length_m, Range::new(2.0 * p.radius_m, h.length_m));
+            });
         }
 
         let d = &self.damping;
-        for (f, v) in [
-            ("damping.x_u", d.x_u),
-            ("damping.x_uu", d.x_uu),
-            ("damping.y_v", d.y_v),
-            ("damping.y_vv", d.y_vv),
-            ("damping.n_r", d.n_r),
-            ("damping.n_rr", d.n_rr),
-        ] {
-            non_negative(f, v)?;
-        }
-        non_negative("wind.coeff_n_s2_per_m2", self.wind.coeff_n_s2_per_m2)?;
+        c.under("damping", |c| {
+            for (f, v) in
+                [("x_u", d.x_u), ("x_uu", d.x_uu), ("y_v", d.y_v), ("y_vv", d.y_vv), ("n_r", d.n_r), ("n_rr", d.n_rr)]
+            {
+                c.range(f, v, Range::NON_NEGATIVE);
+            }
+        });
+        c.range("wind.coeff_n_s2_per_m2", self.wind.coeff_n_s2_per_m2, Range::NON_NEGATIVE);
 
         let t = &self.thrusters;
-        for (side, pos) in [("left_m", t.left_m), ("right_m", t.right_m)] {
-            within(&format!("thrusters.{side}[0]"), pos[0], h.length_m / 2.0, "finite, |x| <= hull.length_m / 2")?;
-            within(&format!("thrusters.{side}[1]"), pos[1], h.beam_m / 2.0, "finite, |y| <= hull.beam_m / 2")?;
-        }
-        non_negative("thrusters.time_constant_s", t.time_constant_s)?;
-        positive("thrusters.command_timeout_s", t.command_timeout_s)?;
-        validate_curve(&t.curve)
+        c.under("thrusters", |c| {
+            for (side, pos) in [("left_m", t.left_m), ("right_m", t.right_m)] {
+                c.range(&format!("{side}[0]"), pos[0], Range::within(h.length_m / 2.0));
+                c.range(&format!("{side}[1]"), pos[1], Range::within(h.beam_m / 2.0));
+            }
+            c.range("time_constant_s", t.time_constant_s, Range::NON_NEGATIVE);
+            c.range("command_timeout_s", t.command_timeout_s, Range::POSITIVE);
+            check_curve(c, &t.curve);
+        });
     }
 }
 
-fn validate_curve(curve: &ThrustCurve) -> Result<(), VehicleError> {
-    const F: &str = "thrusters.curve";
+fn check_curve(c: &mut Checks, curve: &ThrustCurve) {
+    const F: &str = "curve";
     let pts = &curve.0;
     if pts.len() < 2 {
-        return Err(invalid(F, format!("{} points", pts.len()), "at least 2 [command, force] points"));
+        return c.refuse(F, format!("{} points; at least 2 [command, force] points", pts.len()));
     }
-    for (i, [c, f]) in pts.iter().enumerate() {
-        if !c.is_finite() || !f.is_finite() {
-            return Err(invalid(&format!("{F}[{i}]"), format!("[{c}, {f}]"), "finite numbers"));
+    for (i, [cmd, f]) in pts.iter().enumerate() {
+        if !cmd.is_finite() || !f.is_finite() {
+            return c.refuse(&format!("{F}[{i}]"), format!("[{cmd}, {f}]; finite numbers"));
         }
     }
-    if pts[0][0] != -1.0 || pts[pts.len() - 1][0] != 1.0 {
-        return Err(invalid(
-            F,
-            format!("commands {} .. {}", pts[0][0], pts[pts.len() - 1][0]),
-            "commands from exactly -1 to exactly 1",
-        ));
+    let (first, last) = (pts[0][0], pts[pts.len() - 1][0]);
+    if first != -1.0 || last != 1.0 {
+        return c.refuse(F, format!("commands {first} .. {last}; commands from exactly -1 to exactly 1"));
     }
     for (i, w) in pts.windows(2).enumerate() {
         if w[1][0] <= w[0][0] {
-            return Err(invalid(&format!("{F}[{}]", i + 1), w[1][0], "commands strictly increasing"));
+            return c.refuse(&format!("{F}[{}]", i + 1), format!("{}; commands strictly increasing", w[1][0]));
         }
         if w[1][1] < w[0][1] {
-            return Err(invalid(&format!("{F}[{}]", i + 1), w[1][1], "forces non-decreasing (monotonic)"));
+            return c.refuse(&format!("{F}[{}]", i + 1), format!("{}; forces non-decreasing (monotonic)", w[1][1]));
         }
     }
     if curve.max_reverse_n() > 0.0 || curve.max_forward_n() < 0.0 {
-        return Err(invalid(F, "a curve not spanning zero", "F(-1) <= 0 <= F(1)"));
+        c.refuse(F, "a curve not spanning zero; F(-1) <= 0 <= F(1)");
     }
-    Ok(())
-}
-
-fn invalid(field: &str, value: impl ToString, allowed: &'static str) -> VehicleError {
-    VehicleError::Invalid { field: field.to_owned(), value: value.to_string(), allowed }
-}
-
-fn positive(field: &str, v: f64) -> Result<(), VehicleError> {
-    if v.is_finite() && v > 0.0 { Ok(()) } else { Err(invalid(field, v, "finite and > 0")) }
-}
-
-fn non_negative(field: &str, v: f64) -> Result<(), VehicleError> {
-    if v.is_finite() && v >= 0.0 { Ok(()) } else { Err(invalid(field, v, "finite and >= 0")) }
-}
-
-fn within(field: &str, v: f64, limit: f64, allowed: &'static str) -> Result<(), VehicleError> {
-    if v.is_finite() && v.abs() <= limit { Ok(()) } else { Err(invalid(field, v, allowed)) }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::path::Path;
 
     #[test]
     fn embedded_wamv_loads_with_the_vrx_numbers() {
@@ -302,34 +253,37 @@ mod tests {
         assert_eq!(VehicleParams::from_file(Path::new(on_disk)).unwrap(), p);
     }
 
-    fn refused(from: &str, to: &str) -> String {
-        assert!(WAMV_TOML.contains(from), "{from}");
-        let text = WAMV_TOML.replacen(from, to, 1);
-        let e = VehicleParams::from_toml_str(&text).unwrap_err();
-        e.to_string()
-    }
-
     #[test]
-    fn malformed_vehicle_files_are_refused_naming_the_field() {
-        let m = refused("mass_kg = 180.0", "mass_kg = 180.0\nmass_lb = 400.0");
-        assert!(m.contains("mass_lb"), "{m}");
-        let m = refused("x_uu = 150.0", "x_uu = 150.0\nx_uuu = 1.0");
-        assert!(m.contains("x_uuu"), "{m}");
-        let m = refused("mass_kg = 180.0", "mass_kg = -180.0");
-        assert!(m.contains("`mass_kg`") && m.contains("-180") && m.contains("> 0"), "{m}");
-        let m = refused("[0.0, 0.0],", "[0.0, 0.0],\n    [0.5, 300.0],");
-        assert!(m.contains("thrusters.curve[3]") && m.contains("monotonic"), "{m}");
-        let m = refused("[0.0, 0.0],", "[0.0, 0.0],\n    [0.0, 10.0],");
-        assert!(m.contains("thrusters.curve[2]") && m.contains("strictly increasing"), "{m}");
-        let m = refused("[1.0, 250.0],", "[0.9, 250.0],");
-        assert!(m.contains("thrusters.curve") && m.contains("exactly 1"), "{m}");
-        let m = refused("radius_m = 0.213", "radius_m = 0.0");
-        assert!(m.contains("hull.pontoons[0].radius_m"), "{m}");
-        let m = refused("n_rr = 800.0", "n_rr = nan");
-        assert!(m.contains("damping.n_rr"), "{m}");
-        let m = refused("command_timeout_s = 1.0", "");
-        assert!(m.contains("command_timeout_s"), "{m}");
-        let m = refused("right_m = [-2.374, -1.027]", "right_m = [-2.374, -3.0]");
-        assert!(m.contains("thrusters.right_m[1]"), "{m}");
+    fn malformed_vehicle_files_are_refused_naming_the_field_and_line() {
+        // (replace, with, the field refused, its text in the edited file, what the reason says)
+        for (from, to, field, at, says) in [
+            ("mass_kg = 180.0", "mass_kg = 180.0\nmass_lb = 400.0", "mass_lb", "mass_lb", "unknown field"),
+            ("x_uu = 150.0", "x_uu = 150.0\nx_uuu = 1.0", "damping.x_uuu", "x_uuu", "unknown field"),
+            ("mass_kg = 180.0", "mass_kg = -180.0", "mass_kg", "mass_kg", "-180 is not > 0"),
+            ("[0.0, 0.0],", "[0.0, 0.0],\n    [0.5, 300.0],", "thrusters.curve[3]", "[1.0, 250.0]", "monotonic"),
+            (
+                "[0.0, 0.0],",
+                "[0.0, 0.0],\n    [0.0, 10.0],",
+                "thrusters.curve[2]",
+                "[0.0, 10.0]",
+                "strictly increasing",
+            ),
+            ("[1.0, 250.0],", "[0.9, 250.0],", "thrusters.curve", "curve = [", "exactly 1"),
+            ("radius_m = 0.213", "radius_m = 0.0", "hull.pontoons[0].radius_m", "radius_m", "not > 0"),
+            ("n_rr = 800.0", "n_rr = nan", "damping.n_rr", "n_rr = nan", "NaN"),
+            ("right_m = [-2.374, -1.027]", "right_m = [-2.374, -3.0]", "thrusters.right_m[1]", "right_m = [", "-3"),
+        ] {
+            assert!(WAMV_TOML.contains(from), "{from}");
+            let text = WAMV_TOML.replacen(from, to, 1);
+            let e = VehicleParams::from_toml_str(&text).unwrap_err();
+            let line = robotx_config::line_of(&text, text.find(at).unwrap_or(0));
+            assert_eq!((e.line, e.field.as_deref()), (Some(line), Some(field)), "{to}: {e}");
+            assert!(e.reason.contains(says), "{to}: {e}");
+        }
+        // Every key is required: a vehicle has no default.
+        let e = VehicleParams::from_toml_str(&WAMV_TOML.replacen("command_timeout_s = 1.0", "", 1)).unwrap_err();
+        assert!(e.reason.contains("command_timeout_s") && e.field.as_deref() == Some("thrusters"), "{e}");
+        let e = VehicleParams::from_toml_str("name = 'x'\nmass_kg = -1.0\n").unwrap_err();
+        assert!(e.to_string().starts_with("vehicle: line "), "{e}");
     }
 }

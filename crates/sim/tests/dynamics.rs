@@ -1,6 +1,7 @@
 //! The WAM-V dynamics against analytic balances and an independently integrated ODE.
 //! Run with `--nocapture` to see the numbers.
 
+use robotx_config::Config as _;
 use robotx_sim::{BoatPose, BoatWorld, Environment, VehicleParams, Wind};
 
 fn calm() -> BoatWorld {

@@ -17,6 +17,7 @@ use super::score::{Score, Scorer};
 use super::solve::{Prior, Stage, refine};
 use super::start::Starts;
 use super::thin::{Thinning, thin};
+use robotx_config::Config as _;
 use robotx_msgs::{Pose2, Region, wrap_pi};
 
 /// Most points in the subsample the starts are screened on.

@@ -5,6 +5,7 @@ use super::cells::FaceGrid;
 use super::config::ModelConfig;
 use super::outline::{Rect, Segment, outline};
 use crate::config::ConfigError;
+use robotx_config::Config as _;
 use robotx_msgs::Pose2;
 
 /// Points are matched to faces at most this far, m: the solver's widest gate.

@@ -17,6 +17,7 @@ use crate::grid::Bounds;
 use crate::math::{LevelPoint, Transform};
 use crate::world::VehiclePose;
 use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, SliceInput, Trigger};
+use robotx_config::Config as _;
 use robotx_msgs::{DockEstimate, GeoOrigin, LidarPoint, LidarScanMeta, Point2, Region, Stamp, TaskId, topic};
 use robotx_nav::{NavPorts, NavSource};
 

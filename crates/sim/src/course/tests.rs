@@ -51,7 +51,7 @@ fn refused(from: &str, to: &str) -> String {
 
 fn line_of(s: &str) -> String {
     let i = ROBOTX2014_TOML.find(s).unwrap();
-    format!("line {}", crate::spans::line_of(ROBOTX2014_TOML, i))
+    format!("line {}", robotx_config::line_of(ROBOTX2014_TOML, i))
 }
 
 #[test]
@@ -70,7 +70,7 @@ fn malformed_courses_are_refused_naming_the_field_and_line() {
     // Unknown field.
     let s = "time_limit_s = 300.0\nbuoy";
     let m = refused(s, "time_limit_s = 300.0\ntime_limit_min = 5.0\nbuoy");
-    let next = format!("line {}", crate::spans::line_of(ROBOTX2014_TOML, ROBOTX2014_TOML.find(s).unwrap()) + 1);
+    let next = format!("line {}", robotx_config::line_of(ROBOTX2014_TOML, ROBOTX2014_TOML.find(s).unwrap()) + 1);
     assert!(m.contains("time_limit_min") && m.contains(&next), "{m}");
     // Overlapping objects.
     let s = "position_m = [58.0, -51.0]";

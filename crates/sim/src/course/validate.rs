@@ -18,7 +18,7 @@ pub const CLOSEST_MARGIN_M: f64 = 1.0;
 const GRID_M: f64 = 0.5;
 
 fn bad(field: impl Into<String>, message: impl Into<String>) -> CourseError {
-    CourseError::Invalid { field: field.into(), line: None, message: message.into() }
+    CourseError::invalid(super::NAME, field, message)
 }
 
 impl Course {

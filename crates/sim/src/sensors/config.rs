@@ -1,37 +1,22 @@
 //! The sensor models' parameters (`data/sensors/robotx.toml`, embedded): rates, noise, clutter,
 //! the sea's motion. Where each sensor sits is calibration, not this file: `data/calib`.
-//! Every section and key is optional (defaults are the RobotX/VRX values); unknown keys are
-//! refused.
+//! Loaded by [`robotx_config::Config`]: every section and key is optional (defaults are the
+//! RobotX/VRX values), unknown keys are refused. Each sensor model checks its own ranges; a
+//! refusal names the field and its line.
 
 use crate::sensors::camera::CameraParams;
 use crate::sensors::gnss::GnssParams;
 use crate::sensors::hydrophone::HydrophoneParams;
 use crate::sensors::lidar::LidarParams;
 use crate::sensors::motion::SeaMotion;
+use robotx_config::{Checks, Config};
 use serde::Deserialize;
-use std::path::Path;
 
 /// The embedded sensor file.
 pub const SENSORS_TOML: &str = include_str!("../../../../data/sensors/robotx.toml");
 
 /// Why a sensor file was refused.
-#[derive(Debug, thiserror::Error)]
-pub enum SensorConfigError {
-    /// Not readable.
-    #[error("cannot read sensor file {path}: {source}")]
-    Io {
-        /// The file.
-        path: String,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// Not valid TOML or an unknown key.
-    #[error("sensor file does not parse: {0}")]
-    Parse(String),
-    /// A value out of range (the message names the field).
-    #[error("sensor file: {0}")]
-    Invalid(String),
-}
+pub type SensorConfigError = robotx_config::ConfigError;
 
 /// Which sensors run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
@@ -71,34 +56,28 @@ pub struct SensorConfig {
     pub hydrophones: HydrophoneParams,
 }
 
+impl Config for SensorConfig {
+    const NAME: &'static str = "sensor config";
+
+    /// Each model's own check, its message `field.path: reason`.
+    fn check(&self, c: &mut Checks) {
+        c.message(self.motion.validate("motion"));
+        c.message(self.lidar.validate("lidar"));
+        c.message(self.camera.validate("camera"));
+        c.message(self.gnss.validate("gnss"));
+        c.message(self.hydrophones.validate("hydrophones"));
+    }
+}
+
 impl SensorConfig {
     /// The embedded defaults (`data/sensors/robotx.toml`).
     pub fn robotx() -> Result<Self, SensorConfigError> {
-        Self::from_toml_str(SENSORS_TOML)
+        Self::from_toml_named("data/sensors/robotx.toml", SENSORS_TOML)
     }
 
-    /// Parses and validates.
-    pub fn from_toml_str(text: &str) -> Result<Self, SensorConfigError> {
-        let c: SensorConfig = toml::from_str(text).map_err(|e| SensorConfigError::Parse(e.to_string()))?;
-        c.validate()?;
-        Ok(c)
-    }
-
-    /// Reads, parses and validates a file.
-    pub fn from_file(path: &Path) -> Result<Self, SensorConfigError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| SensorConfigError::Io { path: path.display().to_string(), source })?;
-        Self::from_toml_str(&text)
-    }
-
-    /// Checks every value.
+    /// Checks every value ([`Config::validate`], callable without the trait in scope).
     pub fn validate(&self) -> Result<(), SensorConfigError> {
-        self.motion.validate("motion").map_err(SensorConfigError::Invalid)?;
-        self.lidar.validate("lidar").map_err(SensorConfigError::Invalid)?;
-        self.camera.validate("camera").map_err(SensorConfigError::Invalid)?;
-        self.gnss.validate("gnss").map_err(SensorConfigError::Invalid)?;
-        self.hydrophones.validate("hydrophones").map_err(SensorConfigError::Invalid)?;
-        Ok(())
+        Config::validate(self)
     }
 }
 
@@ -109,11 +88,25 @@ mod tests {
     #[test]
     fn embedded_file_is_valid_and_partial_files_take_defaults() {
         let c = SensorConfig::robotx().unwrap();
+        // The file holds the defaults, and the surface echo, which is an option (left out: none).
+        let mut d = SensorConfig::default();
+        assert!(d.hydrophones.multipath.is_none() && c.hydrophones.multipath.is_some());
+        d.hydrophones.multipath = c.hydrophones.multipath;
+        assert_eq!(c, d);
         assert_eq!(c.lidar.columns, 1875);
         let p = SensorConfig::from_toml_str("[lidar]\nrate_hz = 20.0\n").unwrap();
         assert_eq!((p.lidar.rate_hz, p.lidar.beams, p.gnss.rate_hz), (20.0, 16, 20.0));
-        let e = SensorConfig::from_toml_str("[lidar]\nrate_hz = 0.0\n").unwrap_err().to_string();
-        assert!(e.contains("lidar.rate_hz"), "{e}");
-        assert!(SensorConfig::from_toml_str("[lidar]\nrate = 10.0\n").is_err());
+    }
+
+    #[test]
+    fn bad_values_and_unknown_keys_are_refused_by_line_and_field() {
+        for (text, line, field) in [
+            ("[lidar]\nrate_hz = 0.0\n", 2, "lidar.rate_hz"),
+            ("[lidar]\nbeams = 16\nrate = 10.0\n", 3, "lidar.rate"),
+            ("[motion]\n\nroll_deg = 90.0\n", 3, "motion.roll_deg"),
+            ("[enabled]\nradar = true\n", 2, "enabled.radar"),
+        ] {
+            robotx_config::refusal::<SensorConfig>(text, line, field).unwrap();
+        }
     }
 }
