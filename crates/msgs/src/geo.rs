@@ -5,6 +5,7 @@
 //! radians wrapped to (-pi, pi]. A compass heading (degrees clockwise from North) converts with
 //! [`yaw_from_compass_deg`].
 
+use crate::geometry::{cross, point_segment_distance, wrap_pi};
 use iceoryx2_bb_derive_macros::ZeroCopySend;
 use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 use schemars::JsonSchema;
@@ -59,7 +60,8 @@ impl GeoOrigin {
     }
 }
 
-/// A planar pose in the local ENU frame.
+/// A planar pose in the local ENU frame: the one type for x, y and yaw (see
+/// [`crate::geometry`] for which pose type is for what).
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[repr(C)]
 pub struct Pose2 {
@@ -118,7 +120,7 @@ impl Region {
         let c = self.corners.as_slice();
         (0..c.len()).all(|i| {
             let (a, b) = (c[i], c[(i + 1) % c.len()]);
-            (b.x - a.x) * (p[1] - a.y) - (b.y - a.y) * (p[0] - a.x) >= -1e-9
+            cross([b.x - a.x, b.y - a.y], [p[0] - a.x, p[1] - a.y]) >= -1e-9
         })
     }
 
@@ -152,20 +154,10 @@ impl Region {
         (0..c.len())
             .map(|i| {
                 let (a, b) = (c[i], c[(i + 1) % c.len()]);
-                let (dx, dy) = (b.x - a.x, b.y - a.y);
-                let l2 = dx * dx + dy * dy;
-                let t = if l2 > 0.0 { (((p[0] - a.x) * dx + (p[1] - a.y) * dy) / l2).clamp(0.0, 1.0) } else { 0.0 };
-                (p[0] - a.x - t * dx).hypot(p[1] - a.y - t * dy)
+                point_segment_distance(p, [a.x, a.y], [b.x, b.y])
             })
             .fold(f64::INFINITY, f64::min)
     }
-}
-
-/// Wraps an angle to (-pi, pi].
-pub fn wrap_pi(a: f64) -> f64 {
-    let t = core::f64::consts::TAU;
-    let r = a.rem_euclid(t);
-    if r > core::f64::consts::PI { r - t } else { r }
 }
 
 /// Compass heading (degrees clockwise from North) to ENU yaw (radians from East, CCW).

@@ -20,6 +20,7 @@
 pub mod control;
 pub mod fixed;
 pub mod geo;
+pub mod geometry;
 pub mod mission;
 pub mod nav;
 pub mod perception;
@@ -31,7 +32,11 @@ pub mod topic;
 
 pub use control::*;
 pub use fixed::{CapacityError, FixedStr, FixedVec};
-pub use geo::{GeoOrigin, MAX_REGION, Point2, Pose2, Region, compass_deg_from_yaw, wrap_pi, yaw_from_compass_deg};
+pub use geo::{GeoOrigin, MAX_REGION, Point2, Pose2, Region, compass_deg_from_yaw, yaw_from_compass_deg};
+pub use geometry::{
+    convex_signed_distance, cross, crosses_right_of, edge_inverse_slope, point_segment_distance, polygon_contains,
+    twice_signed_area, wrap_pi,
+};
 pub use mission::*;
 pub use nav::*;
 pub use perception::*;
