@@ -38,7 +38,7 @@
 
 use super::Situation;
 use crate::domain::Grid;
-use robotx_msgs::{FixedStr, MAX_POLYGON, Obstacle, Stamp};
+use robotx_msgs::{FixedStr, MAX_POLYGON, Obstacle, Stamp, convex_signed_distance, point_segment_distance};
 
 /// Parameters.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize)]
@@ -186,7 +186,7 @@ impl AvoidObstacle {
     /// Signed distance from `x` to the polygon: positive outside, negative inside (then the
     /// depth to the nearest edge).
     pub fn signed_distance(&self, x: [f64; 2]) -> f64 {
-        signed_distance(self.polygon(), x)
+        convex_signed_distance(self.polygon(), x)
     }
 
     /// Builds the function into `grid`; the weight (the priority times the relevance), or
@@ -264,8 +264,9 @@ impl AvoidObstacle {
             // nearer its centre than it is.
             let arc_hit = t.length[i] + b >= range32 && {
                 let r = self.radius as f32 + b;
+                // In f32 (the generic's f32 form), as the rest of this per-course loop.
                 let nearest =
-                    segment_point_distance([0.0, 0.0], t.mid[i], c).min(segment_point_distance(t.mid[i], t.end[i], c));
+                    point_segment_distance(c, [0.0, 0.0], t.mid[i]).min(point_segment_distance(c, t.mid[i], t.end[i]));
                 nearest < r && nearest < c[0].hypot(c[1]) - 0.05
             };
             let swept = swept(i);
@@ -317,7 +318,7 @@ impl AvoidObstacle {
             vertex_in
                 || [[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]].iter().any(|c| {
                     let w = [s.position[0] + cs * c[0] - sn * c[1], s.position[1] + sn * c[0] + cs * c[1]];
-                    signed_distance(core, w) <= 0.0
+                    convex_signed_distance(core, w) <= 0.0
                 })
         };
         if overlaps(s.yaw) {
@@ -346,27 +347,6 @@ impl AvoidObstacle {
     }
 }
 
-/// Signed distance from `x` to the counter-clockwise convex polygon `poly`: positive outside,
-/// negative inside. A polygon of no area (fewer than three vertices, or drawn in to a point or
-/// a line) has no inside: every point is its distance from it.
-fn signed_distance(poly: &[[f64; 2]], x: [f64; 2]) -> f64 {
-    if poly.is_empty() {
-        return f64::INFINITY;
-    }
-    let (mut best, mut inside, mut twice_area) = (f64::INFINITY, true, 0.0);
-    for k in 0..poly.len() {
-        let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
-        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-        let cross = dx * (x[1] - a[1]) - dy * (x[0] - a[0]);
-        inside &= cross >= 0.0;
-        twice_area += a[0] * b[1] - b[0] * a[1];
-        let l2 = dx * dx + dy * dy;
-        let t = if l2 > 0.0 { (((x[0] - a[0]) * dx + (x[1] - a[1]) * dy) / l2).clamp(0.0, 1.0) } else { 0.0 };
-        best = best.min((x[0] - a[0] - t * dx).hypot(x[1] - a[1] - t * dy));
-    }
-    if inside && twice_area > 1e-9 { -best } else { best }
-}
-
 /// The sweep's step, rad (3 deg).
 const SWEEP_STEP: f64 = std::f64::consts::PI / 60.0;
 /// Steps to half a circle.
@@ -392,14 +372,6 @@ pub fn numbered_name(prefix: &str, id: u32) -> FixedStr<24> {
         buf[n + i] = digits[k - 1 - i];
     }
     FixedStr::truncated(std::str::from_utf8(&buf[..n + k]).unwrap_or(prefix))
-}
-
-/// Distance from `c` to the segment `a b`.
-fn segment_point_distance(a: [f32; 2], b: [f32; 2], c: [f32; 2]) -> f32 {
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let l2 = dx * dx + dy * dy;
-    let t = if l2 > 0.0 { (((c[0] - a[0]) * dx + (c[1] - a[1]) * dy) / l2).clamp(0.0, 1.0) } else { 0.0 };
-    (c[0] - a[0] - t * dx).hypot(c[1] - a[1] - t * dy)
 }
 
 #[cfg(test)]
@@ -571,7 +543,7 @@ mod tests {
         for (v, w) in core.iter().zip(a.polygon()) {
             assert!((r(w) - r(v) - 1.0).abs() < 1e-5, "{v:?} {w:?}");
         }
-        assert!(signed_distance(core, [-1.5, 3.2]) < 0.0 && signed_distance(core, [-1.5, 1.6]) > 0.0);
+        assert!(convex_signed_distance(core, [-1.5, 3.2]) < 0.0 && convex_signed_distance(core, [-1.5, 1.6]) > 0.0);
     }
 
     #[test]
@@ -590,7 +562,7 @@ mod tests {
         let (left, right) = a.sweep_limits(&p, &s);
         assert!(right < 0.6, "a turn to starboard reaches it: {right}");
         assert!(left.is_infinite() || left > right, "{left} {right}");
-        assert!(signed_distance(&[[1.0, 1.0]; 4], [1.0, 1.0]) == 0.0);
-        assert!(signed_distance(&[[1.0, 1.0]; 4], [4.0, 5.0]) == 5.0);
+        assert!(convex_signed_distance(&[[1.0, 1.0]; 4], [1.0, 1.0]) == 0.0);
+        assert!(convex_signed_distance(&[[1.0, 1.0]; 4], [4.0, 5.0]) == 5.0);
     }
 }

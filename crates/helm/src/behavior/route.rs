@@ -24,6 +24,7 @@
 //! window has been searched once.
 
 use super::avoid::AvoidObstacle;
+use robotx_msgs::point_segment_distance;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
@@ -209,7 +210,7 @@ impl Router {
         // Most ticks the line is clear of every obstacle's circle: no grid at all.
         let in_the_way = |o: &AvoidObstacle| {
             let (c, r) = o.bounds();
-            segment_distance(from, target, c) < r + soft.max(grow)
+            point_segment_distance(c, from, target) < r + soft.max(grow)
         };
         if !obstacles.clone().any(in_the_way) {
             return None;
@@ -365,14 +366,6 @@ impl Router {
         }
         false
     }
-}
-
-/// Distance from `c` to the segment `a b`.
-fn segment_distance(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let l2 = dx * dx + dy * dy;
-    let t = if l2 > 0.0 { (((c[0] - a[0]) * dx + (c[1] - a[1]) * dy) / l2).clamp(0.0, 1.0) } else { 0.0 };
-    (c[0] - a[0] - t * dx).hypot(c[1] - a[1] - t * dy)
 }
 
 #[cfg(test)]
