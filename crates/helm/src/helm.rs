@@ -467,8 +467,45 @@ impl Helm {
         *self.gates = *list;
     }
 
-    /// One tick at `now` with the boat's newest state.
+    /// One tick at `now` with the boat's newest state: read the inputs; fly a goal that needs no
+    /// objective function (an observation heading, a bay); otherwise build the goal's and the
+    /// avoidance's functions, solve for the best safe cell, steer to it and publish the decision.
     pub fn tick(&mut self, now: Stamp, boat: Option<&BoatState>) -> TickOutput<'_> {
+        let dt = self.begin_tick(now);
+        let b = match self.read_inputs(now, boat) {
+            Ok(b) => b,
+            Err((mode, why)) => return self.stop(mode, why),
+        };
+        if let Some(thrust) = self.hold_observation(now, &b, dt) {
+            return self.output(thrust, None);
+        }
+        if let Err((mode, why)) = self.settle_goal(&b) {
+            return self.stop(mode, why);
+        }
+        if let Some(thrust) = self.fly_manoeuvre(now, &b, dt) {
+            return self.output(thrust, None);
+        }
+        if let Err((mode, why)) = self.ready_to_plan(now) {
+            return self.stop(mode, why);
+        }
+        self.update_targets(&b);
+        self.route(now, &b);
+        if !self.build_goal(&b) {
+            self.stop(HelmMode::Idle, "goal complete: the last point is reached");
+            self.decision.goal_reached = true;
+            return self.output(ThrustCommand::zero(now, ThrustSource::Auto), None);
+        }
+        if !self.solve(now, &b) {
+            let why = self.no_safe_course();
+            return self.stop(HelmMode::AllStop, &why);
+        }
+        let (c, thrust) = self.steer(now, &b, dt);
+        self.publish(c);
+        self.output(thrust, Some(c))
+    }
+
+    /// The tick's step since the last, s (at most 0.5), and a decision cleared for this tick.
+    fn begin_tick(&mut self, now: Stamp) -> f64 {
         let dt = self.last_tick.map_or(0.0, |t| now.secs_since(t).clamp(0.0, 0.5));
         self.last_tick = Some(now);
         self.choice = None;
@@ -479,117 +516,147 @@ impl Helm {
         d.behaviors.clear();
         d.utility = 0.0;
         d.speed = 0.0;
-        let stale = |at: Option<Stamp>, limit: f64| at.is_none_or(|t| now.secs_since(t) > limit);
-        let Some(b) = boat.filter(|b| !stale(Some(b.stamp), self.cfg.nav_timeout_s)) else {
-            return self.stop(HelmMode::AllStop, "navigation stale: no pose within the timeout");
+        dt
+    }
+
+    /// The boat's state, when it and the command are fresh enough to act on; else why not.
+    fn read_inputs(&mut self, now: Stamp, boat: Option<&BoatState>) -> Result<BoatState, Stop> {
+        let Some(b) = boat.filter(|b| !stale(now, Some(b.stamp), self.cfg.nav_timeout_s)).copied() else {
+            return Err((HelmMode::AllStop, "navigation stale: no pose within the timeout"));
         };
         self.decision.heading = b.yaw;
-        if stale(self.command_at, self.cfg.command_timeout_s) {
-            return self.stop(HelmMode::Idle, "no command within the timeout");
+        if stale(now, self.command_at, self.cfg.command_timeout_s) {
+            return Err((HelmMode::Idle, "no command within the timeout"));
         }
-        if let Goal::Observe { point, heading, tolerance } = self.goal {
-            let hold = point.map_or(heading, |p| (p[1] - b.position[1]).atan2(p[0] - b.position[0]));
-            let ((left, right), held) = self.controller.turn_in_place(hold, tolerance, b.yaw, b.yaw_rate, dt);
-            let d = &mut self.decision;
-            d.mode = HelmMode::Observation;
-            d.heading = hold;
-            d.goal_reached = held;
-            d.reason = FixedStr::truncated(if held { "holding the observation heading" } else { "turning in place" });
-            let thrust = ThrustCommand { stamp: now, left, right, source: ThrustSource::Auto };
-            return TickOutput { decision: &self.decision, thrust, grid: None };
-        }
+        Ok(b)
+    }
+
+    /// Observation mode: the turn in place onto the held heading, or `None` for another goal.
+    fn hold_observation(&mut self, now: Stamp, b: &BoatState, dt: f64) -> Option<ThrustCommand> {
+        let Goal::Observe { point, heading, tolerance } = self.goal else { return None };
+        let hold = point.map_or(heading, |p| (p[1] - b.position[1]).atan2(p[0] - b.position[0]));
+        let ((left, right), held) = self.controller.turn_in_place(hold, tolerance, b.yaw, b.yaw_rate, dt);
+        let d = &mut self.decision;
+        d.mode = HelmMode::Observation;
+        d.heading = hold;
+        d.goal_reached = held;
+        d.reason = FixedStr::truncated(if held { "holding the observation heading" } else { "turning in place" });
+        Some(ThrustCommand { stamp: now, left, right, source: ThrustSource::Auto })
+    }
+
+    /// A gate pass waiting for its gate made from the tracker's, once it is listed; a dock
+    /// approach advanced, and over once its last point is passed (the manoeuvre flies the bay).
+    fn settle_goal(&mut self, b: &BoatState) -> Result<(), Stop> {
         if let Goal::GateWanted { id, speed, any_side } = self.goal {
             let Some(g) = self.gates.gates.iter().find(|g| g.id == id).copied() else {
-                return self.stop(HelmMode::Idle, "waiting for the commanded gate in the tracker's gate list");
+                return Err((HelmMode::Idle, "waiting for the commanded gate in the tracker's gate list"));
             };
             (self.goal, self.goal_name) =
                 self.gate_pass(id, [g.left.x, g.left.y], [g.right.x, g.right.y], b.position, any_side, speed);
         }
-        // Docking: past the approach's last point the manoeuvre flies the bay.
         if let Goal::Dock { approach, inside, .. } = &mut self.goal
             && !*inside
         {
             approach.advance(b.position);
             *inside = approach.done();
         }
-        let manoeuvre = match &mut self.goal {
-            Goal::Dock { manoeuvre, inside: true, .. } | Goal::Undock(manoeuvre) => Some(manoeuvre),
-            _ => None,
+        Ok(())
+    }
+
+    /// Docking inside the bay, or backing out of it: the manoeuvre's own thrust, or `None` for
+    /// another goal.
+    fn fly_manoeuvre(&mut self, now: Stamp, b: &BoatState, dt: f64) -> Option<ThrustCommand> {
+        let m = match &mut self.goal {
+            Goal::Dock { manoeuvre, inside: true, .. } | Goal::Undock(manoeuvre) => manoeuvre,
+            _ => return None,
         };
-        if let Some(m) = manoeuvre {
-            let st = m.step(&mut self.controller, b.position, b.yaw, b.yaw_rate, b.velocity, dt);
-            self.last_course = None;
-            let d = &mut self.decision;
-            d.mode = HelmMode::Docking;
-            d.heading = robotx_msgs::wrap_pi(st.heading);
-            d.speed = st.speed;
-            d.goal_reached = st.reached;
-            d.reason = FixedStr::truncated(match (st.phase, st.reached) {
-                (DockPhase::Enter, _) => "entering the bay along its axis",
-                (DockPhase::Hold, true) => "holding the berth",
-                (DockPhase::Hold, false) => "settling on the berth",
-                (DockPhase::Astern, false) => "backing out of the bay",
-                (DockPhase::Astern, true) => "backed out",
-                (DockPhase::GoAround, _) => "off the axis at the mouth: backing to line up again",
-            });
-            let (left, right) = st.thrust;
-            let thrust = ThrustCommand { stamp: now, left, right, source: ThrustSource::Auto };
-            return TickOutput { decision: &self.decision, thrust, grid: None };
-        }
+        let st = m.step(&mut self.controller, b.position, b.yaw, b.yaw_rate, b.velocity, dt);
+        self.last_course = None;
+        let d = &mut self.decision;
+        d.mode = HelmMode::Docking;
+        d.heading = robotx_msgs::wrap_pi(st.heading);
+        d.speed = st.speed;
+        d.goal_reached = st.reached;
+        d.reason = FixedStr::truncated(match (st.phase, st.reached) {
+            (DockPhase::Enter, _) => "entering the bay along its axis",
+            (DockPhase::Hold, true) => "holding the berth",
+            (DockPhase::Hold, false) => "settling on the berth",
+            (DockPhase::Astern, false) => "backing out of the bay",
+            (DockPhase::Astern, true) => "backed out",
+            (DockPhase::GoAround, _) => "off the axis at the mouth: backing to line up again",
+        });
+        let (left, right) = st.thrust;
+        Some(ThrustCommand { stamp: now, left, right, source: ThrustSource::Auto })
+    }
+
+    /// Whether there is a goal to plan for, with the obstacle list fresh when avoiding.
+    fn ready_to_plan(&self, now: Stamp) -> Result<(), Stop> {
         if matches!(self.goal, Goal::Idle) {
-            return self.stop(HelmMode::Idle, "idle: no goal");
+            return Err((HelmMode::Idle, "idle: no goal"));
         }
-        if self.avoiding && stale(self.obstacles_at, self.cfg.obstacles_timeout_s) {
-            return self.stop(HelmMode::AllStop, "obstacle manager silent: no obstacle list within the timeout");
+        if self.avoiding && stale(now, self.obstacles_at, self.cfg.obstacles_timeout_s) {
+            return Err((HelmMode::AllStop, "obstacle manager silent: no obstacle list within the timeout"));
         }
-        // Every function of this tick.
+        Ok(())
+    }
+
+    /// The turn table for the boat's state, and a tracked gate's pass moved onto its buoys.
+    fn update_targets(&mut self, b: &BoatState) {
         let dom = self.cfg.domain;
         self.turn.update(&dom, b.yaw, b.speed(), b.sway(), &self.cfg.turn);
-        let s = Situation { position: b.position, yaw: b.yaw, speed: b.speed(), domain: &dom, turn: &self.turn };
         if let Goal::Gate(g) = &mut self.goal
             && g.gate_id != 0
             && let Some(t) = self.gates.gates.iter().find(|t| t.id == g.gate_id)
         {
             g.move_gate([t.left.x, t.left.y], [t.right.x, t.right.y]);
         }
-        // Progress along the list, once a tick; then a route around the obstacles when the
-        // straight line to the point is blocked.
-        // A gate's own buoys are what the pass goes between, not round: the route leaves
-        // them out (their avoidance behaviors still veto a collision).
-        let gate_buoys = match &self.goal {
+    }
+
+    /// The gate's own buoys while passing one: what the pass goes between, not round.
+    fn gate_buoys(&self) -> Option<[[f64; 2]; 2]> {
+        match &self.goal {
             Goal::Gate(g) => Some(g.buoys()),
             _ => None,
-        };
+        }
+    }
+
+    /// Progress along the goal's list, once a tick; then a route around the obstacles when the
+    /// straight line to the point is blocked. The route leaves the gate's own buoys out (their
+    /// avoidance behaviors still veto a collision).
+    fn route(&mut self, now: Stamp, b: &BoatState) {
+        let gate_buoys = self.gate_buoys();
         let wp = match &mut self.goal {
             Goal::Waypoints(w) => Some(w),
             Goal::Gate(g) => Some(g.waypoint_mut()),
             Goal::Dock { approach, .. } => Some(approach.as_mut()),
             _ => None,
         };
-        if let Some(w) = wp {
-            w.advance(b.position);
-            let detour = match (self.avoiding, w.leg()) {
-                (true, Some((_, to))) => {
-                    let own = |o: &AvoidObstacle| {
-                        let (c, r) = o.bounds();
-                        gate_buoys.is_some_and(|g| g.iter().any(|q| (q[0] - c[0]).hypot(q[1] - c[1]) < r + 0.5))
-                    };
-                    let near = self
-                        .slots
-                        .iter()
-                        .map(|s| &s.behavior)
-                        .filter(|o| o.signed_distance(b.position) < self.cfg.route.horizon_m && !own(o));
-                    let q = self.router.steer(b.position, to, near, self.cfg.route.clearance_m);
-                    if self.router.tight() {
-                        self.tight_at = Some(now);
-                    }
-                    q
+        let Some(w) = wp else { return };
+        w.advance(b.position);
+        let detour = match (self.avoiding, w.leg()) {
+            (true, Some((_, to))) => {
+                let own = |o: &AvoidObstacle| gate_buoys.is_some_and(|g| near_buoy(&g, o));
+                let near = self
+                    .slots
+                    .iter()
+                    .map(|s| &s.behavior)
+                    .filter(|o| o.signed_distance(b.position) < self.cfg.route.horizon_m && !own(o));
+                let q = self.router.steer(b.position, to, near, self.cfg.route.clearance_m);
+                if self.router.tight() {
+                    self.tight_at = Some(now);
                 }
-                _ => None,
-            };
-            w.set_detour(detour);
-            tracing::trace!(index = w.index(), leg = ?w.leg(), ?detour, "waypoint leg");
-        }
+                q
+            }
+            _ => None,
+        };
+        w.set_detour(detour);
+        tracing::trace!(index = w.index(), leg = ?w.leg(), ?detour, "waypoint leg");
+    }
+
+    /// The goal's function, normalised, and its weight; false when the goal is complete.
+    fn build_goal(&mut self, b: &BoatState) -> bool {
+        let dom = self.cfg.domain;
+        let s = situation(b, &dom, &self.turn);
         let w = match &mut self.goal {
             Goal::Waypoints(w) => w.build(&s, &mut self.goal_grid),
             Goal::Gate(g) => g.build(&s, &mut self.goal_grid),
@@ -598,22 +665,21 @@ impl Helm {
             Goal::Dock { approach, .. } => approach.build(&s, &mut self.goal_grid),
             Goal::Idle | Goal::Observe { .. } | Goal::GateWanted { .. } | Goal::Undock(_) => None,
         };
-        let Some(w) = w else {
-            self.stop(HelmMode::Idle, "goal complete: the last point is reached");
-            self.decision.goal_reached = true;
-            let thrust = ThrustCommand::zero(now, ThrustSource::Auto);
-            return TickOutput { decision: &self.decision, thrust, grid: None };
-        };
+        let Some(w) = w else { return false };
         if let Goal::Station(k) = &self.goal {
             self.decision.goal_reached =
                 (k.point[0] - b.position[0]).hypot(k.point[1] - b.position[1]) <= STATION_REACHED_M;
         }
         self.goal_grid.normalise();
         self.goal_weight = w;
-        // The avoidance, and when no moving course is safe, again at the tight half-width (a
-        // gap the usual margins close may be the way on): while tight, slower too.
-        let persist = match self.last_course {
+        true
+    }
+
+    /// The persistence function toward the last course into its grid; its weight (0: none).
+    fn build_persistence(&mut self) -> f32 {
+        match self.last_course {
             Some(last) if self.cfg.persistence_weight > 0.0 => {
+                let dom = self.cfg.domain;
                 crate::behavior::course_profile(&dom, last, std::f64::consts::FRAC_PI_2, &mut self.persist_course);
                 for (i, &u) in self.persist_course.iter().enumerate() {
                     self.persist_grid.row_mut(i).fill(u);
@@ -621,7 +687,14 @@ impl Helm {
                 self.cfg.persistence_weight as f32
             }
             _ => 0.0,
-        };
+        }
+    }
+
+    /// Solves the tick: the avoidance, and when no moving course is safe, again at the tight
+    /// half-width (a gap the usual margins close may be the way on; while tight, slower too).
+    /// The combined function is left in `combined`; false when no moving course is safe.
+    fn solve(&mut self, now: Stamp, b: &BoatState) -> bool {
+        let persist = self.build_persistence();
         let tight_on =
             self.cfg.avoid.tight_half_beam_m > 0.0 && self.cfg.avoid.tight_half_beam_m < self.cfg.avoid.half_beam_m;
         let mut safe_moving = false;
@@ -639,56 +712,9 @@ impl Helm {
             if tight {
                 avoid.half_beam_m = avoid.tight_half_beam_m;
             }
-            let mut any_avoid = false;
-            self.safe.fill(100.0);
-            for slot in &mut self.slots {
-                slot.veto_only = gate_buoys.is_some_and(|g| {
-                    let (c, r) = slot.behavior.bounds();
-                    g.iter().any(|q| (q[0] - c[0]).hypot(q[1] - c[1]) < r + 0.5)
-                });
-                // The gate's own buoys keep the usual half-width: the pass goes between them,
-                // by its middle, never past one at the tight margin.
-                let params = if slot.veto_only { &self.cfg.avoid } else { &avoid };
-                slot.weight =
-                    if self.avoiding { slot.behavior.build(params, &s, &mut slot.grid).unwrap_or(0.0) } else { 0.0 };
-                if slot.weight > 0.0 {
-                    slot.grid.normalise();
-                    any_avoid = true;
-                    for (m, &u) in self.safe.values_mut().iter_mut().zip(slot.grid.values()) {
-                        *m = m.min(u);
-                    }
-                }
-            }
-            let parts = std::iter::once((self.goal_weight, &self.goal_grid))
-                .chain((persist > 0.0).then_some((persist, &self.persist_grid)));
-            let avoids = self.slots.iter().filter(|s| s.weight > 0.0 && !s.veto_only).map(|s| (s.weight, &s.grid));
-            // At share 1 the plain sum: the same choice as less the penalties, in one pass.
-            let share = avoid.others_share as f32;
-            if share < 1.0 {
-                crate::solver::sum_less_penalties(parts, avoids, share, &mut self.combined);
-            } else {
-                crate::solver::sum(parts.chain(avoids), &mut self.combined);
-            }
-            // The veto: a cell some behavior scores 0 (a collision within the allowable time,
-            // or a sweep of the turn), or faster than the tight speed while tight, is not a
-            // choice while any other moving cell is safe.
-            safe_moving = !any_avoid;
-            if any_avoid {
-                // Below every cell's value: -1 for a sum (every cell 0 or more), lower when less
-                // the penalties has made some cell negative.
-                let vetoed = self.combined.values().iter().copied().fold(0.0f32, f32::min) - 1.0;
-                let fastest = if tight { avoid.tight_speed } else { f64::INFINITY };
-                for i in 0..dom.courses {
-                    let (row, ok) = (self.combined.row_mut(i), self.safe.row(i));
-                    for j in 1..dom.speeds {
-                        if ok[j] > 0.0 && dom.speed(j) <= fastest + 1e-9 {
-                            safe_moving = true;
-                        } else {
-                            row[j] = vetoed;
-                        }
-                    }
-                }
-            }
+            let any_avoid = self.build_avoidance(&avoid, b);
+            self.combine(persist, avoid.others_share as f32);
+            safe_moving = !any_avoid || self.veto(if tight { avoid.tight_speed } else { f64::INFINITY });
             if safe_moving {
                 // Only the retry needed it (the route's need is noted where it is searched):
                 // tight ends `tight_hold_s` after the last need.
@@ -698,25 +724,93 @@ impl Helm {
                 break;
             }
         }
-        if !safe_moving {
-            // Which obstacle is nearest: the one to name (only when stopping, so a string may
-            // be made here).
-            let near = self
-                .slots
-                .iter()
-                .filter(|s| s.weight > 0.0)
-                .min_by(|a, b| a.behavior.range_m.total_cmp(&b.behavior.range_m));
-            let why = match near {
-                Some(s) => format!(
-                    "no safe course: every moving course meets an obstacle within {:.0} s; nearest {} at {:.1} m",
-                    self.cfg.avoid.allowable_ttc_s,
-                    s.behavior.name.as_str(),
-                    s.behavior.range_m
-                ),
-                None => "no safe course".to_string(),
-            };
-            return self.stop(HelmMode::AllStop, &why);
+        safe_moving
+    }
+
+    /// Every avoidance behavior's function with `avoid` (the gate's own buoys: veto only, at
+    /// the usual half-width), and in `safe` the least of them per cell; true when any counts.
+    fn build_avoidance(&mut self, avoid: &AvoidParams, b: &BoatState) -> bool {
+        let gate_buoys = self.gate_buoys();
+        let dom = self.cfg.domain;
+        let s = situation(b, &dom, &self.turn);
+        let mut any_avoid = false;
+        self.safe.fill(100.0);
+        for slot in &mut self.slots {
+            slot.veto_only = gate_buoys.is_some_and(|g| near_buoy(&g, &slot.behavior));
+            // The gate's own buoys keep the usual half-width: the pass goes between them,
+            // by its middle, never past one at the tight margin.
+            let params = if slot.veto_only { &self.cfg.avoid } else { avoid };
+            slot.weight =
+                if self.avoiding { slot.behavior.build(params, &s, &mut slot.grid).unwrap_or(0.0) } else { 0.0 };
+            if slot.weight > 0.0 {
+                slot.grid.normalise();
+                any_avoid = true;
+                for (m, &u) in self.safe.values_mut().iter_mut().zip(slot.grid.values()) {
+                    *m = m.min(u);
+                }
+            }
         }
+        any_avoid
+    }
+
+    /// The weighted sum of the goal, the persistence (weight `persist`) and the avoidance into
+    /// `combined`, less the penalties below `share` 1 (at 1, the plain sum: the same choice in
+    /// one pass).
+    fn combine(&mut self, persist: f32, share: f32) {
+        let parts = std::iter::once((self.goal_weight, &self.goal_grid))
+            .chain((persist > 0.0).then_some((persist, &self.persist_grid)));
+        let avoids = self.slots.iter().filter(|s| s.weight > 0.0 && !s.veto_only).map(|s| (s.weight, &s.grid));
+        if share < 1.0 {
+            crate::solver::sum_less_penalties(parts, avoids, share, &mut self.combined);
+        } else {
+            crate::solver::sum(parts.chain(avoids), &mut self.combined);
+        }
+    }
+
+    /// The veto: a cell some behavior scores 0 (a collision within the allowable time, or a
+    /// sweep of the turn), or faster than `fastest`, is not a choice while any other moving
+    /// cell is safe. True when one is.
+    fn veto(&mut self, fastest: f64) -> bool {
+        let dom = self.cfg.domain;
+        // Below every cell's value: -1 for a sum (every cell 0 or more), lower when less the
+        // penalties has made some cell negative.
+        let vetoed = self.combined.values().iter().copied().fold(0.0f32, f32::min) - 1.0;
+        let mut safe_moving = false;
+        for i in 0..dom.courses {
+            let (row, ok) = (self.combined.row_mut(i), self.safe.row(i));
+            for j in 1..dom.speeds {
+                if ok[j] > 0.0 && dom.speed(j) <= fastest + 1e-9 {
+                    safe_moving = true;
+                } else {
+                    row[j] = vetoed;
+                }
+            }
+        }
+        safe_moving
+    }
+
+    /// Why no moving course is safe, naming the nearest obstacle (only when stopping, so a
+    /// string may be made here).
+    fn no_safe_course(&self) -> String {
+        let near = self
+            .slots
+            .iter()
+            .filter(|s| s.weight > 0.0)
+            .min_by(|a, b| a.behavior.range_m.total_cmp(&b.behavior.range_m));
+        match near {
+            Some(s) => format!(
+                "no safe course: every moving course meets an obstacle within {:.0} s; nearest {} at {:.1} m",
+                self.cfg.avoid.allowable_ttc_s,
+                s.behavior.name.as_str(),
+                s.behavior.range_m
+            ),
+            None => "no safe course".to_string(),
+        }
+    }
+
+    /// The best cell of `combined`, and the thrust that tracks its course and speed.
+    fn steer(&mut self, now: Stamp, b: &BoatState, dt: f64) -> (Choice, ThrustCommand) {
+        let dom = self.cfg.domain;
         let c = crate::solver::argmax(&dom, &self.combined, b.yaw);
         let (course, speed) = (dom.course(c.course), dom.speed(c.speed));
         let (left, right) = self.controller.track(course, speed, b.yaw, b.yaw_rate, b.speed(), dt);
@@ -728,12 +822,18 @@ impl Helm {
         d.speed = speed;
         d.utility = c.utility;
         d.reason = FixedStr::default();
+        (c, ThrustCommand { stamp: now, left, right, source: ThrustSource::Auto })
+    }
+
+    /// The decision's behaviors at the chosen cell `c`: the goal, then the avoidance
+    /// behaviors, heaviest first, as many as the message holds.
+    fn publish(&mut self, c: Choice) {
+        let d = &mut self.decision;
         let _ = d.behaviors.push(BehaviorState {
             name: FixedStr::truncated(self.goal_name),
             weight: self.goal_weight,
             utility: self.goal_grid.at(c.course, c.speed),
         });
-        // The avoidance behaviors, heaviest first, as many as the message holds.
         let mut last = f32::INFINITY;
         while !d.behaviors.is_full() {
             let next = self
@@ -751,8 +851,12 @@ impl Helm {
                 });
             }
         }
-        let thrust = ThrustCommand { stamp: now, left, right, source: ThrustSource::Auto };
-        TickOutput { decision: &self.decision, thrust, grid: Some((&self.combined, c)) }
+    }
+
+    /// The tick's output: the decision, `thrust`, and the combined function with its chosen
+    /// cell when one was chosen.
+    fn output(&self, thrust: ThrustCommand, chosen: Option<Choice>) -> TickOutput<'_> {
+        TickOutput { decision: &self.decision, thrust, grid: chosen.map(|c| (&self.combined, c)) }
     }
 
     /// Zero thrust, in `mode`, because of `reason`.
@@ -766,6 +870,26 @@ impl Helm {
         let thrust = ThrustCommand::zero(d.stamp, ThrustSource::Auto);
         TickOutput { decision: &self.decision, thrust, grid: None }
     }
+}
+
+/// Why a tick stops the boat: the mode it stops in, and the reason the decision gives.
+type Stop = (HelmMode, &'static str);
+
+/// True when `at` is missing or more than `limit` s before `now`.
+fn stale(now: Stamp, at: Option<Stamp>, limit: f64) -> bool {
+    at.is_none_or(|t| now.secs_since(t) > limit)
+}
+
+/// What the behaviors read of the boat this tick.
+fn situation<'a>(b: &BoatState, domain: &'a Domain, turn: &'a TurnTable) -> Situation<'a> {
+    Situation { position: b.position, yaw: b.yaw, speed: b.speed(), domain, turn }
+}
+
+/// True when the obstacle `o` is one of the gate's buoys `g` (its circle holds one, with half a
+/// metre to spare).
+fn near_buoy(g: &[[f64; 2]; 2], o: &AvoidObstacle) -> bool {
+    let (c, r) = o.bounds();
+    g.iter().any(|q| (q[0] - c[0]).hypot(q[1] - c[1]) < r + 0.5)
 }
 
 #[cfg(test)]
