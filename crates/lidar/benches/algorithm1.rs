@@ -7,9 +7,9 @@ mod scene;
 use criterion::{Criterion, criterion_group, criterion_main};
 use robotx_drivers::pcap::PcapReader;
 use robotx_drivers::velodyne::{DATA_PORT, FrameAssembler, FrameConfig, VelodyneModel};
-use robotx_lidar::world::VehiclePose;
 use robotx_lidar::{Detector, LidarConfig};
 use robotx_msgs::{LidarPoint, LidarScanMeta, Mount, Stamp};
+use robotx_nav::NavPose;
 use std::hint::black_box;
 
 const CAPTURE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/lidar/hdl32_example.pcap");
@@ -50,7 +50,7 @@ fn no_height_gate(range_min_m: f32, range_max_m: f32, intensity_min: f32) -> Lid
 fn time_detector(c: &mut Criterion, name: &str, config: LidarConfig, points: &[LidarPoint], mount_z: f32) {
     let Ok(mut d) = Detector::new(config) else { return };
     let mount = Mount { z: mount_z, ..Default::default() };
-    let pose = VehiclePose::default();
+    let pose = NavPose::default();
     let mut k = 0;
     c.bench_function(name, |b| {
         b.iter(|| {

@@ -9,9 +9,10 @@ use robotx_calib::Calibration;
 use robotx_lidar::cull::cull;
 use robotx_lidar::dock::DockConfig;
 use robotx_lidar::math::Transform;
-use robotx_lidar::world::VehiclePose;
+use robotx_lidar::world::to_world;
 use robotx_lidar::{DockFitter, DockModel};
 use robotx_msgs::{NavState, Region, Stamp, topic};
+use robotx_nav::NavPose;
 use robotx_sim::sensors::config::SensorConfig;
 use robotx_sim::{Course, Environment, SimNode};
 use std::cell::RefCell;
@@ -47,18 +48,18 @@ fn scene() -> Option<(Vec<[f64; 3]>, [f64; 2], Region)> {
     let cull_params = DockConfig::default().cull.params();
     ls.tap_slice::<topic::LidarScan>(move |_, meta, points| {
         let Some(n) = *nav.borrow() else { return };
-        let pose = VehiclePose::from_nav(&n);
+        let pose = NavPose::from_state(&n);
         let level = Transform::level_from_sensor(&meta.mount, 0.0, 0.0);
         let mut kept = Vec::new();
         cull(points, &cull_params, &level, &mut kept);
         let world = kept
             .iter()
             .map(|p| {
-                let w = pose.at(Stamp(meta.stamp.0 + (p.time as f64 * 1e9) as i64)).to_world(p.p);
+                let w = to_world(&pose.at(Stamp(meta.stamp.0 + (p.time as f64 * 1e9) as i64)), p.p);
                 [w[0], w[1], p.p[2] as f64]
             })
             .collect();
-        *o2.borrow_mut() = Some((world, pose.to_world([meta.mount.x, meta.mount.y, 0.0])));
+        *o2.borrow_mut() = Some((world, to_world(&pose, [meta.mount.x, meta.mount.y, 0.0])));
     })
     .ok()?;
     ls.run_for(Duration::from_secs_f64(1.05));

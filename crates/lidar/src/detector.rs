@@ -9,8 +9,9 @@ use crate::grid::Bounds;
 use crate::math::{LevelPoint, Real, Transform};
 use crate::persist::{Observation, PersistParams, PersistentList};
 use crate::voxel::{Voxel, VoxelGrid};
-use crate::world::{VehiclePose, inside_polygon};
+use crate::world::{LEVEL, extent_to_world, inside_boundary, to_world};
 use robotx_msgs::{Feature, FeatureList, LidarPoint, Mount, Point2, Stamp};
+use robotx_nav::NavPose;
 
 /// What one scan came to, step by step.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -82,8 +83,8 @@ impl Detector {
 
     /// Runs steps 1-5 on the scan `points` (sensor frame, first firing at `stamp`) taken by a
     /// sensor on `mount`, with the vehicle at `pose` (extrapolated to each cluster's time).
-    pub fn process(&mut self, stamp: Stamp, points: &[LidarPoint], mount: &Mount, pose: &VehiclePose) -> ScanStats {
-        let level = Transform::level_from_sensor(mount, pose.roll, pose.pitch);
+    pub fn process(&mut self, stamp: Stamp, points: &[LidarPoint], mount: &Mount, pose: &NavPose) -> ScanStats {
+        let level = Transform::level_from_sensor(mount, LEVEL.0, LEVEL.1);
         if self.culled.len() < points.len() {
             self.culled.resize(points.len(), LevelPoint::default());
         }
@@ -97,15 +98,15 @@ impl Detector {
             let t = Stamp(stamp.0 + (c.time as f64 * 1e9) as i64);
             let at = pose.at(t);
             let d = [c.max[0] - c.min[0], c.max[1] - c.min[1], c.max[2] - c.min[2]];
-            let position = at.to_world(round_centre(c.centroid, d, self.config.round_max_m));
-            if !inside_polygon(&self.config.boundary_enu_m, position) {
+            let position = to_world(&at, round_centre(c.centroid, d, self.config.round_max_m));
+            if !inside_boundary(&self.config.boundary_enu_m, position) {
                 outside += 1;
                 continue;
             }
             self.observations.push(Observation {
                 position,
                 z: c.centroid[2],
-                extent: at.extent_to_world(d),
+                extent: extent_to_world(at.yaw, d),
                 height: c.height(),
                 points: c.points,
                 mean_intensity: c.mean_intensity,
@@ -216,7 +217,7 @@ mod tests {
         let boundary = vec![[0.0, 0.0], [100.0, 0.0], [100.0, 100.0], [0.0, 100.0]];
         let mut d = Detector::new(LidarConfig { boundary_enu_m: boundary, ..Default::default() }).unwrap();
         // Facing north from (50, 10): buoys 20 m ahead (inside) and 45 m to starboard (outside).
-        let pose = VehiclePose { x: 50.0, y: 10.0, yaw: std::f64::consts::FRAC_PI_2, ..Default::default() };
+        let pose = NavPose { x: 50.0, y: 10.0, yaw: std::f64::consts::FRAC_PI_2, ..Default::default() };
         let scan = scan_with_buoys(&[[20.0, 0.0], [0.0, -55.0], [20.0, 1.5]], 1.8);
         let mut list = FeatureList::default();
         for k in 0..3 {

@@ -9,7 +9,6 @@
 
 use crate::config::{ConfigError, LidarConfig};
 use crate::detector::{Detector, ScanStats};
-use crate::world::VehiclePose;
 use robotx_bus::{BusError, Context, Node, NodeError, Output, Setup, SliceInput, Trigger};
 use robotx_msgs::{FeatureList, GeoOrigin, topic};
 use robotx_nav::{NavPorts, NavSource};
@@ -79,7 +78,7 @@ impl Node for LidarNode {
     fn tick(&mut self, ctx: &mut Context<'_>) -> Result<(), NodeError> {
         let Some(p) = self.ports else { return Err("lidar node not set up".into()) };
         p.nav.read(ctx, &mut self.nav);
-        let pose = self.nav.pose().map(VehiclePose::from_nav_pose);
+        let pose = self.nav.pose();
         let mut newest = None;
         let (detector, last, scans, skipped) = (&mut self.detector, &mut self.last, &mut self.scans, &mut self.skipped);
         ctx.read_slice(&p.scan, |meta, points| {

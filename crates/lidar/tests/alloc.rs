@@ -1,9 +1,9 @@
 //! After warm-up, a scan allocates nothing: counted by a global allocator.
 
 use robotx_bus::testing::CountingAlloc;
-use robotx_lidar::world::VehiclePose;
 use robotx_lidar::{Detector, LidarConfig};
 use robotx_msgs::{FeatureList, LidarPoint, Mount, Stamp};
+use robotx_nav::NavPose;
 
 #[global_allocator]
 static GLOBAL: CountingAlloc = CountingAlloc::new();
@@ -51,8 +51,7 @@ fn no_allocation_per_scan_after_warm_up() {
     let mut d = Detector::new(LidarConfig::default()).unwrap();
     let mount = Mount { x: 0.7, z: 1.8, ..Default::default() };
     let mut list = Box::<FeatureList>::default();
-    let pose =
-        |k: usize| VehiclePose { x: k as f64 * 0.2, y: 3.0, yaw: 0.3, velocity: [2.0, 0.0], ..Default::default() };
+    let pose = |k: usize| NavPose { x: k as f64 * 0.2, y: 3.0, yaw: 0.3, velocity: [2.0, 0.0], ..Default::default() };
     for (k, s) in scans.iter().enumerate().take(10) {
         let t = Stamp(k as i64 * 100_000_000);
         d.process(t, s, &mount, &pose(k));

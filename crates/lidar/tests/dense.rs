@@ -5,9 +5,9 @@
 #[path = "../benches/scene/mod.rs"]
 mod scene;
 
-use robotx_lidar::world::VehiclePose;
 use robotx_lidar::{Detector, LidarConfig};
 use robotx_msgs::{FeatureList, Mount, Stamp};
+use robotx_nav::NavPose;
 
 #[test]
 fn the_dense_scan_gives_its_buoys_and_nothing_from_the_water() {
@@ -17,7 +17,7 @@ fn the_dense_scan_gives_its_buoys_and_nothing_from_the_water() {
     assert!(water > 40_000, "{water} water returns");
     let mut d = Detector::new(LidarConfig::default()).unwrap();
     let mount = Mount { z: 1.0, ..Default::default() };
-    let pose = VehiclePose::default();
+    let pose = NavPose::default();
     let mut list = FeatureList::default();
     for k in 0..4 {
         d.process(Stamp(k * 100_000_000), &points, &mount, &pose);

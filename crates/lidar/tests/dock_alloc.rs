@@ -18,7 +18,7 @@ fn scan(model: &DockModel, k: usize) -> (Vec<[f64; 3]>, Pose2) {
     for s in model.segments().iter().filter(|s| s.faces(sensor)) {
         let n = (s.length() / 0.05) as usize;
         for i in 0..=n {
-            let w = DockModel::to_world(&pose, s.at(i as f64 / n as f64));
+            let w = pose.to_world(s.at(i as f64 / n as f64));
             pts.push([w[0], w[1], if s.top > 1.0 { 2.0 } else { 0.2 }]);
         }
     }
@@ -29,8 +29,8 @@ fn scan(model: &DockModel, k: usize) -> (Vec<[f64; 3]>, Pose2) {
 fn no_allocation_per_fit_after_warm_up() {
     let model = DockModel::default();
     let scans: Vec<(Vec<[f64; 3]>, Pose2)> = (0..20).map(|k| scan(&model, k)).collect();
-    let sensor = |p: &Pose2| DockModel::to_world(p, [-15.0, 2.0]);
-    let c = DockModel::to_world(&scans[0].1, [4.0, 0.0]);
+    let sensor = |p: &Pose2| p.to_world([-15.0, 2.0]);
+    let c = scans[0].1.to_world([4.0, 0.0]);
     let area = Region::from_corners(&[
         [c[0] - 25.0, c[1] - 25.0],
         [c[0] + 25.0, c[1] - 25.0],

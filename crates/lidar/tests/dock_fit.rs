@@ -63,11 +63,11 @@ fn scan(
         for (min_top, z) in [(0.0, 0.2), (1.0, 2.0)] {
             if let Some(r) = cast(&model, sensor, u, min_top) {
                 let r = r + 0.02 * rng.normal();
-                let p = DockModel::to_world(truth, [sensor[0] + r * u[0], sensor[1] + r * u[1]]);
+                let p = truth.to_world([sensor[0] + r * u[0], sensor[1] + r * u[1]]);
                 pts.push([p[0], p[1], z]);
                 if tops && min_top == 0.0 && k % 3 == 0 {
-                    let q = DockModel::to_world(truth, [sensor[0] + (r + 1.0) * u[0], sensor[1] + (r + 1.0) * u[1]]);
-                    if model.inside(DockModel::to_dock(truth, q)) {
+                    let q = truth.to_world([sensor[0] + (r + 1.0) * u[0], sensor[1] + (r + 1.0) * u[1]]);
+                    if model.inside(truth.to_body(q)) {
                         pts.push([q[0], q[1], 0.4]);
                     }
                 }
@@ -91,7 +91,7 @@ fn bounds(area: &Region) -> ([f64; 2], [f64; 2]) {
 
 /// A square docking area `half` m about the dock frame's point `at`.
 fn area_about(truth: &Pose2, at: [f64; 2], half: f64) -> Region {
-    let c = DockModel::to_world(truth, at);
+    let c = truth.to_world(at);
     Region::from_corners(&[
         [c[0] - half, c[1] - half],
         [c[0] + half, c[1] - half],
@@ -116,13 +116,13 @@ fn acquires_a_whole_view_through_noise_outliers_and_tops() {
     let sensor = [-15.0, 2.0];
     let pts = scan(&truth, sensor, (-1.2, 1.2), 150, true, &area, &mut rng);
     let mut f = fitter();
-    let fit = f.fit(&pts, DockModel::to_world(&truth, sensor), &area);
+    let fit = f.fit(&pts, truth.to_world(sensor), &area);
     let (e, y) = errors(&fit.pose, &truth);
     eprintln!("{} points: {fit:?}, {e:.3} m {y:.2} deg", pts.len());
     assert!(fit.valid && !fit.tracked, "{fit:?}");
     assert!(e < 0.05 && y < 0.3, "{e:.3} m {y:.2} deg");
     // The next scan is tracked from it.
-    let fit = f.fit(&pts, DockModel::to_world(&truth, sensor), &area);
+    let fit = f.fit(&pts, truth.to_world(sensor), &area);
     assert!(fit.valid && fit.tracked && errors(&fit.pose, &truth).0 < 0.05, "{fit:?}");
 }
 
@@ -153,7 +153,7 @@ fn acquires_partial_views_and_never_takes_a_wrong_one() {
         if !boards {
             pts.retain(|p| p[2] < 1.0);
         }
-        let fit = fitter().fit(&pts, DockModel::to_world(&truth, sensor), &area);
+        let fit = fitter().fit(&pts, truth.to_world(sensor), &area);
         let (e, y) = errors(&fit.pose, &truth);
         eprintln!(
             "view {k}: {} points, {:?} {e:.3} m {y:.2} deg, runner-up {:.2}",
@@ -179,11 +179,11 @@ fn tracks_from_half_a_metre_and_three_degrees_off() {
     let sensor = [-12.0, -5.0];
     let pts = scan(&truth, sensor, (-1.3, 1.3), 100, true, &area, &mut rng);
     let mut f = fitter();
-    assert!(f.fit(&pts, DockModel::to_world(&truth, sensor), &area).valid);
+    assert!(f.fit(&pts, truth.to_world(sensor), &area).valid);
     // The navigation's frame jumped (a GPS step, a heading error): the dock moved in it.
     let moved = Pose2 { x: truth.x + 0.4, y: truth.y - 0.3, yaw: truth.yaw + 3f64.to_radians() };
     let pts = scan(&moved, sensor, (-1.3, 1.3), 100, true, &area, &mut rng);
-    let fit = f.fit(&pts, DockModel::to_world(&moved, sensor), &area);
+    let fit = f.fit(&pts, moved.to_world(sensor), &area);
     let (e, y) = errors(&fit.pose, &moved);
     assert!(fit.valid && fit.tracked && e < 0.05 && y < 0.3, "{e:.3} m {y:.2} deg, {fit:?}");
 }
@@ -198,7 +198,7 @@ fn the_boards_alone_are_ambiguous_and_not_taken() {
     let sensor = [-30.0, 3.0];
     let pts: Vec<[f64; 3]> =
         scan(&truth, sensor, (-0.4, 0.4), 0, false, &area, &mut rng).into_iter().filter(|p| p[2] > 1.0).collect();
-    let fit = fitter().fit(&pts, DockModel::to_world(&truth, sensor), &area);
+    let fit = fitter().fit(&pts, truth.to_world(sensor), &area);
     assert!(!fit.valid && fit.check == FitCheck::Ambiguous, "{fit:?}");
 }
 
@@ -211,7 +211,7 @@ fn a_dock_outside_the_area_is_not_taken() {
     let mut rng = Rng(5);
     let sensor = [-10.0, 0.0];
     let pts = scan(&truth, sensor, (-1.3, 1.3), 0, false, &area, &mut rng);
-    let fit = fitter().fit(&pts, DockModel::to_world(&truth, sensor), &area);
+    let fit = fitter().fit(&pts, truth.to_world(sensor), &area);
     assert!(!fit.valid && fit.check == FitCheck::OutsideArea, "{fit:?}");
 }
 

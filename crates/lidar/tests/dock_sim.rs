@@ -65,22 +65,11 @@ fn dock_pose(course: &Course) -> Pose2 {
     Pose2 { x: d.position_m[0], y: d.position_m[1], yaw: d.yaw_rad }
 }
 
-fn to_world(p: &Pose2, q: [f64; 2]) -> [f64; 2] {
-    let (s, c) = p.yaw.sin_cos();
-    [p.x + c * q[0] - s * q[1], p.y + s * q[0] + c * q[1]]
-}
-
-fn to_local(p: &Pose2, q: [f64; 2]) -> [f64; 2] {
-    let (s, c) = p.yaw.sin_cos();
-    let (dx, dy) = (q[0] - p.x, q[1] - p.y);
-    [c * dx + s * dy, -s * dx + c * dy]
-}
-
 /// The briefing's docking area: the dock's footprint (x 0..8, y -10..10 of its frame) grown by
 /// 15 m, its box in ENU, shifted by `shift` (never the dock's exact place).
 fn docking_area(course: &Course, shift: [f64; 2]) -> Region {
     let d = dock_pose(course);
-    let corners = [[0.0, -10.0], [8.0, -10.0], [8.0, 10.0], [0.0, 10.0]].map(|c| to_world(&d, c));
+    let corners = [[0.0, -10.0], [8.0, -10.0], [8.0, 10.0], [0.0, 10.0]].map(|c| d.to_world(c));
     let lo =
         [corners.iter().map(|c| c[0]).fold(f64::MAX, f64::min), corners.iter().map(|c| c[1]).fold(f64::MAX, f64::min)];
     let hi =
@@ -130,7 +119,7 @@ impl Node for BerthDriver {
         let (Some(input), Some(out)) = (self.truth, self.out) else { return Err("not set up".into()) };
         let Some(n) = ctx.latest(&input) else { return Ok(()) };
         let line = Pose2 { x: self.berth[0], y: self.berth[1], yaw: self.axis };
-        let p = to_local(&line, [n.pose.x, n.pose.y]);
+        let p = line.to_body([n.pose.x, n.pose.y]);
         let (s, c) = self.axis.sin_cos();
         let u = c * n.vx + s * n.vy;
         // Along the line: short of the berth p[0] < 0. Back onto the line over 5 m.
@@ -170,7 +159,7 @@ fn cluttered(course: &Course, n: usize, rng: &mut Rng) -> Course {
     let mut c = course.clone();
     let d = dock_pose(course);
     for _ in 0..n {
-        let p = to_world(&d, [rng.range(-14.0, -3.0), rng.range(-14.0, 14.0)]);
+        let p = d.to_world([rng.range(-14.0, -3.0), rng.range(-14.0, 14.0)]);
         c.objects.push(robotx_sim::course::Placed::new("marker_buoy", robotx_msgs::Colour::White, p));
     }
     c
@@ -181,7 +170,7 @@ fn cluttered(course: &Course, n: usize, rng: &mut Rng) -> Course {
 fn run(course: &Course, start: Pose2, sc: Scenario) -> Vec<Record> {
     let mut course = course.clone();
     let dock = dock_pose(&course);
-    let s = to_world(&dock, [start.x, start.y]);
+    let s = dock.to_world([start.x, start.y]);
     course.start = robotx_sim::course::Pose { x_m: s[0], y_m: s[1], yaw_rad: wrap_pi(dock.yaw + start.yaw) };
     let calib = Calibration::wamv().unwrap();
     let mut sensors = SensorConfig::robotx().unwrap();
@@ -228,10 +217,10 @@ fn run(course: &Course, start: Pose2, sc: Scenario) -> Vec<Record> {
         let (n, tr) = (n.at(mid), NavPose::from_state(&tn).at(mid));
         let (np, tp) = (Pose2 { x: n.x, y: n.y, yaw: n.yaw }, Pose2 { x: tr.x, y: tr.y, yaw: tr.yaw });
         // The dock relative to the true boat, placed relative to the navigation's boat.
-        let rel = to_local(&tp, [dock.x, dock.y]);
-        let w = to_world(&np, rel);
+        let rel = tp.to_body([dock.x, dock.y]);
+        let w = np.to_world(rel);
         let truth = Pose2 { x: w[0], y: w[1], yaw: wrap_pi(dock.yaw + np.yaw - tp.yaw) };
-        let boat = to_local(&dock, [tp.x, tp.y]);
+        let boat = dock.to_body([tp.x, tp.y]);
         s.records.push(Record { t: t.secs_f64(), est: *e, truth, boat });
     })
     .unwrap();
@@ -354,7 +343,7 @@ fn print_views(all: &[View]) {
 fn berth_run(course: &Course, bay: usize, lateral: f64, seconds: f64, seed: u64, wind_m_s: f64) -> Vec<Record> {
     let d = dock_pose(course);
     let centre = [3.0, -6.0 + 6.0 * bay as f64];
-    let driver = BerthDriver { berth: to_world(&d, centre), axis: d.yaw, truth: None, out: None };
+    let driver = BerthDriver { berth: d.to_world(centre), axis: d.yaw, truth: None, out: None };
     let sc = Scenario { wind_m_s, driver: Some(Box::new(driver)), ..Scenario::still(seconds, seed) };
     run(course, Pose2 { x: -25.0, y: centre[1] + lateral, yaw: 0.0 }, sc)
 }

@@ -5,9 +5,9 @@
 use robotx_drivers::pcap::PcapReader;
 use robotx_drivers::velodyne::{DATA_PORT, FrameAssembler, FrameConfig, VelodyneModel};
 use robotx_lidar::cluster::Cluster;
-use robotx_lidar::world::VehiclePose;
 use robotx_lidar::{Detector, LidarConfig};
 use robotx_msgs::{LidarPoint, LidarScanMeta, Mount, Stamp};
+use robotx_nav::NavPose;
 use std::collections::{HashMap, HashSet};
 
 const CAPTURE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/lidar/hdl32_example.pcap");
@@ -155,7 +155,7 @@ fn large_objects_are_the_same_clusters_rotation_to_rotation() {
         ..Default::default()
     };
     let mut d = Detector::new(config).unwrap();
-    let pose = VehiclePose::default();
+    let pose = NavPose::default();
     let mut rot: Vec<Clustered> = Vec::new();
     for (f, &t) in frames.iter().zip(&stamps) {
         let stats = d.process(t, f, &mount, &pose);

@@ -263,7 +263,7 @@ impl DockFitter {
 
     /// True when two poses put the dock's centre within `SAME_M` and its yaw within `SAME_RAD`.
     fn same(&self, a: &Pose2, b: &Pose2) -> bool {
-        let (pa, pb) = (DockModel::to_world(a, self.model.centre()), DockModel::to_world(b, self.model.centre()));
+        let (pa, pb) = (a.to_world(self.model.centre()), b.to_world(self.model.centre()));
         (pa[0] - pb[0]).hypot(pa[1] - pb[1]) < SAME_M && wrap_pi(a.yaw - b.yaw).abs() < SAME_RAD
     }
 
@@ -277,7 +277,7 @@ impl DockFitter {
             FitCheck::Outline
         } else if f64::from(s.stray) > c.max_stray_share * f64::from(s.inliers + s.stray) {
             FitCheck::Stray
-        } else if area.distance(DockModel::to_world(pose, self.model.centre())) > c.inside_area_m {
+        } else if area.distance(pose.to_world(self.model.centre())) > c.inside_area_m {
             FitCheck::OutsideArea
         } else if runner_up.is_infinite() || s.tall_seen < TALL_SEEN_MIN {
             FitCheck::Boards

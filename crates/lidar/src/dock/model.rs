@@ -5,7 +5,6 @@ use super::cells::FaceGrid;
 use super::config::ModelConfig;
 use super::outline::{Rect, Segment, outline};
 use crate::config::ConfigError;
-use robotx_msgs::Pose2;
 
 /// Points are matched to faces at most this far, m: the solver's widest gate.
 pub const REACH_M: f64 = 2.5;
@@ -127,24 +126,12 @@ impl DockModel {
     pub fn placard_z_m(&self) -> f64 {
         self.placard_z_m
     }
-
-    /// A dock-frame point in the world with the dock at `pose`: `t + R(yaw) p`.
-    pub fn to_world(pose: &Pose2, p: [f64; 2]) -> [f64; 2] {
-        let (s, c) = pose.yaw.sin_cos();
-        [pose.x + c * p[0] - s * p[1], pose.y + s * p[0] + c * p[1]]
-    }
-
-    /// A world point in the dock frame with the dock at `pose`: `R(yaw)^T (p - t)`.
-    pub fn to_dock(pose: &Pose2, p: [f64; 2]) -> [f64; 2] {
-        let (s, c) = pose.yaw.sin_cos();
-        let (dx, dy) = (p[0] - pose.x, p[1] - pose.y);
-        [c * dx + s * dy, -s * dx + c * dy]
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use robotx_msgs::Pose2;
 
     #[test]
     fn the_default_outline_is_the_comb_with_its_boards() {
@@ -160,8 +147,8 @@ mod tests {
         assert_eq!(m.bays().len(), 3);
         assert!((m.placard_z_m() - 1.5).abs() < 1e-12);
         let pose = Pose2 { x: 10.0, y: -5.0, yaw: 0.7 };
-        let w = DockModel::to_world(&pose, [3.0, -6.0]);
-        let d = DockModel::to_dock(&pose, w);
+        let w = pose.to_world([3.0, -6.0]);
+        let d = pose.to_body(w);
         assert!((d[0] - 3.0).abs() < 1e-12 && (d[1] + 6.0).abs() < 1e-12);
     }
 }

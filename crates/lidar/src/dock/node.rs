@@ -15,10 +15,10 @@ use crate::config::ConfigError;
 use crate::cull::{CullParams, cull_into};
 use crate::grid::Bounds;
 use crate::math::{LevelPoint, Transform};
-use crate::world::VehiclePose;
+use crate::world::{LEVEL, to_world};
 use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, SliceInput, Trigger};
 use robotx_msgs::{DockEstimate, GeoOrigin, LidarPoint, LidarScanMeta, Point2, Region, Stamp, TaskId, topic};
-use robotx_nav::{NavPorts, NavSource};
+use robotx_nav::{NavPorts, NavPose, NavSource};
 
 /// A scan more than this from the navigation pose's time is not fitted, ns.
 const MAX_POSE_AGE_NS: u64 = 5_000_000_000;
@@ -77,7 +77,7 @@ impl DockNode {
     }
 
     /// One scan: cull, world, fit; the estimate, or `None` while idle.
-    fn scan(&mut self, meta: &LidarScanMeta, points: &[LidarPoint], pose: &VehiclePose) -> Option<DockEstimate> {
+    fn scan(&mut self, meta: &LidarScanMeta, points: &[LidarPoint], pose: &NavPose) -> Option<DockEstimate> {
         let area = self.area.filter(|a| !a.is_empty())?;
         if area.distance([pose.x, pose.y]) > self.node.idle_range_m {
             self.fitter.reset();
@@ -93,7 +93,7 @@ impl DockNode {
             self.last = Some(fit);
             return Some(self.estimate(meta.stamp_end, &fit));
         }
-        let level = Transform::level_from_sensor(&meta.mount, pose.roll, pose.pitch);
+        let level = Transform::level_from_sensor(&meta.mount, LEVEL.0, LEVEL.1);
         if self.level.len() < points.len() {
             self.level.resize(points.len(), LevelPoint::default());
         }
@@ -104,13 +104,13 @@ impl DockNode {
             // Firing times within a turn (a NaN becomes 0).
             let dt = ((p.time as f64).clamp(0.0, 1.0) * 1e9) as i64;
             let at = pose.at(Stamp(meta.stamp.0.saturating_add(dt)));
-            let w = at.to_world(p.p);
+            let w = to_world(&at, p.p);
             self.world.push([w[0], w[1], p.p[2] as f64]);
         }
         let mid = Stamp(
             meta.stamp.0.saturating_add(meta.stamp_end.0.saturating_sub(meta.stamp.0).clamp(0, 1_000_000_000) / 2),
         );
-        let sensor = pose.at(mid).to_world([meta.mount.x, meta.mount.y, meta.mount.z]);
+        let sensor = to_world(&pose.at(mid), [meta.mount.x, meta.mount.y, meta.mount.z]);
         let fit = self.fitter.fit(&self.world, sensor, &area);
         self.last = Some(fit);
         Some(self.estimate(meta.stamp_end, &fit))
@@ -128,7 +128,7 @@ impl DockNode {
             ..Default::default()
         };
         let world = |p: &[f64; 2]| {
-            let w = DockModel::to_world(&fit.pose, *p);
+            let w = fit.pose.to_world(*p);
             Point2 { x: w[0], y: w[1] }
         };
         // The model holds at most four of each (validated), the message's capacity.
@@ -163,7 +163,7 @@ impl Node for DockNode {
         if let Some(b) = ctx.latest(&p.briefing) {
             self.area = b.task(TaskId::Docking).map(|t| t.area);
         }
-        let pose = self.nav.pose().map(VehiclePose::from_nav_pose);
+        let pose = self.nav.pose();
         let mut ready = std::mem::take(&mut self.ready);
         ready.clear();
         ctx.read_slice(&p.scan, |meta, points| {
@@ -196,7 +196,7 @@ mod tests {
     #[test]
     fn broken_scans_give_invalid_estimates_and_no_panic() {
         let mut n = node_with_area();
-        let pose = VehiclePose { x: -15.0, stamp: Stamp(1_000_000_000), ..Default::default() };
+        let pose = NavPose { x: -15.0, stamp: Stamp(1_000_000_000), ..Default::default() };
         let meta = LidarScanMeta { stamp: Stamp(1_000_000_000), stamp_end: Stamp(1_100_000_000), ..Default::default() };
         let nan = f32::NAN;
         let junk = [
@@ -221,9 +221,9 @@ mod tests {
     fn it_idles_without_an_area_or_far_from_it() {
         let mut n = node_with_area();
         let meta = LidarScanMeta { stamp: Stamp(0), stamp_end: Stamp(100_000_000), ..Default::default() };
-        let near = VehiclePose { x: -15.0, ..Default::default() };
+        let near = NavPose { x: -15.0, ..Default::default() };
         assert!(n.scan(&meta, &[], &near).is_some());
-        let far = VehiclePose { x: -100.0, ..Default::default() };
+        let far = NavPose { x: -100.0, ..Default::default() };
         assert!(n.scan(&meta, &[], &far).is_none(), "80 m from the area");
         n.area = Some(Region::default());
         assert!(n.scan(&meta, &[], &near).is_none(), "an empty area");

@@ -82,11 +82,11 @@ impl Scorer {
         inlier: f64,
         interior: f64,
     ) -> Score {
-        visible_faces(model, DockModel::to_dock(pose, sensor), &mut self.faces);
+        visible_faces(model, pose.to_body(sensor), &mut self.faces);
         self.hit.iter_mut().for_each(|h| *h = false);
         let (mut n, mut sum2, mut soft, mut stray) = (0u32, 0.0, 0.0, 0u32);
         for &p in points {
-            let q = DockModel::to_dock(pose, [p[0], p[1]]);
+            let q = pose.to_body([p[0], p[1]]);
             let Some(m) = match_point(model, &self.faces, q, p[2], inlier, interior) else {
                 if model.near(q, STRAY_MARGIN_M) && !model.inside(q) {
                     stray += 1;
@@ -100,7 +100,7 @@ impl Scorer {
             let piece = ((m.t * k as f64) as u32).min(k - 1);
             self.hit[(self.first_piece[m.segment] + piece) as usize] = true;
         }
-        let sensor_d = DockModel::to_dock(pose, sensor);
+        let sensor_d = pose.to_body(sensor);
         let (mut explained, mut tall, mut tall_hit) = (0.0, 0.0, 0.0);
         for (i, s) in model.segments().iter().enumerate() {
             let (first, k) = (self.first_piece[i] as usize, self.pieces[i] as usize);

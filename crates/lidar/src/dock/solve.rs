@@ -123,7 +123,7 @@ pub fn refine(
     let c = model.centre();
     for stage in stages {
         for _ in 0..stage.iterations {
-            visible_faces(model, DockModel::to_dock(&pose, sensor), faces);
+            visible_faces(model, pose.to_body(sensor), faces);
             let (s, co) = pose.yaw.sin_cos();
             let mut h = [[0.0f64; 3]; 3];
             let mut g = [0.0f64; 3];
@@ -144,7 +144,7 @@ pub fn refine(
             }
             if let Some(pr) = prior {
                 // The current centre's displacement from the prior's, in the current dock frame.
-                let pc = DockModel::to_dock(&pose, DockModel::to_world(&pr.pose, c));
+                let pc = pose.to_body(pr.pose.to_world(c));
                 let e = [c[0] - pc[0], c[1] - pc[1], wrap_pi(pose.yaw - pr.pose.yaw)];
                 for (a, k) in [(0, pr.k_t), (1, pr.k_t), (2, pr.k_r)] {
                     h[a][a] += k;
@@ -206,7 +206,7 @@ fn solve3(h: [[f64; 3]; 3], g: [f64; 3]) -> Option<[f64; 3]> {
 pub fn step(pose: Pose2, c: [f64; 2], delta: [f64; 3]) -> Pose2 {
     let (sd, cd) = delta[2].sin_cos();
     let v = [c[0] + delta[0] - (cd * c[0] - sd * c[1]), c[1] + delta[1] - (sd * c[0] + cd * c[1])];
-    let w = DockModel::to_world(&Pose2 { x: 0.0, y: 0.0, yaw: pose.yaw }, v);
+    let w = Pose2 { x: 0.0, y: 0.0, yaw: pose.yaw }.to_world(v);
     Pose2 { x: pose.x + w[0], y: pose.y + w[1], yaw: wrap_pi(pose.yaw + delta[2]) }
 }
 
@@ -221,7 +221,7 @@ mod tests {
         for s in model.segments().iter().filter(|s| s.faces(sensor)) {
             let n = (s.length() / 0.1) as usize;
             for k in 0..=n {
-                let w = DockModel::to_world(pose, s.at(k as f64 / n as f64));
+                let w = pose.to_world(s.at(k as f64 / n as f64));
                 pts.push([w[0], w[1], 0.0]);
             }
         }
@@ -233,7 +233,7 @@ mod tests {
         let pose = Pose2 { x: 3.0, y: 4.0, yaw: 0.5 };
         let c = [4.0, 0.0];
         let after = step(pose, c, [0.0, 0.0, 0.3]);
-        let (a, b) = (DockModel::to_world(&pose, c), DockModel::to_world(&after, c));
+        let (a, b) = (pose.to_world(c), after.to_world(c));
         assert!((a[0] - b[0]).abs() < 1e-12 && (a[1] - b[1]).abs() < 1e-12 && (after.yaw - 0.8).abs() < 1e-12);
     }
 
@@ -241,7 +241,7 @@ mod tests {
     fn it_converges_from_a_metre_and_five_degrees_off() {
         let model = DockModel::default();
         let truth = Pose2 { x: 50.0, y: 20.0, yaw: 0.4 };
-        let sensor = DockModel::to_world(&truth, [-15.0, 4.0]);
+        let sensor = truth.to_world([-15.0, 4.0]);
         let pts = faces_seen(&model, &truth, [-15.0, 4.0]);
         let start = Pose2 { x: 50.8, y: 19.5, yaw: 0.4 + 5f64.to_radians() };
         let stages = [

@@ -169,8 +169,7 @@ mod tests {
         let truth = Pose2 { x: 10.0, y: -3.0, yaw: 2.9 };
         // The boards and the wall's faces between them, seen from the front, and a scatter of
         // points a few metres apart over 40 m.
-        let mut pts: Vec<[f64; 2]> =
-            (0..=160).map(|k| DockModel::to_world(&truth, [6.0, -8.0 + 0.1 * k as f64])).collect();
+        let mut pts: Vec<[f64; 2]> = (0..=160).map(|k| truth.to_world([6.0, -8.0 + 0.1 * k as f64])).collect();
         pts.extend((0..60).map(|k| [-10.0 + (k * 37 % 41) as f64, -23.0 + (k * 17 % 43) as f64]));
         let mut out = Vec::new();
         Starts::default().hypotheses(&model, &pts, &mut out);
