@@ -7,6 +7,7 @@
 
 use robotx_acoustic::{Beamformer, DetectorParams, Ping, PingDetector};
 use robotx_calib::Calibration;
+use robotx_msgs::wrap_pi;
 use robotx_sim::sensors::hydrophone::{HydrophoneParams, HydrophoneSim, NoiseLevel, PingerSource};
 use robotx_sim::sensors::motion::{BodyPose3, BodyState};
 use std::f64::consts::{PI, TAU};
@@ -62,10 +63,6 @@ fn pings(f: f64, snr_db: f64, pings: usize, seed: u64, known: bool) -> Vec<(f64,
     found
 }
 
-fn wrap(a: f64) -> f64 {
-    (a + PI).rem_euclid(TAU) - PI
-}
-
 /// The Cramér-Rao bound on azimuth for the simulator's ping: `1 / (eta sum_n w_n^2 sum_m
 /// (g_m - mean g)^2)` with `w` its envelope (4 ms, 0.2 ms raised-cosine edges) at 250 kS/s.
 fn crb(f: f64, snr_db: f64, az: f64, el: f64) -> f64 {
@@ -105,7 +102,7 @@ fn bearing_rmse_is_within_115_percent_of_the_cramer_rao_bound() {
             let (mut se, mut crb2, mut sig2) = (0.0, 0.0, 0.0);
             for (az, p, el) in &found {
                 let d = beam.direction(p).expect("a direction");
-                se += wrap(d.azimuth - az).powi(2);
+                se += wrap_pi(d.azimuth - az).powi(2);
                 crb2 += crb(f, snr, *az, *el).powi(2);
                 sig2 += d.sigma.powi(2);
             }
@@ -145,7 +142,7 @@ fn at_40_khz_the_fourth_element_removes_the_mirror_errors() {
         let (mut gross, mut flagged, mut gross_flagged) = (0, 0, 0);
         for (az, p, _) in &found {
             let d = b.direction(p).expect("a direction");
-            let wrong = wrap(d.azimuth - az).abs() > 30f64.to_radians();
+            let wrong = wrap_pi(d.azimuth - az).abs() > 30f64.to_radians();
             if d.quality < 0.1 {
                 flagged += 1;
                 gross_flagged += wrong as usize;
@@ -177,7 +174,7 @@ fn an_unknown_frequency_is_found_by_the_search_and_noise_alone_gives_no_ping() {
         let worst_f = found.iter().map(|(_, p, _)| (p.frequency_hz - f).abs()).fold(0.0, f64::max);
         let rmse = (found
             .iter()
-            .map(|(az, p, _)| wrap(beam.direction(p).map_or(PI, |d| d.azimuth) - az).powi(2))
+            .map(|(az, p, _)| wrap_pi(beam.direction(p).map_or(PI, |d| d.azimuth) - az).powi(2))
             .sum::<f64>()
             / found.len() as f64)
             .sqrt();

@@ -214,8 +214,7 @@ fn posterior_mean(obs: &[BearingObs]) -> [f64; 2] {
             let l: f64 = obs
                 .iter()
                 .map(|o| {
-                    let e =
-                        robotx_acoustic::fusion::angle::wrap((y - o.observer[1]).atan2(x - o.observer[0]) - o.azimuth);
+                    let e = robotx_msgs::wrap_pi((y - o.observer[1]).atan2(x - o.observer[0]) - o.azimuth);
                     -0.5 * (e / o.sigma).powi(2)
                 })
                 .sum();

@@ -1,4 +1,4 @@
-//! Angles: wrapping, and a branch-free `atan2` for the filter's inner loop.
+//! A branch-free `atan2` for the filter's inner loop (wrapping is [`robotx_msgs::wrap_pi`]).
 //!
 //! The angular residual of a particle at `p` against a bearing `theta` from observer `o` is
 //! `e = atan2(u x d, u . d)` with `d = p - o` and `u = (cos theta, sin theta)`: the particle's
@@ -9,15 +9,7 @@
 //! orders below the narrowest bearing sigma the filter accepts (the 1 deg floor, 1.7e-2 rad).
 //! The octant fix-ups are selects, so the loop vectorises.
 
-use std::f64::consts::{FRAC_PI_2, PI, TAU};
-
-/// `a` wrapped to `(-pi, pi]`.
-#[inline]
-pub fn wrap(a: f64) -> f64 {
-    let w = a - TAU * ((a + PI) / TAU).floor();
-    // `w` is in [-pi, pi); -pi maps to pi to keep the interval half-open on the other side.
-    if w <= -PI { w + TAU } else { w }
-}
+use std::f64::consts::{FRAC_PI_2, PI};
 
 /// `atan2(y, x)` to within 5e-8 rad, branch-free; `(0, 0)` gives 0.
 #[inline]
@@ -53,19 +45,8 @@ pub fn fast_atan2(y: f64, x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn wrap_lands_in_the_half_open_interval() {
-        for k in -40..=40 {
-            let a = k as f64 * 0.37;
-            let w = wrap(a);
-            assert!(w > -PI && w <= PI, "{a} -> {w}");
-            assert!(((a - w) / TAU - ((a - w) / TAU).round()).abs() < 1e-12);
-        }
-        assert_eq!(wrap(PI), PI);
-        assert_eq!(wrap(-PI), PI);
-        assert!((wrap(3.0 * PI) - PI).abs() < 1e-12);
-    }
+    use robotx_msgs::wrap_pi;
+    use std::f64::consts::TAU;
 
     #[test]
     fn fast_atan2_is_within_5e8_rad_everywhere() {
@@ -74,7 +55,7 @@ mod tests {
             let t = -PI + TAU * (i as f64 + 0.5) / 20_000.0;
             for r in [1e-6, 0.3, 1.0, 45.0, 1e6] {
                 let (y, x) = (r * t.sin(), r * t.cos());
-                let e = wrap(fast_atan2(y, x) - y.atan2(x)).abs();
+                let e = wrap_pi(fast_atan2(y, x) - y.atan2(x)).abs();
                 worst = worst.max(e);
             }
         }

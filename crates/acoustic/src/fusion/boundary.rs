@@ -8,6 +8,7 @@
 //! crossings would not.
 
 use super::FusionError;
+use robotx_msgs::{crosses_right_of, edge_inverse_slope, twice_signed_area};
 
 /// A validated polygon: at least three finite vertices enclosing a non-zero area.
 #[derive(Clone, Debug, PartialEq)]
@@ -36,8 +37,7 @@ impl Boundary {
         let xs: Vec<f64> = points.iter().map(|p| p[0]).collect();
         let ys: Vec<f64> = points.iter().map(|p| p[1]).collect();
         let n = xs.len();
-        let twice: f64 = (0..n).map(|i| xs[i] * ys[(i + 1) % n] - xs[(i + 1) % n] * ys[i]).sum();
-        let area = 0.5 * twice.abs();
+        let area = 0.5 * twice_signed_area(points).abs();
         if area.is_nan() || area < MIN_AREA_M2 {
             return Err(FusionError::Boundary(format!("area {area:e} m^2, at least {MIN_AREA_M2:e} needed")));
         }
@@ -46,13 +46,7 @@ impl Boundary {
             xs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
             ys.iter().copied().fold(f64::NEG_INFINITY, f64::max),
         ];
-        let slope = (0..n)
-            .map(|i| {
-                let j = (i + n - 1) % n;
-                let dy = ys[j] - ys[i];
-                if dy == 0.0 { 0.0 } else { (xs[j] - xs[i]) / dy }
-            })
-            .collect();
+        let slope = (0..n).map(|i| edge_inverse_slope(points[i], points[(i + n - 1) % n])).collect();
         Ok(Self { xs, ys, slope, area, lo, hi })
     }
 
@@ -76,7 +70,9 @@ impl Boundary {
         (self.lo, self.hi)
     }
 
-    /// Whether `(x, y)` is inside (even-odd rule).
+    /// Whether `(x, y)` is inside (even-odd rule): [`robotx_msgs::polygon_contains`] with each
+    /// edge's inverse slope kept and a bounding-box test first, as the filter asks it of every
+    /// particle.
     #[inline]
     pub fn contains(&self, x: f64, y: f64) -> bool {
         if x < self.lo[0] || x > self.hi[0] || y < self.lo[1] || y > self.hi[1] {
@@ -86,9 +82,8 @@ impl Boundary {
         let mut inside = false;
         let mut yj = self.ys[n - 1];
         for i in 0..n {
-            let (xi, yi) = (self.xs[i], self.ys[i]);
-            let crosses = (yi > y) != (yj > y);
-            inside ^= crosses & (x < xi + (y - yi) * self.slope[i]);
+            let yi = self.ys[i];
+            inside ^= crosses_right_of([self.xs[i], yi], yj, self.slope[i], [x, y]);
             yj = yi;
         }
         inside

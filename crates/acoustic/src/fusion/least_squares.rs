@@ -17,7 +17,7 @@
 //! cross-check, not the estimator.
 
 use super::BearingObs;
-use super::angle::wrap;
+use robotx_msgs::wrap_pi;
 
 /// Gauss-Newton iterations at most.
 const MAX_ITERATIONS: u32 = 10;
@@ -125,7 +125,7 @@ fn normal_equations(obs: &[BearingObs], sigma_floor_rad: f64, p: [f64; 2]) -> ([
     for o in obs {
         let (dx, dy) = (p[0] - o.observer[0], p[1] - o.observer[1]);
         let r2 = (dx * dx + dy * dy).max(1e-9);
-        let e = wrap(o.azimuth - dy.atan2(dx));
+        let e = wrap_pi(o.azimuth - dy.atan2(dx));
         let s = o.sigma.max(sigma_floor_rad);
         let iv = 1.0 / (s * s);
         let (jx, jy) = (-dy / r2, dx / r2);
