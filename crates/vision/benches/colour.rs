@@ -5,6 +5,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use robotx_calib::Calibration;
+use robotx_calib::Pose3;
 use robotx_msgs::Stamp;
 use robotx_sim::sensors::camera::{CameraParams, CameraSim, write_png};
 use robotx_sim::sensors::motion::{BodyPose3, BodyState};
@@ -12,7 +13,7 @@ use robotx_sim::sensors::scene::{Scene, SceneBuilder};
 use robotx_sim::{Catalogue, Course, Environment, SimWorld};
 use robotx_vision::hsv::{Hsv, rgb_to_hsv};
 use robotx_vision::{
-    CameraModel, ColourParams, Locator, Margin, ObjectExtent, RgbImage, VehiclePose, classify, feature_window, locate,
+    CameraModel, ColourParams, Locator, Margin, ObjectExtent, RgbImage, classify, feature_window, locate,
 };
 use std::hint::black_box;
 
@@ -43,7 +44,7 @@ fn bench(c: &mut Criterion) {
     let Ok(calib) = calib.camera("front") else { return };
     let cam = CameraModel::new(calib.clone());
     let img = RgbImage { width: calib.width, height: calib.height, data: &rgb };
-    let t = cam.world_from_optical(&VehiclePose::default());
+    let t = cam.world_from_optical(&Pose3::default());
     let params = ColourParams::default();
     // The first gate's red marker (25, -7): 26 m off, 0.65 m wide, 1.18 m tall.
     let buoy = ObjectExtent { centre: [25.0, -7.0], base_m: 0.0, height_m: 1.18, width_m: 0.65 };

@@ -6,11 +6,12 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use robotx_calib::Calibration;
+use robotx_msgs::Pose2;
 use robotx_msgs::Stamp;
 use robotx_sim::sensors::camera::{CameraParams, CameraSim};
 use robotx_sim::sensors::motion::{BodyPose3, BodyState};
 use robotx_sim::sensors::scene::{Scene, SceneBuilder};
-use robotx_sim::{BoatPose, Catalogue, Course, Environment, SimWorld};
+use robotx_sim::{Catalogue, Course, Environment, SimWorld};
 use robotx_vision::mser::{Mser, MserParams};
 use robotx_vision::{PlacardDetector, RgbImage};
 use std::hint::black_box;
@@ -22,7 +23,7 @@ fn frames() -> Option<(Vec<u8>, Vec<u8>, usize, usize)> {
     let catalogue = Catalogue::robotx().ok()?;
     let calib = Calibration::wamv().ok()?.camera("front").ok()?.clone();
     let mut world = SimWorld::robotx(&course, Environment::CALM).ok()?;
-    world.boat_mut().set_pose(BoatPose { x: 140.0, y: 0.0, yaw: 0.0 });
+    world.boat_mut().set_pose(Pose2 { x: 140.0, y: 0.0, yaw: 0.0 });
     let builder = SceneBuilder::new(&world, &catalogue, &course, 1);
     let mut scene = Scene::default();
     builder.update(&world, &mut scene);

@@ -5,10 +5,7 @@
 //! distortion `D` and the intrinsics `K` of `data/calib` (the file the simulator renders with,
 //! so both sides agree by construction).
 
-use robotx_calib::{CameraCalib, Iso3};
-
-/// The vehicle's pose: position (ENU m, `z` up from the waterline) and attitude (rad).
-pub type VehiclePose = robotx_calib::Pose3;
+use robotx_calib::{CameraCalib, Iso3, Pose3};
 
 /// A calibrated camera.
 #[derive(Clone, Debug, PartialEq)]
@@ -29,7 +26,7 @@ impl CameraModel {
     }
 
     /// The optical frame in the world, for a vehicle at `pose`.
-    pub fn world_from_optical(&self, pose: &VehiclePose) -> Iso3 {
+    pub fn world_from_optical(&self, pose: &Pose3) -> Iso3 {
         pose.world_from_body().compose(&self.body_from_optical)
     }
 
@@ -54,12 +51,12 @@ mod tests {
         // point on its axis 20 m out.
         let pitch = 15f64.to_radians();
         let on_axis = [0.75 + 20.0 * pitch.cos(), 0.0, 1.5 - 20.0 * pitch.sin()];
-        let pose = VehiclePose::default();
+        let pose = Pose3::default();
         let (px, depth) = cam.project(&cam.world_from_optical(&pose), on_axis).unwrap();
         assert!((px[0] - c.cx).abs() < 1e-6 && (px[1] - c.cy).abs() < 1e-6, "{px:?}");
         assert!((depth - 20.0).abs() < 1e-9);
         // The boat turned 90 deg to the north and moved: the same point relative to it.
-        let pose = VehiclePose { x: 10.0, y: -5.0, yaw: std::f64::consts::FRAC_PI_2, ..Default::default() };
+        let pose = Pose3 { x: 10.0, y: -5.0, yaw: std::f64::consts::FRAC_PI_2, ..Default::default() };
         let p = [10.0, -5.0 + on_axis[0], on_axis[2]];
         let (px, _) = cam.project(&cam.world_from_optical(&pose), p).unwrap();
         assert!((px[0] - c.cx).abs() < 1e-6 && (px[1] - c.cy).abs() < 1e-6, "{px:?}");

@@ -17,7 +17,7 @@ pub mod node;
 pub mod placard;
 pub mod window;
 
-pub use camera::{CameraModel, VehiclePose};
+pub use camera::CameraModel;
 pub use colour::{ColourParams, ColourVote, Locator, RgbImage, classify, locate};
 pub use light::{LedThresholds, LightSequence, SequenceParams, SequenceReport, led_colour};
 pub use node::{ColourNode, LightNode, PanelDesign, PlacardNode};

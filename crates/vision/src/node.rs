@@ -4,13 +4,14 @@
 //! `perception/placards` out). The first two take the pose from [`robotx_nav::NavSource`] at
 //! the frame's stamp; placards need none (their bearings are in the body frame).
 
-use crate::camera::{CameraModel, VehiclePose};
+use crate::camera::CameraModel;
 use crate::colour::{ColourParams, Locator, RgbImage, classify};
 use crate::light::{LedThresholds, LightSequence, SequenceParams, led_colour};
 use crate::placard::{Placard, PlacardDetector, PlacardParams};
 use crate::window::{Margin, ObjectExtent, feature_window};
 use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, SliceInput, Trigger};
 use robotx_calib::CameraCalib;
+use robotx_calib::Pose3;
 use robotx_msgs::{
     CameraFrameMeta, Colour, ColourVote, ColourVotes, FeatureList, GeoOrigin, LightSequence as LightMsg, PixelFormat,
     PlacardDetection, PlacardDetections, topic,
@@ -18,9 +19,9 @@ use robotx_msgs::{
 use robotx_nav::{NavPorts, NavSource};
 
 /// The camera pose for a frame at `meta`'s stamp, or `None` without navigation.
-fn frame_pose(nav: &mut NavSource, meta: &CameraFrameMeta) -> Option<VehiclePose> {
+fn frame_pose(nav: &mut NavSource, meta: &CameraFrameMeta) -> Option<Pose3> {
     let p = nav.pose()?.at(meta.stamp);
-    Some(VehiclePose { x: p.x, y: p.y, yaw: p.yaw, ..Default::default() })
+    Some(Pose3 { x: p.x, y: p.y, yaw: p.yaw, ..Default::default() })
 }
 
 /// True when a frame is an RGB image of the calibrated size.

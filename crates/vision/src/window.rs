@@ -130,13 +130,13 @@ pub fn feature_window(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::camera::VehiclePose;
     use robotx_calib::Calibration;
+    use robotx_calib::Pose3;
 
     #[test]
     fn a_nearer_object_has_a_larger_window_around_its_projection() {
         let cam = CameraModel::new(Calibration::wamv().unwrap().camera("front").unwrap().clone());
-        let t = cam.world_from_optical(&VehiclePose::default());
+        let t = cam.world_from_optical(&Pose3::default());
         let at = |d: f64| ObjectExtent { centre: [d, 0.0], base_m: 0.0, height_m: 1.2, width_m: 0.6 };
         let near = feature_window(&cam, &t, &at(10.0), &Margin::NONE).unwrap();
         let far = feature_window(&cam, &t, &at(40.0), &Margin::NONE).unwrap();

@@ -8,13 +8,15 @@ mod common;
 
 use common::Rng;
 use robotx_calib::Calibration;
+use robotx_calib::Pose3;
+use robotx_msgs::Pose2;
 use robotx_msgs::{Colour, Stamp};
 use robotx_sim::sensors::camera::{CameraParams, CameraSim};
 use robotx_sim::sensors::motion::{BodyPose3, BodyState};
 use robotx_sim::sensors::scene::{Scene, SceneBuilder, Sun};
-use robotx_sim::{BoatPose, Catalogue, Class, Course, Environment, SimWorld, Solid};
+use robotx_sim::{Catalogue, Class, Course, Environment, SimWorld, Solid};
 use robotx_vision::{
-    CameraModel, ColourParams, Margin, ObjectExtent, RgbImage, VehiclePose, Window, classify, feature_window, locate,
+    CameraModel, ColourParams, Margin, ObjectExtent, RgbImage, Window, classify, feature_window, locate,
 };
 
 /// Top above the water and width of a catalogue kind's solids, m.
@@ -71,7 +73,7 @@ fn buoy_colours_are_right_for_98_percent_of_buoys_within_40_m() {
         let a = target.anchor_m;
         let (x, y) = (a[0] - r * bearing.cos(), a[1] - r * bearing.sin());
         let yaw = bearing + rng.range(-25f64.to_radians(), 25f64.to_radians());
-        world.boat_mut().set_pose(BoatPose { x, y, yaw });
+        world.boat_mut().set_pose(Pose2 { x, y, yaw });
         let mut builder = SceneBuilder::new(&world, &catalogue, &course, view);
         builder.set_sun(Sun::at(rng.range(15.0, 70.0), rng.range(0.0, 360.0)));
         let mut scene = Scene::default();
@@ -83,13 +85,13 @@ fn buoy_colours_are_right_for_98_percent_of_buoys_within_40_m() {
         }
         let img = RgbImage { width: calib.width, height: calib.height, data: &rgb };
         // The pose perception would have: the nav error (0.2 m, 0.3 deg of heading).
-        let noisy = VehiclePose {
+        let noisy = Pose3 {
             x: x + 0.2 * rng.normal(),
             y: y + 0.2 * rng.normal(),
             yaw: yaw + 0.3f64.to_radians() * rng.normal(),
             ..Default::default()
         };
-        let t_true = cam.world_from_optical(&VehiclePose { x, y, yaw, ..Default::default() });
+        let t_true = cam.world_from_optical(&Pose3 { x, y, yaw, ..Default::default() });
         let t_nav = cam.world_from_optical(&noisy);
         // Every object's true window, to leave out those hidden behind a nearer one.
         let mut windows: Vec<(f64, Window)> = Vec::new();

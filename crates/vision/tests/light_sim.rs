@@ -8,15 +8,17 @@ mod common;
 
 use common::Rng;
 use robotx_calib::Calibration;
+use robotx_calib::Pose3;
+use robotx_msgs::Pose2;
 use robotx_msgs::Stamp;
 use robotx_sim::course::LightTiming;
 use robotx_sim::sensors::camera::{CameraParams, CameraSim};
 use robotx_sim::sensors::motion::{BodyPose3, BodyState};
 use robotx_sim::sensors::scene::{Scene, SceneBuilder, Sun};
-use robotx_sim::{BoatPose, Catalogue, Course, Environment, SimWorld};
+use robotx_sim::{Catalogue, Course, Environment, SimWorld};
 use robotx_vision::{
-    CameraModel, LedThresholds, LightSequence, Margin, ObjectExtent, RgbImage, SequenceParams, VehiclePose,
-    feature_window, led_colour,
+    CameraModel, LedThresholds, LightSequence, Margin, ObjectExtent, RgbImage, SequenceParams, feature_window,
+    led_colour,
 };
 
 #[test]
@@ -41,14 +43,14 @@ fn light_sequences_are_read_right_in_98_percent_of_200_random_runs() {
         let (r, bearing) = (rng.range(8.0, 25.0), rng.range(-std::f64::consts::PI, std::f64::consts::PI));
         let (x, y) = (b[0] - r * bearing.cos(), b[1] - r * bearing.sin());
         let yaw = bearing + rng.range(-20f64.to_radians(), 20f64.to_radians());
-        world.boat_mut().set_pose(BoatPose { x, y, yaw });
+        world.boat_mut().set_pose(Pose2 { x, y, yaw });
         let mut builder = SceneBuilder::new(&world, &catalogue, &course, run);
         builder.set_sun(Sun::at(rng.range(15.0, 70.0), rng.range(0.0, 360.0)));
         let mut scene = Scene::default();
         let body = BodyState { pose: BodyPose3 { x, y, z: 0.0, roll: 0.0, pitch: 0.0, yaw }, ..Default::default() };
         let mut sim = CameraSim::new(calib.clone(), CameraParams::default(), run).unwrap();
         // The navigation's error, a bias for the run (its slow part).
-        let nav = VehiclePose {
+        let nav = Pose3 {
             x: x + 0.2 * rng.normal(),
             y: y + 0.2 * rng.normal(),
             yaw: yaw + 0.3f64.to_radians() * rng.normal(),

@@ -11,12 +11,14 @@ mod common;
 
 use common::Rng;
 use robotx_calib::Calibration;
+use robotx_calib::Pose3;
+use robotx_msgs::Pose2;
 use robotx_msgs::{Shape, Stamp};
 use robotx_sim::sensors::camera::{CameraParams, CameraSim};
 use robotx_sim::sensors::motion::{BodyPose3, BodyState};
 use robotx_sim::sensors::scene::{Scene, SceneBuilder, Sun};
-use robotx_sim::{BoatPose, Catalogue, Class, Course, Environment, SimWorld};
-use robotx_vision::{CameraModel, PlacardDetector, RgbImage, VehiclePose};
+use robotx_sim::{Catalogue, Class, Course, Environment, SimWorld};
+use robotx_vision::{CameraModel, PlacardDetector, RgbImage};
 use std::f64::consts::PI;
 
 /// One placard's symbol as the camera should see it.
@@ -141,7 +143,7 @@ fn placards_are_read_with_precision_099_and_recall_09_over_300_views() {
             (x, y, bearing + rng.range(-25f64.to_radians(), 25f64.to_radians()), -1.0)
         };
         let (roll, pitch) = (rng.range(-0.05, 0.05), rng.range(-0.04, 0.04));
-        world.boat_mut().set_pose(BoatPose { x, y, yaw });
+        world.boat_mut().set_pose(Pose2 { x, y, yaw });
         let mut builder = SceneBuilder::new(world, &catalogue, &course, view);
         builder.set_sun(Sun::at(rng.range(15.0, 70.0), rng.range(0.0, 360.0)));
         let mut scene = Scene::default();
@@ -157,7 +159,7 @@ fn placards_are_read_with_precision_099_and_recall_09_over_300_views() {
             sim.render(&scene, &body, Stamp::from_secs_f64(k as f64 * 0.1), &mut rgb);
         }
         // The truth: each placard's symbol centre and board corners through eq. 3.
-        let t = cam.world_from_optical(&VehiclePose { x, y, z: 0.0, roll, pitch, yaw });
+        let t = cam.world_from_optical(&Pose3 { x, y, z: 0.0, roll, pitch, yaw });
         let truths: Vec<Truth> = placards
             .iter()
             .enumerate()
