@@ -6,10 +6,10 @@ use robotx_bus::LockStep;
 use robotx_bus::testing::Script;
 use robotx_drivers::estop::{ChainParams, EStopChain};
 use robotx_helm::{HelmConfig, HelmNode};
-use robotx_msgs::{Colour, HelmCommand, HelmDecision, HelmGoal, HelmMode, Point2, SimContact, topic};
+use robotx_msgs::{Colour, HelmCommand, HelmDecision, HelmGoal, HelmMode, Point2, Pose2, SimContact, topic};
 use robotx_sim::{
-    BoatPose, BoatWorld, Catalogue, Course, DEFAULT_DT_S, Environment, JudgeConfig, Placed, SimNode, SimWorld,
-    TruthFeed, VehicleParams, Wind, WorldParams,
+    BoatWorld, Catalogue, Course, DEFAULT_DT_S, Environment, JudgeConfig, Placed, SimNode, SimWorld, TruthFeed,
+    VehicleParams, Wind, WorldParams,
 };
 use std::cell::RefCell;
 use std::rc::Rc;
@@ -21,7 +21,7 @@ struct Setting {
     vehicle: VehicleParams,
     wind: Wind,
     seed: u64,
-    start: BoatPose,
+    start: Pose2,
     command: HelmCommand,
     helm: HelmConfig,
     reveal: Option<robotx_sim::truth::Reveal>,
@@ -53,7 +53,7 @@ fn setting(command: HelmCommand) -> Setting {
         vehicle: VehicleParams::wamv().unwrap(),
         wind: calm(),
         seed: 1,
-        start: BoatPose { x: 0.0, y: 0.0, yaw: 0.0 },
+        start: Pose2 { x: 0.0, y: 0.0, yaw: 0.0 },
         command,
         helm: HelmConfig::default(),
         reveal: None,
@@ -149,7 +149,7 @@ fn waypoints_are_tracked_within_a_metre_in_calm_water() {
     // A 50 m square, counter-clockwise, at the default 1.4 m/s.
     let pts = [[50.0, 0.0], [50.0, 50.0], [0.0, 50.0], [0.0, 0.0]];
     let mut s = setting(waypoints(&pts, 0.0));
-    s.start = BoatPose { x: 0.0, y: 0.0, yaw: 0.0 };
+    s.start = Pose2 { x: 0.0, y: 0.0, yaw: 0.0 };
     s.seconds = 200.0;
     let o = run(s);
     let legs = [[0.0, 0.0], pts[0], pts[1], pts[2], pts[3]];
@@ -375,7 +375,7 @@ fn bay_run(line_up_y: f64, toward: f64, seed: u64, seconds: f64, helm: HelmConfi
         Some(if since.is_some_and(|t| now.secs_f64() > t + 11.0) { leave } else { enter })
     }));
     s.objects = vec![dock];
-    s.start = BoatPose { x: 0.0, y: 2.0, yaw: 0.0 };
+    s.start = Pose2 { x: 0.0, y: 2.0, yaw: 0.0 };
     s.wind = Wind { mean_speed_m_s: 3.0, toward_rad: toward, gust_sigma_m_s: 0.9, gust_tau_s: 2.0 };
     s.seed = seed;
     s.seconds = seconds;

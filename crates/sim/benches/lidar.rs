@@ -5,11 +5,12 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use robotx_bus::testing::pin_to_one_core;
 use robotx_calib::Calibration;
+use robotx_msgs::Pose2;
 use robotx_msgs::Stamp;
 use robotx_sim::sensors::lidar::{LidarParams, LidarSim};
 use robotx_sim::sensors::motion::{SeaMotion, WaveMotion};
 use robotx_sim::sensors::scene::{Scene, SceneBuilder};
-use robotx_sim::{BoatPose, Catalogue, Course, Environment, SimWorld};
+use robotx_sim::{Catalogue, Course, Environment, SimWorld};
 use std::hint::black_box;
 
 fn lidar(c: &mut Criterion) {
@@ -19,8 +20,8 @@ fn lidar(c: &mut Criterion) {
     let catalogue = Catalogue::robotx().expect("catalogue");
     let motion = WaveMotion::new(&SeaMotion::LIGHT_CHOP, 1);
     for (name, pose) in [
-        ("lidar_turn_vlp16_start", BoatPose { x: 0.0, y: 0.0, yaw: 0.0 }),
-        ("lidar_turn_vlp16_obstacle_field", BoatPose { x: 60.0, y: -50.0, yaw: 0.3 }),
+        ("lidar_turn_vlp16_start", Pose2 { x: 0.0, y: 0.0, yaw: 0.0 }),
+        ("lidar_turn_vlp16_obstacle_field", Pose2 { x: 60.0, y: -50.0, yaw: 0.3 }),
     ] {
         let mut world = SimWorld::robotx(&course, Environment::CALM).expect("world");
         world.boat_mut().set_pose(pose);

@@ -7,11 +7,12 @@
 //! with the default parameters (noise, auto exposure), so the exposure has settled.
 
 use robotx_calib::Calibration;
+use robotx_msgs::Pose2;
 use robotx_msgs::Stamp;
 use robotx_sim::sensors::camera::{CameraParams, CameraSim, write_png};
 use robotx_sim::sensors::motion::{BodyPose3, BodyState};
 use robotx_sim::sensors::scene::{Scene, SceneBuilder, Sun};
-use robotx_sim::{BoatPose, Catalogue, Course, Environment, SimWorld};
+use robotx_sim::{Catalogue, Course, Environment, SimWorld};
 use std::path::PathBuf;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -33,7 +34,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for (name, x, y, yaw_deg, t, (el, az)) in views {
         let mut world = SimWorld::robotx(&course, Environment::CALM)?;
         world.run_for(t);
-        world.boat_mut().set_pose(BoatPose { x, y, yaw: f64::to_radians(yaw_deg) });
+        world.boat_mut().set_pose(Pose2 { x, y, yaw: f64::to_radians(yaw_deg) });
         let mut builder = SceneBuilder::new(&world, &catalogue, &course, 1);
         builder.set_sun(Sun::at(el, az));
         let mut scene = Scene::default();

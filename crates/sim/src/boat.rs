@@ -27,7 +27,7 @@ use rapier2d::prelude::{
     ColliderBuilder, ColliderHandle, IntegrationParameters, MassProperties, PhysicsWorld, RigidBodyBuilder,
     RigidBodyHandle, Rotation, Vector,
 };
-use robotx_msgs::wrap_pi;
+use robotx_msgs::{Pose2, wrap_pi};
 
 /// Default fixed step, s.
 pub const DEFAULT_DT_S: f64 = 0.01;
@@ -47,17 +47,6 @@ pub enum BoatError {
     /// The initial pose is not finite.
     #[error("initial pose ({0}, {1}, {2}) is not finite")]
     Pose(f64, f64, f64),
-}
-
-/// Position and heading in the world, ENU.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct BoatPose {
-    /// East, m.
-    pub x: f64,
-    /// North, m.
-    pub y: f64,
-    /// Yaw from East, counter-clockwise, rad, in (-pi, pi].
-    pub yaw: f64,
 }
 
 /// Velocity in the body frame.
@@ -93,7 +82,7 @@ pub struct BoatWorld {
 
 impl BoatWorld {
     /// A boat at rest at `pose` in `env`, stepped every `dt` seconds.
-    pub fn new(params: VehicleParams, env: Environment, dt: f64, pose: BoatPose) -> Result<Self, BoatError> {
+    pub fn new(params: VehicleParams, env: Environment, dt: f64, pose: Pose2) -> Result<Self, BoatError> {
         params.validate()?;
         env.validate()?;
         if !(dt.is_finite() && dt > 0.0 && dt <= 0.1) {
@@ -144,7 +133,7 @@ impl BoatWorld {
 
     /// The embedded WAM-V at the origin, heading east, in `env`, at the default step.
     pub fn wamv(env: Environment) -> Result<Self, BoatError> {
-        Self::new(VehicleParams::wamv()?, env, DEFAULT_DT_S, BoatPose::default())
+        Self::new(VehicleParams::wamv()?, env, DEFAULT_DT_S, Pose2::default())
     }
 
     /// A new thrust command, each side in [-1, 1] (clamped; NaN counts as 0). It holds until the
@@ -255,7 +244,7 @@ impl BoatWorld {
     }
 
     /// Teleports the boat to `pose`, keeping its velocity (for tests and course setup).
-    pub fn set_pose(&mut self, pose: BoatPose) {
+    pub fn set_pose(&mut self, pose: Pose2) {
         if let Some(rb) = self.physics.bodies.get_mut(self.body) {
             rb.set_translation(Vector::new(pose.x as f32, pose.y as f32), true);
             rb.set_rotation(Rotation::new(pose.yaw as f32), true);
@@ -278,13 +267,13 @@ impl BoatWorld {
     }
 
     /// Ground truth: pose in the world.
-    pub fn pose(&self) -> BoatPose {
+    pub fn pose(&self) -> Pose2 {
         match self.physics.bodies.get(self.body) {
             Some(rb) => {
                 let t = rb.translation();
-                BoatPose { x: t.x as f64, y: t.y as f64, yaw: wrap_pi(rb.rotation().angle() as f64) }
+                Pose2 { x: t.x as f64, y: t.y as f64, yaw: wrap_pi(rb.rotation().angle() as f64) }
             }
-            None => BoatPose::default(),
+            None => Pose2::default(),
         }
     }
 

@@ -12,7 +12,7 @@
 //! Frames as everywhere: local ENU metres from [`Course::origin`], yaw from East,
 //! counter-clockwise, radians.
 
-use robotx_msgs::{Colour, GeoOrigin, Shape};
+use robotx_msgs::{Colour, GeoOrigin, Pose2, Shape};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -63,7 +63,8 @@ pub enum CourseError {
     },
 }
 
-/// A pose in the course frame.
+/// A pose in the course frame as a course file writes it (the unit in each name; the yaw in
+/// radians or degrees): the file's form of a [`Pose2`], which it converts to.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Deserialize)]
 #[serde(try_from = "RawPose")]
 pub struct Pose {
@@ -88,6 +89,12 @@ impl TryFrom<RawPose> for Pose {
     type Error = String;
     fn try_from(r: RawPose) -> Result<Self, String> {
         Ok(Pose { x_m: r.x_m, y_m: r.y_m, yaw_rad: yaw(r.yaw_rad, r.yaw_deg)? })
+    }
+}
+
+impl From<Pose> for Pose2 {
+    fn from(p: Pose) -> Self {
+        Pose2 { x: p.x_m, y: p.y_m, yaw: p.yaw_rad }
     }
 }
 

@@ -45,7 +45,7 @@ pub mod truth;
 pub mod vehicle;
 pub mod world;
 
-pub use boat::{BoatError, BoatPose, BoatWorld, BodyVelocity, DEFAULT_DT_S};
+pub use boat::{BoatError, BoatWorld, BodyVelocity, DEFAULT_DT_S};
 pub use catalogue::{Catalogue, CatalogueError, Class, Flat, Mooring, ObjectKind, Paint, Solid};
 pub use course::{Course, CourseError, Placed, WAMV_BEAM_M};
 pub use environment::{Environment, EnvironmentError, Wind};

@@ -25,9 +25,9 @@ pub mod water;
 use std::collections::HashMap;
 
 use rapier2d::prelude::{ColliderBuilder, ColliderHandle, MassProperties, RigidBodyBuilder, RigidBodyHandle, Vector};
-use robotx_msgs::Colour;
+use robotx_msgs::{Colour, Pose2};
 
-use crate::boat::{BoatError, BoatPose, BoatWorld, DEFAULT_DT_S};
+use crate::boat::{BoatError, BoatWorld, DEFAULT_DT_S};
 use crate::catalogue::{Catalogue, CatalogueError, Class, Flat, Mooring, ObjectKind};
 use crate::course::{Course, Placed};
 use crate::environment::Environment;
@@ -162,8 +162,7 @@ impl SimWorld {
     /// The embedded WAM-V at the course's start in `env`, at the default step, among the objects
     /// of `course` from the embedded catalogue, with the default [`WorldParams`].
     pub fn robotx(course: &Course, env: Environment) -> Result<Self, WorldError> {
-        let s = course.start;
-        let pose = BoatPose { x: s.x_m, y: s.y_m, yaw: s.yaw_rad };
+        let pose = Pose2::from(course.start);
         let boat = BoatWorld::new(VehicleParams::wamv().map_err(BoatError::from)?, env, DEFAULT_DT_S, pose)?;
         Self::new(boat, &Catalogue::robotx()?, course, WorldParams::default())
     }

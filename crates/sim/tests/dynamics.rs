@@ -1,7 +1,8 @@
 //! The WAM-V dynamics against analytic balances and an independently integrated ODE.
 //! Run with `--nocapture` to see the numbers.
 
-use robotx_sim::{BoatPose, BoatWorld, Environment, VehicleParams, Wind};
+use robotx_msgs::Pose2;
+use robotx_sim::{BoatWorld, Environment, VehicleParams, Wind};
 
 fn calm() -> BoatWorld {
     BoatWorld::wamv(Environment::CALM).unwrap()
@@ -177,14 +178,13 @@ fn malformed_vehicle_file_is_refused_naming_the_field() {
     }
 }
 
-fn windy_run(seed: u64) -> (Vec<BoatPose>, [f64; 2]) {
+fn windy_run(seed: u64) -> (Vec<Pose2>, [f64; 2]) {
     let env = Environment {
         wind: Wind { mean_speed_m_s: 6.0, toward_rad: 2.0, gust_sigma_m_s: 2.0, gust_tau_s: 2.0 },
         current_m_s: [0.2, -0.1],
         seed,
     };
-    let mut b =
-        BoatWorld::new(VehicleParams::wamv().unwrap(), env, 0.01, BoatPose { x: 1.0, y: 2.0, yaw: 0.3 }).unwrap();
+    let mut b = BoatWorld::new(VehicleParams::wamv().unwrap(), env, 0.01, Pose2 { x: 1.0, y: 2.0, yaw: 0.3 }).unwrap();
     let mut poses = Vec::new();
     for s in 0..40 {
         b.set_command(0.8, if s % 10 < 5 { 0.2 } else { 1.0 });

@@ -2,6 +2,7 @@
 //! timing, spreading, noise level, multipath, the front end's response, block continuity, faults.
 
 use robotx_calib::Calibration;
+use robotx_msgs::wrap_pi;
 use robotx_sim::sensors::hydrophone::{
     FrontEnd, HydrophoneError, HydrophoneParams, HydrophoneSim, Multipath, NoiseLevel, PingerSource,
 };
@@ -91,10 +92,6 @@ fn demod(x: &[f64], f: f64, fs: f64, lo: usize, hi: usize) -> (f64, f64) {
     (2.0 * (re * re + im * im).sqrt() / ws, im.atan2(re))
 }
 
-fn wrap(a: f64) -> f64 {
-    (a + PI).rem_euclid(TAU) - PI
-}
-
 fn p0(p: &HydrophoneParams) -> f64 {
     1e-6 * 10f64.powf(p.source_level_db / 20.0)
 }
@@ -122,7 +119,7 @@ fn inter_channel_hydrophone_delays_match_the_geometry_to_a_fraction_of_a_sample(
                 let (_, phi1) = demod(&ch[1], f, fs, lo, hi);
                 for m in [0, 2, 3] {
                     let (_, phi) = demod(&ch[m], f, fs, lo, hi);
-                    let measured = -wrap(phi - phi1) / (TAU * f);
+                    let measured = -wrap_pi(phi - phi1) / (TAU * f);
                     let geometric = (r[m] - r[1]) / c;
                     let err = (measured - geometric).abs() * fs;
                     worst = worst.max(err);
@@ -307,8 +304,8 @@ fn multipath_adds_an_inverted_arrival_at_the_image_path_delay() {
         let (a_img, ph_img) = demod(&image, 30e3, fs, lo, hi);
         let (_, ph_dir) = demod(&d, 30e3, fs, lo, hi);
         assert!((a_img / (0.9 * p0(&base) / r_img) - 1.0).abs() < 3e-3, "ch {m}: image amplitude {a_img}");
-        let want = wrap(PI - TAU * 30e3 * (r_img - r) / c);
-        assert!(wrap(ph_img - ph_dir - want).abs() < 5e-3, "ch {m}: image phase {} vs {want}", ph_img - ph_dir);
+        let want = wrap_pi(PI - TAU * 30e3 * (r_img - r) / c);
+        assert!(wrap_pi(ph_img - ph_dir - want).abs() < 5e-3, "ch {m}: image phase {} vs {want}", ph_img - ph_dir);
     }
 }
 
@@ -415,7 +412,7 @@ fn a_moving_array_hears_the_ping_where_it_is_at_the_arrival_with_its_doppler() {
         let n = (1e-3 * fs) as usize;
         let (_, ph0) = demod(&x, 30e3, fs, w0, w0 + n);
         let (_, ph1) = demod(&x, 30e3, fs, w1, w1 + n);
-        let shift = wrap(ph1 - ph0) / (TAU * 2e-3);
+        let shift = wrap_pi(ph1 - ph0) / (TAU * 2e-3);
         let want = 30e3 * v_r / c;
         assert!(want > 50.0 && (shift - want).abs() < 1.0, "ch {m}: Doppler {shift} Hz vs {want} Hz");
     }

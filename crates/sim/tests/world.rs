@@ -1,7 +1,8 @@
 //! The course world: moorings, hull contacts, the fixed dock, determinism.
 //! Run with `--nocapture` to see the numbers.
 
-use robotx_sim::{BoatPose, Class, Course, Environment, SimWorld, Wind};
+use robotx_msgs::Pose2;
+use robotx_sim::{Class, Course, Environment, SimWorld, Wind};
 
 fn gusty(seed: u64) -> Environment {
     Environment {
@@ -29,7 +30,7 @@ fn moored_buoys_drift_but_stay_within_their_swing_radius() {
     let course = Course::robotx2014().unwrap();
     let mut w = SimWorld::robotx(&course, gusty(7)).unwrap();
     // Keep the drifting boat clear of the field.
-    w.boat_mut().set_pose(BoatPose { x: -200.0, y: -200.0, yaw: 0.0 });
+    w.boat_mut().set_pose(Pose2 { x: -200.0, y: -200.0, yaw: 0.0 });
     let moored: Vec<usize> = (0..w.objects().len()).filter(|&i| w.objects()[i].drag.is_some()).collect();
     assert!(moored.len() > 20, "{}", moored.len());
     let mut worst_ratio: f64 = 0.0;
@@ -61,7 +62,7 @@ fn moored_buoys_drift_but_stay_within_their_swing_radius() {
 fn line_up(w: &mut SimWorld, i: usize, dx: f64) {
     let at = w.truth(i).unwrap().position_m;
     let y_pontoon = w.boat().params().hull.pontoons[0].y_m;
-    w.boat_mut().set_pose(BoatPose { x: at[0] - dx, y: at[1] - y_pontoon, yaw: 0.0 });
+    w.boat_mut().set_pose(Pose2 { x: at[0] - dx, y: at[1] - y_pontoon, yaw: 0.0 });
 }
 
 #[test]
@@ -117,7 +118,7 @@ fn the_boat_stopped_against_the_dock_does_not_move_it() {
     let before = w.truth(dock).unwrap();
     // Into the middle bay (centre y = 0 of the dock frame) along +x, up to the back wall.
     let at = w.objects()[dock].anchor_m;
-    w.boat_mut().set_pose(BoatPose { x: at[0] - 10.0, y: at[1], yaw: 0.0 });
+    w.boat_mut().set_pose(Pose2 { x: at[0] - 10.0, y: at[1], yaw: 0.0 });
     drive(&mut w, 1.0, 30.0);
     let after = w.truth(dock).unwrap();
     let (pose, u) = (w.boat().pose(), w.boat().body_velocity().u);

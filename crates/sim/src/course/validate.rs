@@ -5,7 +5,7 @@ use super::{
     dist, sub,
 };
 use crate::catalogue::{Catalogue, Class, ObjectKind, names::colour_name};
-use robotx_msgs::Colour;
+use robotx_msgs::{Colour, cross, point_segment_distance, polygon_contains, twice_signed_area};
 
 /// Clearance a gate must leave on each side of the boat, m.
 pub const GATE_MARGIN_M: f64 = 1.0;
@@ -190,8 +190,7 @@ impl Course {
         if !(3..=16).contains(&b.len()) || !b.iter().flatten().all(|v| v.is_finite()) {
             return Err(bad("boundary_m", "needs 3 to 16 finite [x, y] vertices"));
         }
-        let area2: f64 = (0..b.len()).map(|i| cross(b[i], b[(i + 1) % b.len()])).sum();
-        if area2 <= 0.0 {
+        if twice_signed_area(b) <= 0.0 {
             return Err(bad("boundary_m", "vertices must run counter-clockwise (positive area)"));
         }
         Ok(())
@@ -201,17 +200,7 @@ impl Course {
     fn inside(&self, q: [f64; 2], clearance: f64) -> bool {
         let b = &self.boundary_m;
         let n = b.len();
-        let mut inside = false;
-        for i in 0..n {
-            let (p0, p1) = (b[i], b[(i + 1) % n]);
-            if (p0[1] > q[1]) != (p1[1] > q[1]) && q[0] < p0[0] + (q[1] - p0[1]) * (p1[0] - p0[0]) / (p1[1] - p0[1]) {
-                inside = !inside;
-            }
-            if segment_distance(q, p0, p1) < clearance {
-                return false;
-            }
-        }
-        inside
+        polygon_contains(b, q) && (0..n).all(|i| point_segment_distance(q, b[i], b[(i + 1) % n]) >= clearance)
     }
 
     fn part_inside(&self, w: &WorldFlat) -> bool {
@@ -496,15 +485,4 @@ fn area_margin(area: &[[f64; 2]], p: [f64; 2]) -> f64 {
             cross(e, sub(p, a)) / e[0].hypot(e[1])
         })
         .fold(f64::INFINITY, f64::min)
-}
-
-fn cross(a: [f64; 2], b: [f64; 2]) -> f64 {
-    a[0] * b[1] - a[1] * b[0]
-}
-
-fn segment_distance(q: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let ab = sub(b, a);
-    let l2 = ab[0] * ab[0] + ab[1] * ab[1];
-    let t = if l2 > 0.0 { ((sub(q, a)[0] * ab[0] + sub(q, a)[1] * ab[1]) / l2).clamp(0.0, 1.0) } else { 0.0 };
-    dist(q, [a[0] + t * ab[0], a[1] + t * ab[1]])
 }

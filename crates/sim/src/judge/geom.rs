@@ -1,7 +1,7 @@
 //! The judge's geometry: gate lines crossed by the boat's reference point, and rectangles that
 //! must hold the boat's footprint.
 
-use crate::boat::BoatPose;
+use robotx_msgs::Pose2;
 
 /// How a step of the boat's reference point crossed a gate line.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -70,7 +70,7 @@ pub(crate) struct WorldRect {
 
 impl WorldRect {
     /// The boat's hull footprint: a `size_m` (length, beam) rectangle centred on its pose.
-    pub(crate) fn footprint(pose: BoatPose, size_m: [f64; 2]) -> Self {
+    pub(crate) fn footprint(pose: Pose2, size_m: [f64; 2]) -> Self {
         WorldRect { centre: [pose.x, pose.y], half: [size_m[0] / 2.0, size_m[1] / 2.0], yaw: pose.yaw }
     }
 
@@ -114,9 +114,9 @@ mod tests {
     #[test]
     fn a_rect_holds_a_smaller_rect_and_not_a_rotated_long_one() {
         let zone = WorldRect { centre: [0.0, 0.0], half: [3.0, 2.0], yaw: 0.0 };
-        let boat = WorldRect::footprint(BoatPose { x: 0.0, y: 0.0, yaw: 0.0 }, [5.0, 2.49]);
+        let boat = WorldRect::footprint(Pose2 { x: 0.0, y: 0.0, yaw: 0.0 }, [5.0, 2.49]);
         assert!(zone.contains_rect(&boat));
-        let turned = WorldRect::footprint(BoatPose { x: 0.0, y: 0.0, yaw: std::f64::consts::FRAC_PI_2 }, [5.0, 2.49]);
+        let turned = WorldRect::footprint(Pose2 { x: 0.0, y: 0.0, yaw: std::f64::consts::FRAC_PI_2 }, [5.0, 2.49]);
         assert!(!zone.contains_rect(&turned));
     }
 }

@@ -19,9 +19,9 @@
 
 use robotx_msgs::{TaskId, TaskReport, TaskState};
 
-use crate::boat::BoatPose;
 use crate::catalogue::{Catalogue, CatalogueError};
 use crate::course::{ColourGate, Course};
+use robotx_msgs::Pose2;
 
 mod geom;
 mod scorecard;
@@ -96,7 +96,7 @@ pub struct ContactHow {
 impl ContactHow {
     /// The object at `object` (ENU m) from the boat at `boat` moving at `surge_m_s` and
     /// turning at `yaw_rate`.
-    pub fn new(boat: BoatPose, object: [f64; 2], surge_m_s: f64, yaw_rate: f64) -> Self {
+    pub fn new(boat: Pose2, object: [f64; 2], surge_m_s: f64, yaw_rate: f64) -> Self {
         let (dx, dy) = (object[0] - boat.x, object[1] - boat.y);
         let (s, c) = boat.yaw.sin_cos();
         ContactHow { ahead_m: c * dx + s * dy, port_m: -s * dx + c * dy, surge_m_s, yaw_rate }
@@ -224,7 +224,7 @@ impl Judge {
     /// One simulator step at `time_s`: the boat's true pose and the contacts since the last step.
     /// Gate crossings use the step from the previous pose to this one; a non-finite pose or time
     /// is skipped.
-    pub fn observe(&mut self, time_s: f64, boat: BoatPose, contacts: &[ContactEvent]) {
+    pub fn observe(&mut self, time_s: f64, boat: Pose2, contacts: &[ContactEvent]) {
         for c in contacts {
             if let Some(b) = c.in_task.and_then(|t| self.base_mut(t)) {
                 b.contact(c.time_s, c.object, c.how);

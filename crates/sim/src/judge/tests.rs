@@ -15,7 +15,7 @@ fn drive(j: &mut Judge, t0: f64, from: [f64; 2], to: [f64; 2]) -> f64 {
     let n = (len / DT).ceil().max(1.0) as usize;
     for k in 0..=n {
         let f = k as f64 / n as f64;
-        j.observe(t0 + f * len, BoatPose { x: from[0] + f * dx, y: from[1] + f * dy, yaw }, &[]);
+        j.observe(t0 + f * len, Pose2 { x: from[0] + f * dx, y: from[1] + f * dy, yaw }, &[]);
     }
     t0 + len
 }
@@ -29,7 +29,7 @@ fn route(j: &mut Judge, t0: f64, points: &[[f64; 2]]) -> f64 {
 fn hold(j: &mut Judge, t0: f64, p: [f64; 2], yaw: f64, dur_s: f64) -> f64 {
     let n = (dur_s / DT).round() as usize;
     for k in 1..=n {
-        j.observe(t0 + k as f64 * DT, BoatPose { x: p[0], y: p[1], yaw }, &[]);
+        j.observe(t0 + k as f64 * DT, Pose2 { x: p[0], y: p[1], yaw }, &[]);
     }
     t0 + dur_s
 }
@@ -37,7 +37,7 @@ fn hold(j: &mut Judge, t0: f64, p: [f64; 2], yaw: f64, dur_s: f64) -> f64 {
 fn contacts(j: &mut Judge, t_s: f64, task: TaskId, n: usize) {
     let c: Vec<_> =
         (0..n).map(|i| ContactEvent { time_s: t_s + i as f64, object: i, in_task: Some(task), how: None }).collect();
-    j.observe(t_s, BoatPose { x: f64::NAN, y: 0.0, yaw: 0.0 }, &c);
+    j.observe(t_s, Pose2 { x: f64::NAN, y: 0.0, yaw: 0.0 }, &c);
 }
 
 fn score(j: &Judge, task: TaskId) -> TaskScore {
@@ -323,11 +323,11 @@ fn only_the_change_to_active_starts_a_task_not_the_status_repeated_every_second(
 #[test]
 fn a_contact_note_says_where_on_the_hull_and_how_the_boat_moved() {
     // Heading north; the buoy 2.15 m astern and 1.59 m to port (west), turning right.
-    let boat = BoatPose { x: 10.0, y: 20.0, yaw: std::f64::consts::FRAC_PI_2 };
+    let boat = Pose2 { x: 10.0, y: 20.0, yaw: std::f64::consts::FRAC_PI_2 };
     let how = super::ContactHow::new(boat, [10.0 - 1.59, 20.0 - 2.15], 0.69, (-18.5f64).to_radians());
     assert!((how.ahead_m + 2.15).abs() < 1e-9 && (how.port_m - 1.59).abs() < 1e-9, "{how:?}");
     assert_eq!(how.to_string(), "stern, port side, 0.69 m/s ahead, turning to starboard at 18 deg/s");
-    let bow = super::ContactHow::new(BoatPose { x: 0.0, y: 0.0, yaw: 0.0 }, [2.0, -0.5], 1.2, 0.01);
+    let bow = super::ContactHow::new(Pose2 { x: 0.0, y: 0.0, yaw: 0.0 }, [2.0, -0.5], 1.2, 0.01);
     assert_eq!(bow.to_string(), "bow, starboard side, 1.20 m/s ahead, steady");
     // In the task's notes, after the time.
     let mut j = Judge::new(&Course::robotx2014().unwrap(), JudgeConfig::default()).unwrap();

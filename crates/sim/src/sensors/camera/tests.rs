@@ -2,9 +2,10 @@ use super::*;
 use crate::course::{Course, LightTiming, Placed};
 use crate::sensors::motion::BodyPose3;
 use crate::sensors::scene::{SceneBuilder, Shore};
-use crate::{BoatPose, BoatWorld, Catalogue, Environment, SimWorld, WorldParams};
+use crate::{BoatWorld, Catalogue, Environment, SimWorld, WorldParams};
 use robotx_calib::{Calibration, Iso3};
 use robotx_msgs::Colour;
+use robotx_msgs::Pose2 as BoatPose;
 
 fn calib() -> CameraCalib {
     Calibration::wamv().unwrap().camera("front").unwrap().clone()
