@@ -91,9 +91,9 @@ fn a_second_writer_of_the_motors_command_beside_the_stack_is_refused() {
         std::time::Duration::from_millis(100),
         |t| Some(robotx_msgs::ThrustCommand { stamp: t, left: 1.0, right: 1.0, ..Default::default() }),
     );
-    let e = ls.add(rogue).err().expect("a second writer of control/thrust was accepted");
+    let e = ls.add(rogue).expect_err("a second writer of control/thrust was accepted");
     assert!(e.to_string().contains("control/thrust") && e.to_string().contains("estop_chain"), "{e}");
     // And the test helmsman, which stands for the helm, beside the helm.
-    let e = ls.add(robotx_sim::Helmsman::constant(1.0, 1.0)).err().expect("two writers of control/thrust_auto");
+    let e = ls.add(robotx_sim::Helmsman::constant(1.0, 1.0)).expect_err("two writers of control/thrust_auto");
     assert!(e.to_string().contains("control/thrust_auto"), "{e}");
 }

@@ -46,12 +46,23 @@ fn each_ping_gives_a_bearing_to_the_pinger() {
     let (x, y) = (p[0] - 30.0, p[1] - 10.0);
     course.start = Pose { x_m: x, y_m: y, yaw_rad: 0.8 };
     let (bearings, _) = run(&course, 9.0, (0.0, 0.0));
+    // The world azimuth is the compass's yaw plus the array's bearing: its spread is both.
+    let compass = SensorConfig::robotx().unwrap().gnss.heading_sigma_deg.to_radians();
     // A ping every 2 s.
     assert!(bearings.len() >= 4, "{} bearings in 9 s", bearings.len());
     for b in &bearings {
-        let truth = (p[1] - b.vehicle.y).atan2(p[0] - b.vehicle.x);
+        // The boat lies still in calm water: the truth is seen from where it started.
+        let truth = (p[1] - y).atan2(p[0] - x);
+        let body = wrap_pi(b.azimuth_body - (truth - course.start.yaw_rad));
+        let sigma = b.sigma as f64;
+        assert!(
+            body.abs() < (3.0 * sigma).max(1f64.to_radians()),
+            "{b:?}: {:.2} deg off in the body",
+            body.to_degrees()
+        );
         let err = wrap_pi(b.azimuth - truth);
-        assert!(err.abs() < (3.0 * b.sigma as f64).max(1f64.to_radians()), "{b:?}: {:.2} deg off", err.to_degrees());
+        let world = 3.0 * sigma.hypot(compass);
+        assert!(err.abs() < world.max(1f64.to_radians()), "{b:?}: {:.2} deg off", err.to_degrees());
         assert!((b.frequency_hz - course.tasks.acoustic.pinger.frequency_hz as f32).abs() < 60.0, "{b:?}");
         assert!(b.quality > 0.5, "{b:?}");
     }

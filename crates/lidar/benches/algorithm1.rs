@@ -2,31 +2,15 @@
 //! first rotation (44.6k points) and on the peers' dense synthetic HDL-32E scan (72k points).
 //! (Not run in CI: `cargo bench -p robotx-lidar`.)
 
+mod keys;
 mod scene;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use robotx_drivers::pcap::PcapReader;
-use robotx_drivers::velodyne::{DATA_PORT, FrameAssembler, FrameConfig, VelodyneModel};
+use keys::largest_rotation;
 use robotx_lidar::{Detector, LidarConfig};
-use robotx_msgs::{LidarPoint, LidarScanMeta, Mount, Stamp};
+use robotx_msgs::{LidarPoint, Mount, Stamp};
 use robotx_nav::NavPose;
 use std::hint::black_box;
-
-const CAPTURE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/lidar/hdl32_example.pcap");
-
-/// The capture's largest full rotation (44,590 points; the one the Open3D peer times too).
-fn largest_rotation() -> Option<Vec<LidarPoint>> {
-    let mut reader = PcapReader::open(CAPTURE).ok()?;
-    let mut asm = FrameAssembler::new(FrameConfig::new(VelodyneModel::Hdl32e));
-    let mut frames = Vec::new();
-    let mut sink = |_: &LidarScanMeta, p: &[LidarPoint]| frames.push(p.to_vec());
-    while let Ok(Some(d)) = reader.next_udp() {
-        if d.dst.port() == DATA_PORT {
-            let _ = asm.push(d.payload, d.time, &mut sink);
-        }
-    }
-    frames.into_iter().max_by_key(Vec::len)
-}
 
 /// The peers' parameters: a range and intensity cull, no height gate, a 0.6 m tolerance both
 /// ways (where DBSCAN's is a 0.6 m sphere), no upper size limit.

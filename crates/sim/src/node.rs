@@ -83,7 +83,8 @@ struct Ports {
     truth: Output<topic::TruthNav>,
     objects: Output<topic::TruthObjects>,
     contacts: Output<topic::Contacts>,
-    briefing: Output<topic::Briefing>,
+    /// `None` when not announcing: the node is then not the topic's writer.
+    briefing: Option<Output<topic::Briefing>>,
     score: Output<topic::Score>,
     sensors: Option<SensorPorts>,
 }
@@ -199,8 +200,9 @@ impl SimNode {
         Ok((node, handle))
     }
 
-    /// Stops (or restarts) the announcement on `mission/briefing`: for tests that play the
-    /// judges with another briefing, or with none.
+    /// Turns the announcement on `mission/briefing` off (or on): for tests that play the
+    /// judges with another briefing, or with none. Set it before the node is added: without
+    /// it the node does not declare itself the topic's writer, so the test's judges can be.
     pub fn set_announce(&mut self, on: bool) {
         self.announce = on;
     }
@@ -268,7 +270,7 @@ impl Node for SimNode {
             truth: s.publish::<topic::TruthNav>()?,
             objects: s.publish::<topic::TruthObjects>()?,
             contacts: s.publish::<topic::Contacts>()?,
-            briefing: s.publish::<topic::Briefing>()?,
+            briefing: if self.announce { Some(s.publish::<topic::Briefing>()?) } else { None },
             score: s.publish::<topic::Score>()?,
             sensors: match self.sensors {
                 Some(_) => Some(SensorPorts {
@@ -352,9 +354,11 @@ impl Node for SimNode {
         }
         drop(log);
         // The judges' announcement, at the start and every second after (a retained message).
-        if self.announce && self.ticks % every == 1 {
+        if let Some(briefing) = &briefing
+            && self.ticks % every == 1
+        {
             self.briefing.stamp = now;
-            ctx.publish(&briefing, &self.briefing);
+            ctx.publish(briefing, &self.briefing);
         }
         let nav = self.truth_nav(now);
         ctx.publish(&truth, &nav);

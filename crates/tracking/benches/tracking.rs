@@ -3,29 +3,13 @@
 //! `cargo bench -p robotx-tracking --bench tracking`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use robotx_msgs::{
-    Colour, ColourVote, ColourVotes, Feature, FeatureList, GateList, ObstacleList, Point2, Stamp, TrackList,
-};
+use robotx_msgs::{Colour, ColourVote, ColourVotes, FeatureList, GateList, ObstacleList, TrackList};
 use robotx_tracking::{GateFinder, GateParams, ObstacleManager, ObstacleParams, Tracker, TrackerParams};
 use std::hint::black_box;
 
-/// 200 buoys on a jittered 5 m grid (an obstacle field and its neighbours), drifting, cycle `k`.
-fn cycle(k: u64) -> FeatureList {
-    let mut l = FeatureList { stamp: Stamp((k as i64) * 100_000_000), ..Default::default() };
-    for i in 0..200u32 {
-        let (gx, gy) = ((i % 20) as f64 * 5.0, (i / 20) as f64 * 5.0);
-        let j = ((i as u64 * 7919 + k * 104_729) % 1000) as f64 / 1000.0 - 0.5;
-        let drift = 0.3 * ((k as f64) * 0.01 + i as f64).sin();
-        let f = Feature {
-            id: i + 1,
-            position: Point2 { x: gx + drift + 0.1 * j, y: gy + 0.1 * j },
-            extent: [0.6, 0.6, 1.1],
-            ..Default::default()
-        };
-        let _ = l.features.push(f);
-    }
-    l
-}
+/// The field (`scenes/mod.rs`, shared with the GJK bench): 200 buoys on a jittered 5 m grid.
+mod scenes;
+use scenes::grid_cycle as cycle;
 
 /// The cycle, the tracker, manager and finder warmed up over 30 cycles (tracks with histories
 /// and colours), then timed over the next 64 cycles. With `renumber`, the lidar gives every

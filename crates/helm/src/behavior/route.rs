@@ -100,6 +100,9 @@ const DETOUR_M: f64 = 5.0;
 /// The extra cost of a step at the blocked edge of the soft band (see [`Router::cost`]).
 const SOFT_COST: f32 = 4.0;
 
+/// A target inside the clearance is moved at most this far to a cell the route may end in, m.
+const FREE_REACH_M: f64 = 4.0;
+
 /// The largest window, cells a side.
 const MAX_SIDE: usize = 400;
 
@@ -250,7 +253,32 @@ impl Router {
         }
         let (Some(s), Some(t)) = (self.cell(from), self.cell(target)) else { return None };
         let (s, t) = ((s.1 * w + s.0) as u32, (t.1 * w + t.0) as u32);
+        let t = self.free_near(t);
         self.walk(from, s, t)
+    }
+
+    /// `t`, or where it lies within the clearance of a polygon (a waypoint laid beside a buoy)
+    /// the nearest cell the route may end in, within [`FREE_REACH_M`]: with the target cell
+    /// walled in, no route would exist and the boat would circle the point it cannot reach.
+    /// The waypoint is then captured by its line or its radius as the boat goes by.
+    fn free_near(&self, t: u32) -> u32 {
+        if self.near[t as usize] >= self.grow {
+            return t;
+        }
+        let (w, h) = (self.w as i64, self.h as i64);
+        let (tx, ty) = (t as i64 % w, t as i64 / w);
+        let reach = (FREE_REACH_M / self.params.cell_m).ceil() as i64;
+        let mut best: Option<(i64, u32)> = None;
+        for y in (ty - reach).max(0)..=(ty + reach).min(h - 1) {
+            for x in (tx - reach).max(0)..=(tx + reach).min(w - 1) {
+                let d2 = (x - tx) * (x - tx) + (y - ty) * (y - ty);
+                let k = (y * w + x) as u32;
+                if d2 <= reach * reach && self.near[k as usize] >= self.grow && best.is_none_or(|(b, _)| d2 < b) {
+                    best = Some((d2, k));
+                }
+            }
+        }
+        best.map_or(t, |(_, k)| k)
     }
 
     /// A* on the grid built from cell `s` (at `from`) to `t`, then the steering point along
@@ -414,6 +442,32 @@ mod tests {
         assert!(p[0] > 15.0, "got to the wall and through: {p:?}");
         // Nothing in the way: no route.
         assert!(r.steer([0.0, 30.0], [40.0, 30.0], obstacles.iter(), 1.3).is_none());
+    }
+
+    #[test]
+    fn a_waypoint_within_the_clearance_of_a_buoy_is_still_come_up_to() {
+        // A buoy's 1.2 m polygon at (20, 0) and a row of them behind it; the waypoint 1.9 m
+        // north of its centre, 0.7 m from the polygon, deep in the 2 m clearance: the target
+        // cell is walled in. The route ends at the nearest cell it may, and following it
+        // brings the boat within the waypoint's 3 m capture radius, clear of the buoy.
+        let discs = [[20.0, 0.0], [26.0, 0.0], [32.0, 0.0]];
+        let obstacles = rings(&discs, 1.2);
+        let to = [20.0, 1.9];
+        let mut r = Router::new(RouteParams::default());
+        let mut p = [0.0, 0.0];
+        let mut closest = f64::INFINITY;
+        for _ in 0..60 {
+            let q = r.steer(p, to, obstacles.iter(), 2.0).unwrap_or(to);
+            let d = (q[0] - p[0]).hypot(q[1] - p[1]);
+            if d < 0.5 {
+                break;
+            }
+            p = [p[0] + 0.5 * (q[0] - p[0]) / d, p[1] + 0.5 * (q[1] - p[1]) / d];
+            closest = closest.min((p[0] - to[0]).hypot(p[1] - to[1]));
+            let gap = discs.iter().map(|c| (p[0] - c[0]).hypot(p[1] - c[1]) - 1.2).fold(f64::INFINITY, f64::min);
+            assert!(gap >= 2.0 - 0.5, "{p:?} is {gap:.2} m from a polygon");
+        }
+        assert!(closest < 3.0, "the boat came no nearer than {closest:.2} m; at {p:?}");
     }
 
     #[test]
