@@ -10,9 +10,9 @@ use robotx_bus::LockStep;
 use robotx_sim::Course;
 use robotx_sim::sensors::config::SensorConfig;
 
-#[test]
-fn no_node_but_the_simulator_reads_the_simulators_truth() {
-    let o = RunOptions {
+/// The default run on robotx2014, every sensor on.
+fn options() -> RunOptions {
+    RunOptions {
         course: Course::robotx2014().unwrap(),
         duration_s: None,
         wind_m_s: 3.0,
@@ -24,7 +24,12 @@ fn no_node_but_the_simulator_reads_the_simulators_truth() {
         dump_frames: None,
         record: None,
         record_topics: Vec::new(),
-    };
+    }
+}
+
+#[test]
+fn no_node_but_the_simulator_reads_the_simulators_truth() {
+    let o = options();
     let mut ls = LockStep::new();
     let (_, names) = graph(&o, &mut ls).unwrap();
     // The whole stack is there.
@@ -70,19 +75,7 @@ fn no_node_but_the_simulator_reads_the_simulators_truth() {
 
 #[test]
 fn a_second_writer_of_the_motors_command_beside_the_stack_is_refused() {
-    let o = RunOptions {
-        course: Course::robotx2014().unwrap(),
-        duration_s: None,
-        wind_m_s: 0.0,
-        seed: 1,
-        sensors: Some(SensorConfig::robotx().unwrap()),
-        stack: StackConfig::embedded().unwrap(),
-        faults: Vec::new(),
-        stop_when_done: true,
-        dump_frames: None,
-        record: None,
-        record_topics: Vec::new(),
-    };
+    let o = options();
     let mut ls = LockStep::new();
     graph(&o, &mut ls).unwrap();
     // A scripted helmsman on the motors' topic, beside the e-stop chain: refused at set-up.
