@@ -351,6 +351,8 @@ fn at_berth(records: &[Record], bay: usize, r: f64) -> impl Iterator<Item = &Rec
 }
 
 /// The tuning tool: `DOCK_SEEDS=1,2,3 cargo test -p robotx-lidar --test dock_sim tune -- --ignored --nocapture`.
+/// It asserts what the README states of its runs (bounds: [`TOOL_MAX_M`], [`TOOL_MAX_DEG`],
+/// 95 % of views 8-30 m good, no valid estimate wrong).
 #[test]
 #[ignore]
 fn tune() {
@@ -384,6 +386,8 @@ fn tune() {
                 q[3],
                 rec.last().map(|r| r.boat)
             );
+            assert!(near.iter().all(|r| r.est.valid), "seed {seed}: an estimate within 25 m of the axis invalid");
+            assert!(worst < TOOL_MAX_M && wrong == 0, "seed {seed}: worst {worst:.3} m, {wrong} wrong");
         }
         return;
     }
@@ -397,6 +401,7 @@ fn tune() {
                 let valid: Vec<&Record> = rec.iter().filter(|r| r.est.valid).collect();
                 let worst = valid.iter().map(|r| r.pos_err()).fold(0.0, f64::max);
                 eprintln!("seed {seed} bay {bay}: {} of {} valid, worst {worst:.3} m", valid.len(), rec.len());
+                assert!(valid.len() == rec.len() && worst < TOOL_MAX_M, "seed {seed} bay {bay}");
             }
         }
         return;
@@ -417,6 +422,11 @@ fn tune() {
                     berth.len(),
                     rec.len(),
                     rec.last().map(|r| r.boat)
+                );
+                assert!(all_valid == rec.len() && wrong == 0, "seed {seed} bay {bay}: an estimate invalid or wrong");
+                assert!(
+                    worst < TOOL_MAX_M && worst_yaw < TOOL_MAX_DEG,
+                    "seed {seed} bay {bay}: at the berth {worst:.3} m"
                 );
                 if std::env::var("DOCK_TRACE").is_ok() {
                     for r in rec.iter().step_by(5) {
@@ -466,7 +476,16 @@ fn tune() {
         eprintln!("{name} m: {b:?}");
     }
     eprintln!("{} wrong valid estimates: {:?}", wrong.len(), wrong.iter().take(5).collect::<Vec<_>>());
+    let (views, good) = bands[..3].iter().fold((0, 0), |(v, g), b| (v + b.views, g + b.good));
+    assert!(good * 100 >= views * 95, "{good} of {views} views 8-30 m off good");
+    assert!(wrong.is_empty(), "valid estimates wrong by > 0.5 m or 3 deg");
 }
+
+/// The tool's bounds on every run (the README's figures from it lie within them): a valid
+/// estimate at the berth, or from a cold start there, or driving past, within this, m ...
+const TOOL_MAX_M: f64 = 0.1;
+/// ... and at the berth within this, deg.
+const TOOL_MAX_DEG: f64 = 1.0;
 
 /// The fitter was tuned on random courses 1-12 (`tune`); the tests run on others.
 const VIEW_SEEDS: std::ops::RangeInclusive<u64> = 101..=110;
