@@ -1,10 +1,11 @@
 //! One simulated run: the simulator (the judges' side: world, sensors, judge) and the onboard
 //! stack under LockStep, until the mission is through or the course's run time is up.
 //!
-//! This is the test harness's side of the line: the summary (the scorecard, what the judges saw,
-//! what the stack produced) comes from topics through [`SummaryNode`], which may read `sim/*`
-//! as the judges do. The stack's nodes do not: `stack::nodes` is given the announcement only,
-//! and a test checks no node of the stack subscribes to a `sim/*` topic.
+//! This is the test harness's side of the line: the summary comes from topics, what the stack
+//! produced through [`SummaryNode`] and what the judges saw (the scorecard, contacts, the true
+//! track) through the judges' own [`JudgeView`], the one node here that reads `sim/*`. The
+//! stack's nodes do not: `stack::nodes` is given the announcement only, and a test checks no
+//! node of the stack subscribes to a `sim/*` topic.
 
 use crate::stack::{self, StackConfig};
 pub use crate::summary::{Counts, Event};
@@ -15,6 +16,7 @@ use robotx_msgs::{DockEstimate, Gate, PingerEstimate, SimContact, TaskId, TaskRe
 use robotx_sim::sensors::config::SensorConfig;
 use robotx_sim::sensors::faults::Fault;
 use robotx_sim::{Course, Environment, Scorecard, SimNode, Wind};
+use robotx_sim::{JudgeView, JudgedHandle};
 use std::time::{Duration, Instant};
 
 /// What a run is.
@@ -148,15 +150,17 @@ fn labelled_track(track: &[(f64, [f64; 2])], events: &[Event]) -> Vec<TrackPoint
         .collect()
 }
 
-/// Builds the run on `ls`: the graph, and the summary node that reads its topics.
-fn build(o: &RunOptions, ls: &mut LockStep) -> Result<SummaryHandle> {
+/// Builds the run on `ls`: the graph, the stack's summary node and the judges' view.
+fn build(o: &RunOptions, ls: &mut LockStep) -> Result<(SummaryHandle, JudgedHandle)> {
     graph(o, ls)?;
     if let Some((dir, interval)) = &o.dump_frames {
         dump_frames(ls, dir, *interval)?;
     }
     let (node, seen) = SummaryNode::new();
     ls.add(node)?;
-    Ok(seen)
+    let (node, judged) = JudgeView::new();
+    ls.add(node)?;
+    Ok((seen, judged))
 }
 
 /// Writes every `interval` seconds' camera frame to `dir` as `<camera>_<seconds>.png`.
@@ -190,7 +194,7 @@ pub fn run(o: &RunOptions, mut progress: impl FnMut(&Event)) -> Result<RunReport
         bail!("the run's duration must be within 0..=86400 s, got {limit}");
     }
     let mut ls = LockStep::new();
-    let seen = build(o, &mut ls)?;
+    let (seen, judged) = build(o, &mut ls)?;
     let rec = match &o.record {
         Some(p) => {
             let r = robotx_bus::log::Recorder::create(p, robotx_bus::log::RecorderOptions::deterministic())?;
@@ -224,9 +228,10 @@ pub fn run(o: &RunOptions, mut progress: impl FnMut(&Event)) -> Result<RunReport
         None => None,
     };
     let s = seen.snapshot();
-    let Some(score) = s.score else { bail!("the simulator published no scorecard on sim/score") };
+    let j = judged.snapshot();
+    let Some(score) = j.score else { bail!("the simulator published no scorecard on sim/score") };
     let scorecard = Scorecard::from_msg(&score);
-    let track = labelled_track(&s.track, &s.events);
+    let track = labelled_track(&j.track, &s.events);
     Ok(RunReport {
         course: o.course.name.clone(),
         course_run_time_s: o.course.announcement.run_time_s,
@@ -235,7 +240,7 @@ pub fn run(o: &RunOptions, mut progress: impl FnMut(&Event)) -> Result<RunReport
         wall_s,
         mission_done: s.done_at.is_some(),
         events: s.events,
-        contacts: s.contacts,
+        contacts: j.contacts,
         track,
         tracks: s.tracks,
         gates: s.gates,

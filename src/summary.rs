@@ -1,19 +1,14 @@
-//! The run's summary, from topics: a node that reads what the stack and the judges publish
-//! (task status and reports, tracks, gates, the pinger, the dock, the perception counts;
-//! `sim/score`, `sim/contacts` and the true track on `sim/truth_nav`) into a shared [`Seen`].
+//! The stack's side of a run's summary, from topics: a node that reads what the stack
+//! publishes (task status and reports, tracks, gates, the pinger, the dock, the perception
+//! counts) into a shared [`Seen`]. What the judges saw (the card, contacts, the true track)
+//! comes from their own node, `robotx_sim::JudgeView`: this one reads no `sim/*` topic.
 //!
-//! A node and not LockStep taps, so the same summary comes out under Realtime. It is the
-//! harness's, not the stack's: it may read `sim/*`, and `stack::nodes` never includes it.
+//! A node and not LockStep taps, so the same summary comes out under Realtime.
 
 use robotx_bus::{BusError, Context, Input, Node, NodeError, Setup, Trigger};
-use robotx_msgs::{
-    DockEstimate, Gate, PingerEstimate, SimContact, SimScore, TaskId, TaskReport, TaskState, TaskStatus, Track, topic,
-};
+use robotx_msgs::{DockEstimate, Gate, PingerEstimate, TaskId, TaskReport, TaskState, TaskStatus, Track, topic};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Duration;
-
-/// The judges' true track is sampled this often, s.
-pub const TRACK_EVERY_S: f64 = 0.5;
 
 /// A line of the run's progress: when, and what.
 #[derive(Clone, Debug, PartialEq)]
@@ -63,12 +58,6 @@ pub struct Seen {
     pub counts: Counts,
     /// When the mission said it was through, s.
     pub done_at: Option<f64>,
-    /// The judge's last card.
-    pub score: Option<SimScore>,
-    /// Every contact the judges saw.
-    pub contacts: Vec<SimContact>,
-    /// The boat's true position every [`TRACK_EVERY_S`]: (time s, ENU m).
-    pub track: Vec<(f64, [f64; 2])>,
 }
 
 impl Seen {
@@ -126,9 +115,6 @@ struct Ports {
     placards: Input<topic::Placards>,
     bearings: Input<topic::Bearing>,
     light: Input<topic::LightSequence>,
-    score: Input<topic::Score>,
-    contacts: Input<topic::Contacts>,
-    truth: Input<topic::TruthNav>,
 }
 
 /// The node.
@@ -165,9 +151,6 @@ impl Node for SummaryNode {
             placards: s.subscribe::<topic::Placards>(Trigger::Poll)?,
             bearings: s.subscribe::<topic::Bearing>(Trigger::Poll)?,
             light: s.subscribe::<topic::LightSequence>(Trigger::Poll)?,
-            score: s.subscribe::<topic::Score>(Trigger::Wake)?,
-            contacts: s.subscribe::<topic::Contacts>(Trigger::Wake)?,
-            truth: s.subscribe::<topic::TruthNav>(Trigger::Poll)?,
         });
         s.period(Duration::from_millis(100));
         Ok(())
@@ -196,16 +179,6 @@ impl Node for SummaryNode {
         ctx.read(&p.placards, |m| s.counts.placard_reads += u64::from(!m.detections.is_empty()));
         s.counts.bearings += ctx.read(&p.bearings, |_| {}) as u64;
         s.counts.light_sequences += ctx.read(&p.light, |_| {}) as u64;
-        if let Some(m) = ctx.latest(&p.score) {
-            s.score = Some(m);
-        }
-        ctx.read(&p.contacts, |m| s.contacts.push(*m));
-        ctx.read(&p.truth, |m| {
-            let t = m.stamp.secs_f64();
-            if s.track.last().is_none_or(|p| t - p.0 >= TRACK_EVERY_S - 1e-3) {
-                s.track.push((t, [m.pose.x, m.pose.y]));
-            }
-        });
         Ok(())
     }
 }

@@ -49,8 +49,10 @@ pub use catalogue::{Catalogue, CatalogueError, Class, Flat, Mooring, ObjectKind,
 pub use course::{Course, CourseError, Placed, WAMV_BEAM_M};
 pub use environment::{Environment, EnvironmentError, Wind};
 pub use helmsman::Helmsman;
-pub use judge::{ContactEvent, ContactHow, Judge, JudgeConfig, JudgeError, Scorecard, TaskScore};
-pub use node::{JudgesLog, SimHandle, SimNode, SimNodeError};
+pub use judge::{
+    ContactEvent, ContactHow, Judge, JudgeConfig, JudgeError, JudgeView, Judged, JudgedHandle, Scorecard, TaskScore,
+};
+pub use node::{SimHandle, SimNode, SimNodeError};
 pub use robotx_config::ConfigError;
 pub use truth::TruthFeed;
 pub use vehicle::{VehicleError, VehicleParams};

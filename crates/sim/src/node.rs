@@ -37,36 +37,14 @@ pub enum SimNodeError {
     Sensors(#[from] SensorError),
 }
 
-/// The judge's scorecard and what the judges saw (the contacts, the boat's true track),
-/// readable while and after the node runs: the report on a run takes them from here, never
-/// from `sim/*`.
+/// The judge's scorecard, readable while and after the node runs. What the judges saw beyond
+/// it (contacts, the true track) is on their topics, gathered by [`crate::JudgeView`].
 #[derive(Clone)]
 pub struct SimHandle {
     judge: Arc<Mutex<Judge>>,
-    log: Arc<Mutex<JudgesLog>>,
 }
-
-/// What the judges saw, beyond the score.
-#[derive(Clone, Debug, Default)]
-pub struct JudgesLog {
-    /// Every contact, in order.
-    pub contacts: Vec<SimContact>,
-    /// The boat's true position every half second: (time s, ENU m).
-    pub track: Vec<(f64, [f64; 2])>,
-}
-
-/// Seconds between the samples of [`JudgesLog::track`].
-const TRACK_EVERY_S: f64 = 0.5;
 
 impl SimHandle {
-    /// What the judges saw so far.
-    pub fn log(&self) -> JudgesLog {
-        match self.log.lock() {
-            Ok(l) => l.clone(),
-            Err(p) => p.into_inner().clone(),
-        }
-    }
-
     /// The scorecard now.
     pub fn scorecard(&self) -> Scorecard {
         match self.judge.lock() {
@@ -136,7 +114,6 @@ pub struct SimNode {
     briefing: robotx_msgs::Briefing,
     /// Publish the announcement (off: a test plays the judges itself, or none at all).
     announce: bool,
-    log: Arc<Mutex<JudgesLog>>,
     /// The card last published on `sim/score`.
     last_score: Option<SimScore>,
 }
@@ -177,11 +154,9 @@ impl SimNode {
             sensors: None,
             briefing,
             announce: true,
-            log: Arc::default(),
             last_score: None,
         };
-        let log = node.log.clone();
-        Ok((node, SimHandle { judge, log }))
+        Ok((node, SimHandle { judge }))
     }
 
     /// A simulator that also runs the boat's sensors (`config`, mounted as `calib` says), noise
@@ -334,14 +309,6 @@ impl Node for SimNode {
             ctx.publish(&score, &card);
             self.last_score = Some(card);
         }
-        let mut log = match self.log.lock() {
-            Ok(l) => l,
-            Err(p) => p.into_inner(),
-        };
-        if log.track.last().is_none_or(|p| t - p.0 >= TRACK_EVERY_S - 1e-3) {
-            let pose = self.world.boat().pose();
-            log.track.push((t, [pose.x, pose.y]));
-        }
         for c in &touched {
             let msg = SimContact {
                 stamp: Stamp::from_secs_f64(c.time_s),
@@ -349,10 +316,8 @@ impl Node for SimNode {
                 kind: FixedStr::truncated(&c.kind),
                 position: Point2 { x: c.position[0], y: c.position[1] },
             };
-            log.contacts.push(msg);
             ctx.publish(&contacts, &msg);
         }
-        drop(log);
         // The judges' announcement, at the start and every second after (a retained message).
         if let Some(briefing) = &briefing
             && self.ticks % every == 1

@@ -4,7 +4,7 @@
 use robotx_bus::LockStep;
 use robotx_bus::log::{Log, Recorder, RecorderOptions, record_lockstep};
 use robotx_msgs::{Stamp, TaskId, topic};
-use robotx_sim::{Course, Environment, Helmsman, JudgesLog, Placed, SimNode};
+use robotx_sim::{Course, Environment, Helmsman, JudgeView, Judged, Placed, SimNode};
 use std::cell::RefCell;
 use std::rc::Rc;
 use std::time::Duration;
@@ -23,12 +23,14 @@ fn run_on(
     seconds: u64,
     stop_at: f64,
     record: Option<&std::path::Path>,
-) -> (Vec<(Stamp, f64, f64)>, robotx_sim::Scorecard, JudgesLog) {
+) -> (Vec<(Stamp, f64, f64)>, robotx_sim::Scorecard, Judged) {
     let (sim, handle) = SimNode::new(&course, Environment::CALM).unwrap();
     let mut ls = LockStep::new();
     ls.add(Helmsman::new(move |t| (t < stop_at).then_some((1.0, 1.0)))).unwrap();
     ls.add(robotx_drivers::estop::EStopChain::new(robotx_drivers::estop::ChainParams::default())).unwrap();
     ls.add(sim).unwrap();
+    let (view, judged) = JudgeView::new();
+    ls.add(view).unwrap();
     let track: Rc<RefCell<Vec<(Stamp, f64, f64)>>> = Rc::default();
     let t2 = track.clone();
     ls.tap::<topic::TruthNav>(move |_, m| t2.borrow_mut().push((m.stamp, m.pose.x, m.pose.y))).unwrap();
@@ -42,7 +44,7 @@ fn run_on(
         r.finish().unwrap();
     }
     let v = track.borrow().clone();
-    (v, handle.scorecard(), handle.log())
+    (v, handle.scorecard(), judged.snapshot())
 }
 
 #[test]

@@ -26,6 +26,7 @@ use robotx_msgs::Pose2;
 mod geom;
 mod scorecard;
 mod tasks;
+pub mod view;
 
 use geom::{GateLine, WorldRect};
 pub use scorecard::{Scorecard, TaskScore, task_key};
@@ -34,6 +35,7 @@ pub use tasks::{
     DOCK_ANY_POINTS, DOCK_RIGHT_POINTS, GATE_POINTS, LIGHT_POINTS, NAVIGATION_BONUS, OBSTACLE_GATE_POINTS,
     PINGER_COLOUR_POINTS, PINGER_FULL_M, PINGER_POINTS, PINGER_ZERO_M,
 };
+pub use view::{JudgeView, Judged, JudgedHandle};
 
 /// Why a judge could not be set up.
 #[derive(Debug, thiserror::Error)]
