@@ -83,12 +83,55 @@ struct SimArgs {
     /// The helm's parameters (TOML); default: the embedded data/helm/helm.toml.
     #[arg(long)]
     helm_config: Option<PathBuf>,
+    /// Run the simulator alone at wall-clock pace, for a stack in another process
+    /// (`robotx run`) on the same bus prefix: it publishes the drivers' topics and the
+    /// course's briefing, and takes `control/thrust`, reports and status from the bus.
+    #[arg(long, conflicts_with_all = ["record", "dump_frames", "no_sensors"])]
+    serve: bool,
+    /// With --serve: simulated seconds per wall second.
+    #[arg(long, default_value_t = 1.0, requires = "serve")]
+    speed: f64,
+}
+
+/// `robotx run`'s options.
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Per-node executor settings (TOML `[nodes.NAME]`: period_ms, deadline_ms).
+    #[arg(long)]
+    exec_config: Option<PathBuf>,
+    /// The mission file (TOML); default: the embedded data/missions/default.toml.
+    #[arg(long)]
+    mission: Option<PathBuf>,
+    /// Sensor calibration (TOML); default: the embedded data/calib/wamv.toml.
+    #[arg(long)]
+    calib: Option<PathBuf>,
+    /// Algorithm 1's parameters (TOML).
+    #[arg(long)]
+    lidar_config: Option<PathBuf>,
+    /// The acoustic nodes' parameters (TOML).
+    #[arg(long)]
+    acoustic_config: Option<PathBuf>,
+    /// The helm's parameters (TOML).
+    #[arg(long)]
+    helm_config: Option<PathBuf>,
+    /// Seconds to wait for the judges' briefing.
+    #[arg(long, default_value_t = 60.0)]
+    wait: f64,
+    /// Stop after this many seconds (default: until Ctrl-C or SIGTERM).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Seconds between the health summaries printed while running.
+    #[arg(long, default_value_t = 60.0)]
+    summary_every: f64,
 }
 
 #[derive(Subcommand)]
 enum Command {
     /// Run the simulated course under the deterministic LockStep executor and score it.
     Sim(Box<SimArgs>),
+    /// Run the onboard stack under the Realtime executor over iceoryx2 (sensors from the
+    /// drivers, or from `robotx sim --serve` in another process).
+    Run(Box<RunArgs>),
     /// Validate a mission file, then dry-run it in the simulator and print the scorecard.
     CheckMission {
         /// The mission file (TOML).
@@ -185,7 +228,8 @@ fn main() -> Result<()> {
         .init();
     let cli = Cli::parse();
     match cli.command {
-        Command::Sim(a) => sim(*a),
+        Command::Sim(a) => sim(*a, &cli.prefix),
+        Command::Run(a) => run_onboard(*a, &cli.prefix),
         Command::CheckMission { file, course, random_course, no_run } => {
             check_mission(&file, course, random_course, no_run)
         }
@@ -227,7 +271,74 @@ fn check_wind(wind: f64) -> Result<()> {
     Ok(())
 }
 
-fn sim(a: SimArgs) -> Result<()> {
+/// The stack's configuration from the embedded defaults and the files given.
+fn stack_config(
+    mission: Option<&Path>,
+    calib: Option<&Path>,
+    lidar: Option<&Path>,
+    acoustic: Option<&Path>,
+    helm: Option<&Path>,
+) -> Result<robotx::stack::StackConfig> {
+    let mut stack = robotx::stack::StackConfig::embedded()?;
+    stack.plan = load_plan(mission)?;
+    if let Some(p) = calib {
+        stack.calib = robotx_calib::Calibration::from_file(p)?;
+    }
+    if let Some(p) = lidar {
+        stack.lidar = robotx_lidar::LidarConfig::from_file(p)?;
+    }
+    if let Some(p) = acoustic {
+        stack.acoustic = robotx_acoustic::AcousticConfig::from_file(p)?;
+        stack.acoustic_from_file = true;
+    }
+    if let Some(p) = helm {
+        stack.helm = robotx_helm::HelmConfig::from_file(p)?;
+    }
+    Ok(stack)
+}
+
+fn run_onboard(a: RunArgs, prefix: &Option<String>) -> Result<()> {
+    let stop = stop_on_signals()?;
+    let exec = match &a.exec_config {
+        Some(p) => robotx_bus::ExecConfig::load(p)?,
+        None => robotx_bus::ExecConfig::default(),
+    };
+    if let Some(d) = a.duration
+        && !(d.is_finite() && d > 0.0)
+    {
+        bail!("--duration must be a positive number of seconds, got {d}");
+    }
+    if !(a.summary_every.is_finite() && a.summary_every >= 0.0) {
+        bail!("--summary-every must be a number of seconds >= 0, got {}", a.summary_every);
+    }
+    let o = robotx::onboard::OnboardOptions {
+        bus: bus_config(prefix)?,
+        exec,
+        stack: stack_config(
+            a.mission.as_deref(),
+            a.calib.as_deref(),
+            a.lidar_config.as_deref(),
+            a.acoustic_config.as_deref(),
+            a.helm_config.as_deref(),
+        )?,
+        wait_s: a.wait,
+        duration_s: a.duration,
+        summary_every_s: a.summary_every,
+    };
+    let r = robotx::onboard::run_onboard(&o, &stop, |t, board| {
+        println!("[{t:7.1} s] health\n{}", board.table());
+    })?;
+    println!(
+        "course {}: ran {:.1} s on the {} clock",
+        r.course,
+        r.run_s,
+        if r.simulated_clock { "simulator's" } else { "wall" }
+    );
+    print!("{}", r.health.table());
+    Ok(())
+}
+
+fn sim(a: SimArgs, prefix: &Option<String>) -> Result<()> {
     use robotx_sim::sensors::config::SensorConfig;
     check_wind(a.wind)?;
     if let Some(d) = a.duration
@@ -236,21 +347,13 @@ fn sim(a: SimArgs) -> Result<()> {
         bail!("--duration must be within 0..=86400 s, got {d}");
     }
     let course = load_course(a.course.as_deref(), a.random_course)?;
-    let mut stack = robotx::stack::StackConfig::embedded()?;
-    stack.plan = load_plan(a.mission.as_deref())?;
-    if let Some(p) = &a.calib {
-        stack.calib = robotx_calib::Calibration::from_file(p)?;
-    }
-    if let Some(p) = &a.lidar_config {
-        stack.lidar = robotx_lidar::LidarConfig::from_file(p)?;
-    }
-    if let Some(p) = &a.acoustic_config {
-        stack.acoustic = robotx_acoustic::AcousticConfig::from_file(p)?;
-        stack.acoustic_from_file = true;
-    }
-    if let Some(p) = &a.helm_config {
-        stack.helm = robotx_helm::HelmConfig::from_file(p)?;
-    }
+    let stack = stack_config(
+        a.mission.as_deref(),
+        a.calib.as_deref(),
+        a.lidar_config.as_deref(),
+        a.acoustic_config.as_deref(),
+        a.helm_config.as_deref(),
+    )?;
     let sensors = match (a.no_sensors, &a.sensors) {
         (true, _) => None,
         (false, Some(p)) => Some(SensorConfig::from_file(p)?),
@@ -278,7 +381,7 @@ fn sim(a: SimArgs) -> Result<()> {
         }
     }
     println!("course {}: {} tasks, run time {:.0} s", opts.course.name, 5, opts.course.announcement.run_time_s);
-    let report = robotx::run::run(&opts, |e| {
+    let progress = |e: &robotx::run::Event| {
         let word = match e.state {
             robotx_msgs::TaskState::Active => "started".to_owned(),
             s => format!("{s:?}").to_lowercase(),
@@ -289,7 +392,24 @@ fn sim(a: SimArgs) -> Result<()> {
         } else {
             println!("[{:7.1} s] {key}: {word}: {}", e.time_s, e.detail);
         }
-    })?;
+    };
+    let report = if a.serve {
+        let stop = stop_on_signals()?;
+        let serve =
+            robotx::serve::ServeOptions { run: opts.clone(), speed: a.speed, bus: bus_config(prefix)?, announce: true };
+        println!(
+            "serving on bus prefix {} at {}x real time; start the stack with `robotx run`",
+            serve.bus.prefix, a.speed
+        );
+        let (report, pacing) = robotx::serve::serve(&serve, &stop, progress)?;
+        println!(
+            "pacing: {} thrust commands from the stack, {} samples dropped, at most {:.2} s behind",
+            pacing.thrust_received, pacing.dropped, pacing.max_behind_s
+        );
+        report
+    } else {
+        robotx::run::run(&opts, progress)?
+    };
     print_summary(&report);
     if let Some(p) = &a.scorecard {
         std::fs::write(p, report.scorecard.to_json()?).with_context(|| format!("writing {}", p.display()))?;

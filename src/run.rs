@@ -98,13 +98,7 @@ pub struct RunReport {
 /// onboard stack built from the course's announcement alone. Returns the simulator's handle
 /// and the stack's node names, in the order added.
 pub fn graph(o: &RunOptions, ls: &mut LockStep) -> Result<(robotx_sim::SimHandle, Vec<String>)> {
-    let env = Environment {
-        wind: Wind { mean_speed_m_s: o.wind_m_s, toward_rad: 0.6, gust_sigma_m_s: 0.3 * o.wind_m_s, gust_tau_s: 2.0 },
-        current_m_s: [0.0, 0.0],
-        seed: o.seed,
-    };
-    let mut course = o.course.clone();
-    course.faults.extend(o.faults.iter().cloned());
+    let (env, course) = (environment(o), course_with_faults(o));
     let brief = course.briefing(robotx_sim::JudgeConfig::default().dock_dwell_s);
     let mut names = Vec::new();
     let handle = match &o.sensors {
@@ -132,9 +126,25 @@ pub fn graph(o: &RunOptions, ls: &mut LockStep) -> Result<(robotx_sim::SimHandle
     Ok((handle, names))
 }
 
+/// The weather of a run.
+pub(crate) fn environment(o: &RunOptions) -> Environment {
+    Environment {
+        wind: Wind { mean_speed_m_s: o.wind_m_s, toward_rad: 0.6, gust_sigma_m_s: 0.3 * o.wind_m_s, gust_tau_s: 2.0 },
+        current_m_s: [0.0, 0.0],
+        seed: o.seed,
+    }
+}
+
+/// The course with the run's extra faults.
+pub(crate) fn course_with_faults(o: &RunOptions) -> Course {
+    let mut course = o.course.clone();
+    course.faults.extend(o.faults.iter().cloned());
+    course
+}
+
 /// The judges' true track, each point marked with the task the mission was in then (the last
 /// task turned `Active` before it and not yet ended).
-fn labelled_track(track: &[(f64, [f64; 2])], events: &[Event]) -> Vec<TrackPoint> {
+pub(crate) fn labelled_track(track: &[(f64, [f64; 2])], events: &[Event]) -> Vec<TrackPoint> {
     let mut k = 0;
     let mut task = TaskId::None;
     track

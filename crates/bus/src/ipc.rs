@@ -39,9 +39,11 @@ pub struct SliceHeader<M> {
 // SAFETY: repr(C) of two ZeroCopySend fields; no pointers.
 unsafe impl<M: ZeroCopySend> ZeroCopySend for SliceHeader<M> {}
 
+// Per service. `system/health` has one publisher per node thread of the stack (about 15) plus
+// the other processes' executors; every participant of a two-process run is a node.
 const MAX_SUBSCRIBERS: usize = 12;
-const MAX_PUBLISHERS: usize = 8;
-const MAX_NODES: usize = 32;
+const MAX_PUBLISHERS: usize = 32;
+const MAX_NODES: usize = 64;
 
 fn service_name(topic: &str) -> Result<ServiceName, BusError> {
     ServiceName::new(&format!("robotx/{topic}")).map_err(|e| BusError::ipc(format!("service name {topic}"), e))

@@ -7,10 +7,12 @@
 //! - [`Realtime`]: a thread and iceoryx2 node per node, WaitSet wake-ups, deadlines counted.
 //! - [`log`]: an MCAP recorder that never blocks publishers, and replay.
 
+pub mod clock;
 pub mod config;
 pub mod error;
 pub mod exec_config;
 pub mod ipc;
+pub mod latency;
 pub mod lockstep;
 pub mod log;
 mod memory;
@@ -20,10 +22,11 @@ pub mod realtime;
 mod shm;
 pub mod testing;
 
+pub use clock::{RunClock, wall_clock};
 pub use config::{BusConfig, CleanupGuard};
 pub use error::{BusError, NodeError};
 pub use exec_config::ExecConfig;
 pub use ipc::{Bus, Envelope, Publisher, SlicePublisher, SliceSubscriber, Subscriber};
 pub use lockstep::LockStep;
 pub use node::{Context, Input, Node, NodeSpec, NodeStats, Output, Setup, SliceInput, SliceOutput, TickCause, Trigger};
-pub use realtime::{Realtime, RealtimeHandle, wall_clock};
+pub use realtime::{Realtime, RealtimeHandle};

@@ -39,6 +39,7 @@ struct Slot {
     ports: Vec<Box<dyn Any>>,
     spec: NodeSpec,
     stats: NodeStats,
+    ages: crate::latency::Window,
     next_period: Option<Stamp>,
     woken: Option<Stamp>,
     next_tick: Option<Stamp>,
@@ -96,6 +97,7 @@ impl LockStep {
             ports,
             spec,
             stats: NodeStats::default(),
+            ages: Default::default(),
             next_period,
             woken: None,
             next_tick,
@@ -205,6 +207,7 @@ impl LockStep {
             dropped: &mut s.stats.dropped,
             next_tick: &mut s.next_tick,
             node: &s.name,
+            ages: &mut s.ages,
         };
         s.stats.ticks += 1;
         if let Err(e) = s.node.tick(&mut ctx) {

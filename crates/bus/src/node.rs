@@ -215,6 +215,7 @@ pub struct Context<'a> {
     pub(crate) dropped: &'a mut u64,
     pub(crate) next_tick: &'a mut Option<Stamp>,
     pub(crate) node: &'a str,
+    pub(crate) ages: &'a mut crate::latency::Window,
 }
 
 impl Context<'_> {
@@ -231,6 +232,15 @@ impl Context<'_> {
     /// True when this tick is `input`'s timeout.
     pub fn timed_out<T>(&self, input: &Input<T>) -> bool {
         self.cause == TickCause::InputTimeout(input.idx)
+    }
+
+    /// Records how old `stamp` is now: the age of the data this tick acts on (the e-stop chain
+    /// reports the scan behind each thrust command it passes on: scan-to-thrust). The executor
+    /// publishes the ages' p50, p99 and max on `system/health`. An unset stamp is ignored.
+    pub fn observe_age(&mut self, stamp: Stamp) {
+        if stamp.0 > 0 {
+            self.ages.push((self.now.0 - stamp.0).max(0) as u64);
+        }
     }
 
     /// Asks for an extra tick at `at` (for sources that emit at times of their own).

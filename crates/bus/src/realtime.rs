@@ -6,7 +6,9 @@
 //! published once a second on `system/health`. No node ticks before every node is set up and
 //! no topic has two writers.
 
+use crate::clock::RunClock;
 use crate::ipc::Bus;
+use crate::latency::Window;
 use crate::node::{Backend, Context, Node, NodeSpec, NodeStats, Setup, TickCause, Writers};
 use crate::shm::IpcPorts;
 use crate::{BusConfig, BusError, ExecConfig};
@@ -17,17 +19,11 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-/// UTC now, ns: the Realtime clock. Only executors read it; nodes get it from their context.
-pub fn wall_clock() -> Stamp {
-    let ns =
-        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos() as i64).unwrap_or(0);
-    Stamp(ns)
-}
-
 /// The multi-threaded executor on shared memory.
 pub struct Realtime {
     bus: BusConfig,
     exec: ExecConfig,
+    clock: RunClock,
     nodes: Vec<Box<dyn Node>>,
 }
 
@@ -46,7 +42,13 @@ const NODE_STACK: usize = 16 << 20;
 impl Realtime {
     /// An executor on the run `bus`, with per-node overrides `exec`.
     pub fn new(bus: BusConfig, exec: ExecConfig) -> Self {
-        Self { bus, exec, nodes: Vec::new() }
+        Self { bus, exec, clock: RunClock::wall(), nodes: Vec::new() }
+    }
+
+    /// Runs on `clock` instead of the wall clock (a simulator's, followed from `system/clock`).
+    pub fn with_clock(mut self, clock: RunClock) -> Self {
+        self.clock = clock;
+        self
     }
 
     /// Adds a node.
@@ -69,11 +71,11 @@ impl Realtime {
         for node in self.nodes {
             let name = node.name().to_string();
             let (bus, exec, stop2, ready) = (self.bus.clone(), self.exec.clone(), stop.clone(), ready_tx.clone());
-            let go2 = go.clone();
+            let (go2, clock) = (go.clone(), self.clock.clone());
             let h = std::thread::Builder::new()
                 .name(name.clone())
                 .stack_size(NODE_STACK)
-                .spawn(move || run_node(node, &bus, &exec, &stop2, ready, &go2))?;
+                .spawn(move || run_node(node, &bus, &exec, &clock, &stop2, ready, &go2))?;
             threads.push((name, h));
         }
         drop(ready_tx);
@@ -124,7 +126,8 @@ impl RealtimeHandle {
     }
 }
 
-fn health(name: &str, s: &NodeStats, now: Stamp, max_ns: u64, last_ns: u64) -> NodeHealth {
+fn health(name: &str, s: &NodeStats, now: Stamp, last_ns: u64, ticks: &Window, ages: &Window) -> NodeHealth {
+    let (t, a) = (ticks.percentiles(), ages.percentiles());
     NodeHealth {
         stamp: now,
         node: FixedStr::truncated(name),
@@ -133,8 +136,14 @@ fn health(name: &str, s: &NodeStats, now: Stamp, max_ns: u64, last_ns: u64) -> N
         input_timeouts: s.input_timeouts,
         errors: s.errors,
         dropped: s.dropped,
-        max_tick_ns: max_ns,
+        max_tick_ns: t.max,
         last_tick_ns: last_ns,
+        tick_p50_ns: t.p50,
+        tick_p99_ns: t.p99,
+        ages: a.count,
+        age_p50_ns: a.p50,
+        age_p99_ns: a.p99,
+        age_max_ns: a.max,
     }
 }
 
@@ -173,6 +182,7 @@ fn run_node(
     mut node: Box<dyn Node>,
     bus_cfg: &BusConfig,
     exec: &ExecConfig,
+    clock: &RunClock,
     stop: &AtomicBool,
     ready: std::sync::mpsc::Sender<Result<(String, NodeSpec), BusError>>,
     go: &Go,
@@ -209,7 +219,8 @@ fn run_node(
     drop(ready);
 
     let mut stats = NodeStats::default();
-    let period_guard = match spec.period.map(|p| waitset.attach_interval(p)) {
+    // Periods and timeouts are in the run's time; the WaitSet counts wall time.
+    let period_guard = match spec.period.map(|p| waitset.attach_interval(clock.to_wall(p))) {
         Some(Ok(g)) => Some(g),
         Some(Err(e)) => {
             tracing::error!(node = %name, error = ?e, "cannot attach the period; the node will only wake on inputs");
@@ -220,7 +231,7 @@ fn run_node(
     let mut guards = Vec::new();
     for (port, l, trig) in &ports.listeners {
         let g = match trig.timeout() {
-            Some(d) => waitset.attach_deadline(l, d),
+            Some(d) => waitset.attach_deadline(l, clock.to_wall(d)),
             None => waitset.attach_notification(l),
         };
         match g {
@@ -229,18 +240,20 @@ fn run_node(
         }
     }
 
-    let deadline = spec.deadline.or(spec.period);
+    let deadline = spec.deadline.or(spec.period).map(|d| clock.to_wall(d));
+    let period_wall = spec.period.map(|p| clock.to_wall(p));
     let start = Instant::now();
-    let mut next_due = spec.period.map(|p| start + p);
+    let mut next_due = period_wall.map(|p| start + p);
     let mut next_tick: Option<Stamp> = spec.first_tick;
     let mut dropped = 0u64;
-    let (mut max_ns, mut last_ns) = (0u64, 0u64);
+    let mut last_ns = 0u64;
+    let (mut tick_times, mut ages) = (Window::default(), Window::default());
     let mut last_health = Instant::now();
 
     while !stop.load(Ordering::Relaxed) {
         let mut cause: Option<TickCause> = None;
         let timeout = match next_tick {
-            Some(t) => Duration::from_nanos((t.0 - wall_clock().0).max(0) as u64).min(STOP_POLL),
+            Some(t) => clock.to_wall(Duration::from_nanos((t.0 - clock.now().0).max(0) as u64)).min(STOP_POLL),
             None => STOP_POLL,
         };
         let r = waitset.wait_and_process_once_with_timeout(
@@ -268,7 +281,7 @@ fn run_node(
         for (_, _, _, l) in &guards {
             let _ = l.try_wait(|_| {});
         }
-        let now = wall_clock();
+        let now = clock.now();
         if cause.is_none() && next_tick.is_some_and(|t| t <= now) {
             cause = Some(TickCause::Scheduled);
         }
@@ -277,7 +290,7 @@ fn run_node(
             next_tick = None;
         }
         if cause == TickCause::Period
-            && let (Some(due), Some(p)) = (next_due.as_mut(), spec.period)
+            && let (Some(due), Some(p)) = (next_due.as_mut(), period_wall)
         {
             let late = Instant::now().saturating_duration_since(*due);
             if deadline.is_some_and(|d| late > d) {
@@ -288,25 +301,33 @@ fn run_node(
             }
         }
         let t0 = Instant::now();
-        let mut ctx =
-            Context { now, cause, ports: &mut port_vec, dropped: &mut dropped, next_tick: &mut next_tick, node: &name };
+        let mut ctx = Context {
+            now,
+            cause,
+            ports: &mut port_vec,
+            dropped: &mut dropped,
+            next_tick: &mut next_tick,
+            node: &name,
+            ages: &mut ages,
+        };
         stats.ticks += 1;
         if let Err(e) = node.tick(&mut ctx) {
             stats.errors += 1;
             tracing::warn!(node = %name, error = %e, "tick failed");
         }
         last_ns = t0.elapsed().as_nanos() as u64;
-        max_ns = max_ns.max(last_ns);
+        tick_times.push(last_ns);
         stats.dropped = dropped;
         if last_health.elapsed() >= Duration::from_secs(1) {
             last_health = Instant::now();
-            let h = health(&name, &stats, now, max_ns, last_ns);
+            let h = health(&name, &stats, now, last_ns, &tick_times, &ages);
             if health_pub.send(now, &h).is_err() {
                 dropped += 1;
             }
         }
     }
     stats.dropped = dropped;
-    let _ = health_pub.send(wall_clock(), &health(&name, &stats, wall_clock(), max_ns, last_ns));
+    let now = clock.now();
+    let _ = health_pub.send(now, &health(&name, &stats, now, last_ns, &tick_times, &ages));
     stats
 }

@@ -50,6 +50,8 @@ pub struct EStopChain {
     heartbeat: Option<Stamp>,
     /// Why the last command was chosen, logged when it changes.
     last_reason: &'static str,
+    /// The newest scan whose age at the motors has been reported.
+    last_scan: Stamp,
 }
 
 impl EStopChain {
@@ -63,6 +65,7 @@ impl EStopChain {
             estop: EStop::default(),
             heartbeat: None,
             last_reason: "start",
+            last_scan: Stamp::ZERO,
         }
     }
 
@@ -96,7 +99,8 @@ impl Node for EStopChain {
 
     fn setup(&mut self, s: &mut Setup<'_>) -> Result<(), BusError> {
         self.ports = Some(Ports {
-            auto: s.subscribe::<topic::ThrustAuto>(Trigger::Poll)?,
+            // Autonomy's command wakes the chain: it reaches the motors as soon as it is made.
+            auto: s.subscribe::<topic::ThrustAuto>(Trigger::Wake)?,
             manual: s.subscribe::<topic::ThrustManual>(Trigger::Poll)?,
             estop: s.subscribe::<topic::EStop>(Trigger::Poll)?,
             heartbeat: s.subscribe::<topic::Heartbeat>(Trigger::Poll)?,
@@ -111,7 +115,8 @@ impl Node for EStopChain {
         let now = ctx.now();
         // Arrival time, not the sender's stamp: a sender with a wrong clock cannot keep a
         // command alive.
-        if let Some(c) = ctx.latest(&p.auto) {
+        let new_auto = ctx.latest(&p.auto);
+        if let Some(c) = new_auto {
             self.auto = Some((now, c));
         }
         if let Some(c) = ctx.latest(&p.manual) {
@@ -129,6 +134,14 @@ impl Node for EStopChain {
             self.last_reason = why;
         }
         ctx.publish(&p.out, &cmd);
+        // Scan-to-thrust: the first time a scan's decision goes to the motors, its age.
+        if let Some(a) = new_auto
+            && cmd.source == ThrustSource::Auto
+            && a.scan_stamp > self.last_scan
+        {
+            self.last_scan = a.scan_stamp;
+            ctx.observe_age(a.scan_stamp);
+        }
         Ok(())
     }
 }

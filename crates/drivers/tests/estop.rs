@@ -11,7 +11,7 @@ use std::rc::Rc;
 use std::time::Duration;
 
 fn cmd(l: f32, r: f32) -> ThrustCommand {
-    ThrustCommand { stamp: Stamp::ZERO, left: l, right: r, source: ThrustSource::Auto }
+    ThrustCommand { stamp: Stamp::ZERO, left: l, right: r, source: ThrustSource::Auto, scan_stamp: Stamp::ZERO }
 }
 
 #[test]

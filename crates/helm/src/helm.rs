@@ -541,7 +541,7 @@ impl Helm {
         d.heading = hold;
         d.goal_reached = held;
         d.reason = FixedStr::truncated(if held { "holding the observation heading" } else { "turning in place" });
-        Some(ThrustCommand { stamp: now, left, right, source: ThrustSource::Auto })
+        Some(ThrustCommand { stamp: now, left, right, source: ThrustSource::Auto, scan_stamp: Stamp::ZERO })
     }
 
     /// A gate pass waiting for its gate made from the tracker's, once it is listed; a dock
@@ -586,7 +586,7 @@ impl Helm {
             (DockPhase::GoAround, _) => "off the axis at the mouth: backing to line up again",
         });
         let (left, right) = st.thrust;
-        Some(ThrustCommand { stamp: now, left, right, source: ThrustSource::Auto })
+        Some(ThrustCommand { stamp: now, left, right, source: ThrustSource::Auto, scan_stamp: Stamp::ZERO })
     }
 
     /// Whether there is a goal to plan for, with the obstacle list fresh when avoiding.
@@ -822,7 +822,7 @@ impl Helm {
         d.speed = speed;
         d.utility = c.utility;
         d.reason = FixedStr::default();
-        (c, ThrustCommand { stamp: now, left, right, source: ThrustSource::Auto })
+        (c, ThrustCommand { stamp: now, left, right, source: ThrustSource::Auto, scan_stamp: Stamp::ZERO })
     }
 
     /// The decision's behaviors at the chosen cell `c`: the goal, then the avoidance

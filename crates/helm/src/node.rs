@@ -7,7 +7,7 @@
 
 use crate::helm::{BoatState, Helm, HelmConfig};
 use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, SliceOutput, Trigger};
-use robotx_msgs::{HelmGridMeta, topic};
+use robotx_msgs::{HelmGridMeta, Stamp, ThrustCommand, topic};
 use robotx_nav::{NavPorts, NavSource};
 use std::time::Duration;
 
@@ -28,6 +28,8 @@ pub struct HelmNode {
     nav: NavSource,
     period: Duration,
     ports: Option<Ports>,
+    /// The stamp of the newest obstacle list taken in (its lidar scan's), for the thrust.
+    scan_stamp: Stamp,
 }
 
 /// Why the helm node could not be made.
@@ -39,7 +41,7 @@ impl HelmNode {
     /// A helm with `cfg`, ticking every `period`.
     pub fn new(cfg: HelmConfig, period: Duration) -> Result<Self, DomainError> {
         let helm = Helm::new(cfg).ok_or(DomainError(cfg.domain))?;
-        Ok(Self { helm, nav: NavSource::new(), period, ports: None })
+        Ok(Self { helm, nav: NavSource::new(), period, ports: None, scan_stamp: Stamp::ZERO })
     }
 
     /// The helm.
@@ -57,7 +59,9 @@ impl Node for HelmNode {
         self.ports = Some(Ports {
             nav: NavPorts::setup(s)?,
             command: s.subscribe::<topic::HelmCommand>(Trigger::Poll)?,
-            obstacles: s.subscribe::<topic::Obstacles>(Trigger::Poll)?,
+            // A new obstacle list wakes the helm (besides its period), so the decision after an
+            // obstacle appears is made on it, not up to a period later.
+            obstacles: s.subscribe::<topic::Obstacles>(Trigger::Wake)?,
             gates: s.subscribe::<topic::Gates>(Trigger::Poll)?,
             decision: s.publish::<topic::HelmDecision>()?,
             thrust: s.publish::<topic::ThrustAuto>()?,
@@ -80,12 +84,16 @@ impl Node for HelmNode {
         });
         let helm = &mut self.helm;
         ctx.read(&p.gates, |g| helm.on_gates(g));
-        ctx.read(&p.obstacles, |o| helm.on_obstacles(o, now));
+        let scan = &mut self.scan_stamp;
+        ctx.read(&p.obstacles, |o| {
+            *scan = (*scan).max(o.stamp);
+            helm.on_obstacles(o, now)
+        });
         ctx.read(&p.command, |c| helm.on_command(c, now, boat.as_ref()));
         let d = self.helm.config().domain;
         let out = self.helm.tick(now, boat.as_ref());
         ctx.publish(&p.decision, out.decision);
-        ctx.publish(&p.thrust, &out.thrust);
+        ctx.publish(&p.thrust, &ThrustCommand { scan_stamp: self.scan_stamp, ..out.thrust });
         if let Some((g, c)) = out.grid
             && d.cells() <= 360 * 21
         {

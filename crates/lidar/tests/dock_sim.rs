@@ -131,6 +131,7 @@ impl Node for BerthDriver {
             left: (common - diff).clamp(-1.0, 1.0) as f32,
             right: (common + diff).clamp(-1.0, 1.0) as f32,
             source: ThrustSource::Auto,
+            scan_stamp: Default::default(),
         };
         ctx.publish(&out, &cmd);
         Ok(())

@@ -171,12 +171,16 @@ pub struct ThrustCommand {
     pub right: f32,
     /// Who issued it.
     pub source: ThrustSource,
+    /// The stamp of the newest lidar scan behind the command (0: none): the helm sets it from
+    /// the obstacle list it used and the e-stop chain passes it on, so the age of the scan at
+    /// the motors (scan-to-thrust) is measured on `system/health`.
+    pub scan_stamp: Stamp,
 }
 
 impl ThrustCommand {
     /// Zero thrust from `source`.
     pub fn zero(stamp: Stamp, source: ThrustSource) -> Self {
-        Self { stamp, left: 0.0, right: 0.0, source }
+        Self { stamp, left: 0.0, right: 0.0, source, scan_stamp: Stamp::ZERO }
     }
 
     /// The command with both sides clamped to -1..1 (NaN becomes 0).

@@ -89,4 +89,17 @@ pub struct NodeHealth {
     pub max_tick_ns: u64,
     /// Last tick's duration, ns.
     pub last_tick_ns: u64,
+    /// Median tick duration over the last ticks (the executor's window), ns.
+    pub tick_p50_ns: u64,
+    /// 99th-percentile tick duration over the same window, ns.
+    pub tick_p99_ns: u64,
+    /// Ages the node reported (`Context::observe_age`: for the e-stop chain, the age of the
+    /// lidar scan behind each thrust command it passed on, scan-to-thrust); 0: none.
+    pub ages: u64,
+    /// Median reported age over the executor's window, ns.
+    pub age_p50_ns: u64,
+    /// 99th-percentile reported age over the window, ns.
+    pub age_p99_ns: u64,
+    /// Largest reported age of the run, ns.
+    pub age_max_ns: u64,
 }

@@ -4,7 +4,7 @@
 //! (`robotx_drivers::EStopChain`), which a run must include, as on the boat.
 
 use robotx_bus::{BusError, Context, Node, NodeError, Output, Setup};
-use robotx_msgs::{ThrustCommand, ThrustSource, topic};
+use robotx_msgs::{Stamp, ThrustCommand, ThrustSource, topic};
 use std::time::Duration;
 
 /// Thrust `(left, right)` in -1..1 at time `t` s, or `None` to send nothing.
@@ -42,7 +42,10 @@ impl Node for Helmsman {
     fn tick(&mut self, ctx: &mut Context<'_>) -> Result<(), NodeError> {
         let out = self.out.ok_or("helmsman not set up")?;
         if let Some((left, right)) = (self.script)(ctx.now().secs_f64()) {
-            ctx.publish(&out, &ThrustCommand { stamp: ctx.now(), left, right, source: ThrustSource::Auto });
+            ctx.publish(
+                &out,
+                &ThrustCommand { stamp: ctx.now(), left, right, source: ThrustSource::Auto, scan_stamp: Stamp::ZERO },
+            );
         }
         Ok(())
     }

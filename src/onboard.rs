@@ -1,0 +1,219 @@
+//! `robotx run`: the onboard stack under the Realtime executor over iceoryx2, its sensors from
+//! the drivers or from `robotx sim --serve` in another process.
+//!
+//! The stack is built from the judges' announcement, so the run first waits for
+//! `mission/briefing`. When `system/clock` says the clock is simulated, the executor follows it
+//! ([`RunClock`]): a simulator served at a multiple of real time drives the stack at that
+//! multiple, and every stamp on the bus is on the simulator's clock. With no simulated clock
+//! (the boat), the executor runs on the wall clock.
+
+use crate::stack::{self, StackConfig};
+use anyhow::{Context as _, Result, bail};
+use robotx_bus::{Bus, BusConfig, ExecConfig, Realtime, RunClock};
+use robotx_msgs::{Briefing, ClockTick, NodeHealth, topic};
+use std::collections::BTreeMap;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// What an onboard run needs.
+#[derive(Clone, Debug)]
+pub struct OnboardOptions {
+    /// The run's bus.
+    pub bus: BusConfig,
+    /// Per-node executor settings.
+    pub exec: ExecConfig,
+    /// The stack's configuration.
+    pub stack: StackConfig,
+    /// Seconds to wait for the judges' briefing.
+    pub wait_s: f64,
+    /// Stop after this many seconds of the run's clock (`None`: until stopped).
+    pub duration_s: Option<f64>,
+    /// Seconds between health summaries.
+    pub summary_every_s: f64,
+}
+
+/// The newest health of every node, as `system/health` carries it.
+#[derive(Clone, Debug, Default)]
+pub struct HealthBoard {
+    /// By node name.
+    pub nodes: BTreeMap<String, NodeHealth>,
+}
+
+impl HealthBoard {
+    /// Takes in one report.
+    pub fn update(&mut self, h: &NodeHealth) {
+        self.nodes.insert(h.node.as_str().to_owned(), *h);
+    }
+
+    /// One line per node: ticks, misses, timeouts, errors, drops, tick times (p50, p99, max);
+    /// then the scan-to-thrust age (p50, p99, max) the e-stop chain measures.
+    pub fn table(&self) -> String {
+        let ms = |ns: u64| ns as f64 * 1e-6;
+        let mut s = format!(
+            "{:<16} {:>8} {:>7} {:>8} {:>6} {:>7} {:>9} {:>9} {:>9}\n",
+            "node", "ticks", "missed", "timeouts", "errors", "dropped", "tick p50", "p99", "max"
+        );
+        for (n, h) in &self.nodes {
+            s += &format!(
+                "{n:<16} {:>8} {:>7} {:>8} {:>6} {:>7} {:>7.2}ms {:>7.2}ms {:>7.2}ms\n",
+                h.ticks,
+                h.deadline_misses,
+                h.input_timeouts,
+                h.errors,
+                h.dropped,
+                ms(h.tick_p50_ns),
+                ms(h.tick_p99_ns),
+                ms(h.max_tick_ns)
+            );
+        }
+        if let Some(h) = self.scan_to_thrust() {
+            s += &format!(
+                "scan-to-thrust: p50 {:.2} ms, p99 {:.2} ms, max {:.2} ms over {} scans\n",
+                ms(h.age_p50_ns),
+                ms(h.age_p99_ns),
+                ms(h.age_max_ns),
+                h.ages
+            );
+        }
+        s
+    }
+
+    /// The e-stop chain's report, when it has measured scan-to-thrust ages.
+    pub fn scan_to_thrust(&self) -> Option<&NodeHealth> {
+        self.nodes.get("estop_chain").filter(|h| h.ages > 0)
+    }
+}
+
+/// How an onboard run ended.
+#[derive(Clone, Debug)]
+pub struct OnboardReport {
+    /// The course the judges announced.
+    pub course: String,
+    /// True when the executor followed a simulator's clock.
+    pub simulated_clock: bool,
+    /// Seconds run on the run's clock.
+    pub run_s: f64,
+    /// Every node's last health.
+    pub health: HealthBoard,
+}
+
+/// Waits up to `wait` for the judges' briefing, and for the clock that comes with it.
+fn wait_for_briefing(bus: &Bus, wait: Duration, stop: &AtomicBool) -> Result<(Briefing, Option<ClockTick>)> {
+    let mut briefs = bus.subscriber::<topic::Briefing>()?;
+    let mut clocks = bus.subscriber::<topic::Clock>()?;
+    let t0 = Instant::now();
+    let (mut brief, mut clock, mut brief_at) = (None, None, None);
+    while !stop.load(Ordering::Relaxed) {
+        clocks.drain(|c| clock = Some(*c))?;
+        briefs.drain(|b| brief = Some(*b))?;
+        if brief.is_some() && brief_at.is_none() {
+            brief_at = Some(Instant::now());
+        }
+        // A simulator announces its clock every 10 ms: half a second after the briefing with no
+        // clock, this is the boat, on the wall clock.
+        if let (Some(b), Some(at)) = (brief, brief_at)
+            && (clock.is_some() || at.elapsed() > Duration::from_millis(500))
+        {
+            return Ok((b, clock.filter(|c| c.simulated)));
+        }
+        if t0.elapsed() > wait {
+            bail!(
+                "no briefing on {} within {:.0} s: are the judges (or robotx sim --serve) up, on this bus prefix?",
+                <topic::Briefing as robotx_msgs::Topic>::NAME,
+                wait.as_secs_f64()
+            );
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    bail!("stopped while waiting for the briefing")
+}
+
+/// Keeps `clock` anchored to the simulator's `system/clock` until `stop`.
+fn follow_clock(cfg: BusConfig, clock: RunClock, stop: Arc<AtomicBool>) -> std::thread::JoinHandle<()> {
+    std::thread::spawn(move || {
+        let sub = Bus::new(&cfg, "clock_follower").and_then(|b| Ok((b.subscriber::<topic::Clock>()?, b)));
+        let (mut sub, _bus) = match sub {
+            Ok(s) => s,
+            Err(e) => {
+                tracing::error!(error = %e, "cannot follow the simulator's clock; it free-runs at its rate");
+                return;
+            }
+        };
+        while !stop.load(Ordering::Relaxed) {
+            let mut last = None;
+            if sub.drain(|c| last = Some(c.stamp)).is_ok()
+                && let Some(t) = last
+            {
+                clock.sync(t);
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    })
+}
+
+/// Runs the stack until `stop` is set or the duration is up; `summary` gets the health board
+/// every `summary_every_s`.
+pub fn run_onboard(
+    o: &OnboardOptions,
+    stop: &Arc<AtomicBool>,
+    mut summary: impl FnMut(f64, &HealthBoard),
+) -> Result<OnboardReport> {
+    if !(o.wait_s.is_finite() && o.wait_s > 0.0) {
+        bail!("the wait for the briefing must be a positive number of seconds, got {}", o.wait_s);
+    }
+    let bus = Bus::new(&o.bus, "robotx_run").context("joining the bus")?;
+    tracing::info!(prefix = %o.bus.prefix, "waiting for the judges' briefing");
+    let (brief, sim_clock) = wait_for_briefing(&bus, Duration::from_secs_f64(o.wait_s), stop)?;
+    let clock = match sim_clock {
+        Some(c) => match RunClock::follow(c.stamp, c.rate as f64) {
+            Some(clock) => clock,
+            None => bail!("the simulator announces a clock rate of {} (must be within 0.01..=100)", c.rate),
+        },
+        None => RunClock::wall(),
+    };
+    tracing::info!(
+        course = brief.course.as_str(),
+        clock = if clock.is_wall() { "wall".to_owned() } else { format!("simulated, {}x", clock.rate()) },
+        "briefing received; starting the stack"
+    );
+    let follower = (!clock.is_wall()).then(|| follow_clock(o.bus.clone(), clock.clone(), stop.clone()));
+    let mut rt = Realtime::new(o.bus.clone(), o.exec.clone()).with_clock(clock.clone());
+    for n in stack::nodes(&brief, &o.stack)? {
+        rt.add_boxed(n);
+    }
+    let mut health = bus.subscriber::<topic::Health>()?;
+    let handle = rt.start()?;
+    let start = clock.now();
+    let mut board = HealthBoard::default();
+    let mut next_summary = o.summary_every_s;
+    let elapsed = |c: &RunClock| (c.now().0 - start.0) as f64 * 1e-9;
+    while !stop.load(Ordering::Relaxed) {
+        std::thread::sleep(Duration::from_millis(50));
+        let _ = health.drain(|h| board.update(h));
+        let t = elapsed(&clock);
+        if o.summary_every_s > 0.0 && t >= next_summary {
+            next_summary += o.summary_every_s;
+            summary(t, &board);
+        }
+        if o.duration_s.is_some_and(|d| t >= d) {
+            break;
+        }
+    }
+    let run_s = elapsed(&clock);
+    let stats = handle.stop();
+    stop.store(true, Ordering::Relaxed);
+    if let Some(f) = follower {
+        let _ = f.join();
+    }
+    let _ = health.drain(|h| board.update(h));
+    for (name, s) in stats {
+        tracing::debug!(node = %name, ticks = s.ticks, errors = s.errors, "node stopped");
+    }
+    Ok(OnboardReport {
+        course: brief.course.as_str().to_owned(),
+        simulated_clock: !clock.is_wall(),
+        run_s,
+        health: board,
+    })
+}

@@ -1,0 +1,137 @@
+//! `robotx sim --serve`: the simulator alone, at wall-clock speed or a set multiple of it, for a
+//! stack in another process (`robotx run`) over iceoryx2.
+//!
+//! The world, its sensors and the judge run under LockStep as in `robotx sim`, so the
+//! simulator itself stays deterministic; the loop paces LockStep against the wall (sleeping
+//! when ahead, counting when it falls behind), and the [`BridgeNode`] carries the drivers'
+//! topics out and the stack's thrust, reports and status back. The judges score from what
+//! they see, as in every run.
+
+use crate::bridge::BridgeNode;
+use crate::run::{RunOptions, RunReport, course_with_faults, environment, labelled_track};
+use crate::summary::{Event, SummaryNode};
+use anyhow::{Result, bail};
+use robotx_bus::{BusConfig, LockStep};
+use robotx_sim::{JudgeView, Scorecard, SimNode};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// A served run.
+#[derive(Clone, Debug)]
+pub struct ServeOptions {
+    /// The course, weather, sensors and duration, as for `robotx sim` (the stack part is unused:
+    /// the stack runs in the other process; its calibration is the simulator's).
+    pub run: RunOptions,
+    /// Simulated seconds per wall second (1: real time).
+    pub speed: f64,
+    /// The run's bus.
+    pub bus: BusConfig,
+    /// Announce the course on `mission/briefing` (off when the judges announce it over
+    /// RoboCommand instead).
+    pub announce: bool,
+}
+
+/// Wall seconds the simulator may fall behind its pace before it says so.
+const BEHIND_WARN_S: f64 = 0.5;
+
+/// How a served run went, besides its report.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Pacing {
+    /// Steps that ended later than their wall-clock time by more than [`BEHIND_WARN_S`].
+    pub late_steps: u64,
+    /// The most the simulator fell behind its pace, s.
+    pub max_behind_s: f64,
+    /// Thrust commands that came from the stack.
+    pub thrust_received: u64,
+    /// Samples dropped on the way to the bus.
+    pub dropped: u64,
+}
+
+/// Runs `o` until the mission is through, the duration is up or `stop` is set.
+pub fn serve(o: &ServeOptions, stop: &AtomicBool, mut progress: impl FnMut(&Event)) -> Result<(RunReport, Pacing)> {
+    if !(o.speed.is_finite() && robotx_bus::clock::RATE_RANGE.contains(&o.speed)) {
+        bail!(
+            "--speed must be within {}..={}, got {}",
+            robotx_bus::clock::RATE_RANGE.start(),
+            robotx_bus::clock::RATE_RANGE.end(),
+            o.speed
+        );
+    }
+    let r = &o.run;
+    let limit = r.duration_s.unwrap_or(r.course.announcement.run_time_s);
+    if !(limit.is_finite() && limit > 0.0 && limit <= 86_400.0) {
+        bail!("the run's duration must be within 0..=86400 s, got {limit}");
+    }
+    let Some(sensors) = &r.sensors else { bail!("a served run needs the simulated sensors (the stack has no other)") };
+    let mut ls = LockStep::new();
+    let (env, course) = (environment(r), course_with_faults(r));
+    let (mut sim, _handle) = SimNode::with_sensors(&course, env, sensors.clone(), &r.stack.calib, r.seed)?;
+    sim.set_announce(o.announce);
+    ls.add(sim)?;
+    let (bridge, stats) = BridgeNode::new(&o.bus, o.speed, o.announce)?;
+    ls.add(bridge)?;
+    let (node, seen) = SummaryNode::new();
+    ls.add(node)?;
+    let (node, judged) = JudgeView::new();
+    ls.add(node)?;
+
+    let step = Duration::from_millis(10);
+    let t0 = Instant::now();
+    let mut pacing = Pacing::default();
+    let (mut t, mut shown, mut next_progress) = (0.0f64, 0usize, 1.0f64);
+    while t < limit && !stop.load(Ordering::Relaxed) {
+        ls.run_for(step);
+        t += step.as_secs_f64();
+        let due = t / o.speed;
+        let wall = t0.elapsed().as_secs_f64();
+        if wall < due {
+            std::thread::sleep(Duration::from_secs_f64(due - wall));
+        } else if wall - due > BEHIND_WARN_S {
+            if pacing.late_steps == 0 {
+                tracing::warn!(behind_s = wall - due, "the simulator cannot keep its pace");
+            }
+            pacing.late_steps += 1;
+        }
+        pacing.max_behind_s = pacing.max_behind_s.max(wall - due);
+        if t + 1e-9 >= next_progress {
+            next_progress += 1.0;
+            let s = seen.lock();
+            for e in &s.events[shown..] {
+                progress(e);
+            }
+            shown = s.events.len();
+            if r.stop_when_done && s.done_at.is_some_and(|d| t >= d + 3.0) {
+                break;
+            }
+        }
+    }
+    let wall_s = t0.elapsed().as_secs_f64();
+    drop(ls);
+    pacing.thrust_received = stats.thrust.load(Ordering::Relaxed);
+    pacing.dropped = stats.dropped.load(Ordering::Relaxed);
+    let s = seen.snapshot();
+    let j = judged.snapshot();
+    let Some(score) = j.score else { bail!("the simulator published no scorecard on sim/score") };
+    let track = labelled_track(&j.track, &s.events);
+    Ok((
+        RunReport {
+            course: r.course.name.clone(),
+            course_run_time_s: r.course.announcement.run_time_s,
+            scorecard: Scorecard::from_msg(&score),
+            simulated_s: t,
+            wall_s,
+            mission_done: s.done_at.is_some(),
+            events: s.events,
+            contacts: j.contacts,
+            track,
+            tracks: s.tracks,
+            gates: s.gates,
+            pinger: s.pinger,
+            dock: s.dock,
+            reports: s.reports,
+            counts: s.counts,
+            recorded: None,
+        },
+        pacing,
+    ))
+}
