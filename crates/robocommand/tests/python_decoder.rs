@@ -80,16 +80,29 @@ fn course_json(c: &proto::RxCourse) -> Value {
 }
 
 fn task_report_json(r: &proto::TaskReport) -> Value {
-    let (mut nav, mut ac, mut dock, mut light, mut obs) = (Value::Null, Value::Null, Value::Null, Value::Null, Value::Null);
+    let (mut nav, mut ac, mut dock, mut light, mut obs) =
+        (Value::Null, Value::Null, Value::Null, Value::Null, Value::Null);
     let which = match &r.body {
-        Some(Body::Navigation(_)) => { nav = json!({}); "navigation" }
+        Some(Body::Navigation(_)) => {
+            nav = json!({});
+            "navigation"
+        }
         Some(Body::Acoustic(a)) => {
             ac = json!({"position": a.position.as_ref().map_or(Value::Null, ll), "colour": a.colour});
             "acoustic"
         }
-        Some(Body::Docking(d)) => { dock = json!({"shape": d.shape, "bay": d.bay}); "docking" }
-        Some(Body::LightBuoy(l)) => { light = json!({"sequence": l.sequence}); "light_buoy" }
-        Some(Body::Obstacles(_)) => { obs = json!({}); "obstacles" }
+        Some(Body::Docking(d)) => {
+            dock = json!({"shape": d.shape, "bay": d.bay});
+            "docking"
+        }
+        Some(Body::LightBuoy(l)) => {
+            light = json!({"sequence": l.sequence});
+            "light_buoy"
+        }
+        Some(Body::Obstacles(_)) => {
+            obs = json!({});
+            "obstacles"
+        }
         None => unreachable!(),
     };
     json!({"navigation": nav, "acoustic": ac, "docking": dock, "light_buoy": light, "obstacles": obs,
@@ -161,7 +174,11 @@ fn python_decodes_what_rust_encodes_field_by_field() {
     };
     let bodies = [
         rx_report::Body::Heartbeat(hb),
-        rx_report::Body::TaskReport(proto::TaskReport { body: Some(Body::Navigation(proto::NavigationReport {})), confidence: 1.0, text: "both gates".into() }),
+        rx_report::Body::TaskReport(proto::TaskReport {
+            body: Some(Body::Navigation(proto::NavigationReport {})),
+            confidence: 1.0,
+            text: "both gates".into(),
+        }),
         rx_report::Body::TaskReport(proto::TaskReport {
             body: Some(Body::Acoustic(proto::AcousticReport {
                 position: Some(proto::LatLng { latitude: -33.72345678901, longitude: 150.68012345678 }),
@@ -170,13 +187,23 @@ fn python_decodes_what_rust_encodes_field_by_field() {
             confidence: 0.8125,
             text: "pinger by the yellow buoy".into(),
         }),
-        rx_report::Body::TaskReport(proto::TaskReport { body: Some(Body::Docking(proto::DockingReport { shape: proto::Shape::Triangle as i32, bay: 2 })), confidence: 0.6, text: String::new() }),
         rx_report::Body::TaskReport(proto::TaskReport {
-            body: Some(Body::LightBuoy(proto::LightBuoyReport { sequence: vec![proto::Colour::Red as i32, proto::Colour::Blue as i32, proto::Colour::Green as i32] })),
+            body: Some(Body::Docking(proto::DockingReport { shape: proto::Shape::Triangle as i32, bay: 2 })),
+            confidence: 0.6,
+            text: String::new(),
+        }),
+        rx_report::Body::TaskReport(proto::TaskReport {
+            body: Some(Body::LightBuoy(proto::LightBuoyReport {
+                sequence: vec![proto::Colour::Red as i32, proto::Colour::Blue as i32, proto::Colour::Green as i32],
+            })),
             confidence: 0.9,
             text: "rbg".into(),
         }),
-        rx_report::Body::TaskReport(proto::TaskReport { body: Some(Body::Obstacles(proto::ObstaclesReport {})), confidence: 0.0, text: "ünïcode ✓".into() }),
+        rx_report::Body::TaskReport(proto::TaskReport {
+            body: Some(Body::Obstacles(proto::ObstaclesReport {})),
+            confidence: 0.0,
+            text: "ünïcode ✓".into(),
+        }),
     ];
     for (i, body) in bodies.into_iter().enumerate() {
         let r = proto::RxReport {
@@ -211,7 +238,13 @@ fn rust_decodes_what_python_encodes() {
     assert_eq!(c.tasks[0].area.as_ref().unwrap().corners.len(), 3);
     assert_eq!(
         (c.gate_left, c.gate_right, c.dock_symbol, c.entry_colour, c.exit_colour),
-        (proto::Colour::Green as i32, proto::Colour::Red as i32, proto::Shape::Cross as i32, proto::Colour::White as i32, proto::Colour::Black as i32)
+        (
+            proto::Colour::Green as i32,
+            proto::Colour::Red as i32,
+            proto::Shape::Cross as i32,
+            proto::Colour::White as i32,
+            proto::Colour::Black as i32
+        )
     );
     assert_eq!(c.dock_dwell_s, 4.0);
     assert_eq!(c.origin, Some(proto::GeoOrigin { latitude: -33.7240, longitude: 150.6790, altitude_m: 2.0 }));
