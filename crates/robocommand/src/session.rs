@@ -210,11 +210,11 @@ impl<H: Handler> Worker<H> {
     }
 
     fn queue(&mut self, topic: String, payload: Vec<u8>, retain: bool) {
-        if self.outbox.len() >= self.cfg.outbox_cap.max(1) {
-            if let Some((k, e)) = self.outbox.pop_first() {
-                tracing::warn!(topic = e.topic, key = k, "outbox full: dropping the oldest unacknowledged message");
-                self.stat(|s| s.outbox_dropped += 1);
-            }
+        if self.outbox.len() >= self.cfg.outbox_cap.max(1)
+            && let Some((k, e)) = self.outbox.pop_first()
+        {
+            tracing::warn!(topic = e.topic, key = k, "outbox full: dropping the oldest unacknowledged message");
+            self.stat(|s| s.outbox_dropped += 1);
         }
         self.outbox.insert(self.next_key, Entry { topic, payload, retain, sent: false, was_sent: false });
         self.next_key += 1;

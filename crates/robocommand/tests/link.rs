@@ -128,7 +128,7 @@ fn a_broker_restart_loses_no_report_and_seqs_keep_increasing() {
     );
     let st = l.stats().session;
     eprintln!("made while down: {made_down}; link {st:?}; judges counts {:?}", v.counts);
-    assert!(st.connects >= 2 && st.resent >= u64::from(made_down) || st.connects >= 2, "{st:?}");
+    assert!(st.connects >= 2, "{st:?}");
 }
 
 #[test]
