@@ -129,6 +129,8 @@ fn a_broker_restart_loses_no_report_and_seqs_keep_increasing() {
     let st = l.stats().session;
     eprintln!("made while down: {made_down}; link {st:?}; judges counts {:?}", v.counts);
     assert!(st.connects >= 2, "{st:?}");
+    // Everything acknowledged: the outbox empties (else the next reconnection would re-send it).
+    assert!(wait(Duration::from_secs(5), || l.stats().session.outbox_len <= 1), "{:?}", l.stats().session);
 }
 
 #[test]
