@@ -82,21 +82,36 @@ pub struct BridgeNode {
     rate: f32,
     forward_briefing: bool,
     period: Duration,
+    inject: Sender<Up>,
+}
+
+/// Hands the simulator's judge the task reports that reached the judges another way (over
+/// RoboCommand), as if they had come on `mission/report`.
+#[derive(Clone)]
+pub struct ReportInjector(Sender<Up>);
+
+impl ReportInjector {
+    /// Queues `r` for the judge's next tick; false when the run is over.
+    pub fn report(&self, r: TaskReport) -> bool {
+        self.0.send(Up::Report(r)).is_ok()
+    }
 }
 
 impl BridgeNode {
     /// Joins the run `bus` and starts the bus thread. `rate` is the simulator's pace (simulated
-    /// seconds per wall second) announced with the clock; `forward_briefing` passes the
-    /// simulator's `mission/briefing` on (off when the judges announce over RoboCommand).
-    pub fn new(bus: &BusConfig, rate: f64, forward_briefing: bool) -> Result<(Self, Arc<BridgeStats>)> {
+    /// seconds per wall second) announced with the clock. `over_bus` carries the judges' side
+    /// on the bus, the simulator's `mission/briefing` out and the stack's `mission/report` in;
+    /// off when the judges talk over RoboCommand instead (reports then come through
+    /// [`Self::injector`]).
+    pub fn new(bus: &BusConfig, rate: f64, over_bus: bool) -> Result<(Self, Arc<BridgeStats>)> {
         let (down_tx, down_rx) = crossbeam_channel::bounded::<Down>(QUEUE);
         let (up_tx, up_rx) = crossbeam_channel::bounded::<Up>(QUEUE);
         let (ready_tx, ready_rx) = crossbeam_channel::bounded::<Result<(), String>>(1);
         let stats = Arc::new(BridgeStats::default());
-        let (cfg, st) = (bus.clone(), stats.clone());
+        let (cfg, st, inject) = (bus.clone(), stats.clone(), up_tx.clone());
         let thread = std::thread::Builder::new()
             .name("sim_bridge".into())
-            .spawn(move || bus_thread(&cfg, &down_rx, &up_tx, &ready_tx, &st))
+            .spawn(move || bus_thread(&cfg, &down_rx, &up_tx, &ready_tx, &st, over_bus))
             .context("starting the bridge's bus thread")?;
         match ready_rx.recv_timeout(Duration::from_secs(10)) {
             Ok(Ok(())) => {}
@@ -110,10 +125,16 @@ impl BridgeNode {
             stats: stats.clone(),
             ports: None,
             rate: rate as f32,
-            forward_briefing,
+            forward_briefing: over_bus,
             period: Duration::from_millis(10),
+            inject,
         };
         Ok((node, stats))
+    }
+
+    /// Where reports received outside the bus go in.
+    pub fn injector(&self) -> ReportInjector {
+        ReportInjector(self.inject.clone())
     }
 
     fn send(&self, d: Down) {
@@ -192,6 +213,7 @@ fn bus_thread(
     up: &Sender<Up>,
     ready: &Sender<Result<(), String>>,
     stats: &BridgeStats,
+    reports_over_bus: bool,
 ) {
     let ports = (|| -> Result<_, BusError> {
         let bus = Bus::new(cfg, "sim_bridge")?;
@@ -204,7 +226,7 @@ fn bus_thread(
             bus.publisher::<topic::Briefing>(true)?,
             bus.publisher::<topic::Clock>(false)?,
             bus.subscriber::<topic::Thrust>()?,
-            bus.subscriber::<topic::TaskReport>()?,
+            if reports_over_bus { Some(bus.subscriber::<topic::TaskReport>()?) } else { None },
             bus.subscriber::<topic::TaskStatus>()?,
             bus,
         ))
@@ -258,7 +280,9 @@ fn bus_thread(
             }
         };
         let _ = thrust.drain(|m| fwd(Up::Thrust(*m), &stats.thrust));
-        let _ = report.drain(|m| fwd(Up::Report(*m), &stats.mission));
+        if let Some(report) = report.as_mut() {
+            let _ = report.drain(|m| fwd(Up::Report(*m), &stats.mission));
+        }
         let _ = status.drain(|m| fwd(Up::Status(*m), &stats.mission));
     }
 }

@@ -91,6 +91,10 @@ struct SimArgs {
     /// With --serve: simulated seconds per wall second.
     #[arg(long, default_value_t = 1.0, requires = "serve")]
     speed: f64,
+    /// With --serve: be the judges on RoboCommand at this MQTT broker (HOST:PORT): announce
+    /// the course there and score the task reports received there.
+    #[arg(long, requires = "serve", value_name = "HOST:PORT")]
+    robocommand: Option<String>,
 }
 
 /// `robotx run`'s options.
@@ -123,6 +127,26 @@ struct RunArgs {
     /// Seconds between the health summaries printed while running.
     #[arg(long, default_value_t = 60.0)]
     summary_every: f64,
+    /// Take the course from the judges' RoboCommand broker (HOST:PORT), declare a run, wait
+    /// for its start, then report and send heartbeats there.
+    #[arg(long, value_name = "HOST:PORT")]
+    robocommand: Option<String>,
+    /// The team's id on RoboCommand.
+    #[arg(long, default_value = "robotx", requires = "robocommand")]
+    team: String,
+    /// This vehicle's id on RoboCommand.
+    #[arg(long, default_value = "wamv", requires = "robocommand")]
+    vehicle: String,
+}
+
+/// `HOST:PORT` of a broker.
+fn broker(s: &str) -> Result<(String, u16)> {
+    let Some((h, p)) = s.rsplit_once(':') else { bail!("--robocommand must be HOST:PORT, got {s:?}") };
+    let port: u16 = p.parse().with_context(|| format!("--robocommand {s:?}: the port"))?;
+    if h.is_empty() || port == 0 {
+        bail!("--robocommand must be HOST:PORT with a host and a port > 0, got {s:?}");
+    }
+    Ok((h.to_owned(), port))
 }
 
 #[derive(Subcommand)]
@@ -324,6 +348,13 @@ fn run_onboard(a: RunArgs, prefix: &Option<String>) -> Result<()> {
         wait_s: a.wait,
         duration_s: a.duration,
         summary_every_s: a.summary_every,
+        robocommand: match &a.robocommand {
+            Some(b) => {
+                let (host, port) = broker(b)?;
+                Some(robotx::onboard::RoboCommand { host, port, team: a.team.clone(), vehicle: a.vehicle.clone() })
+            }
+            None => None,
+        },
     };
     let r = robotx::onboard::run_onboard(&o, &stop, |t, board| {
         println!("[{t:7.1} s] health\n{}", board.table());
@@ -395,8 +426,9 @@ fn sim(a: SimArgs, prefix: &Option<String>) -> Result<()> {
     };
     let report = if a.serve {
         let stop = stop_on_signals()?;
+        let robocommand = a.robocommand.as_deref().map(broker).transpose()?;
         let serve =
-            robotx::serve::ServeOptions { run: opts.clone(), speed: a.speed, bus: bus_config(prefix)?, announce: true };
+            robotx::serve::ServeOptions { run: opts.clone(), speed: a.speed, bus: bus_config(prefix)?, robocommand };
         println!(
             "serving on bus prefix {} at {}x real time; start the stack with `robotx run`",
             serve.bus.prefix, a.speed
@@ -406,6 +438,12 @@ fn sim(a: SimArgs, prefix: &Option<String>) -> Result<()> {
             "pacing: {} thrust commands from the stack, {} samples dropped, at most {:.2} s behind",
             pacing.thrust_received, pacing.dropped, pacing.max_behind_s
         );
+        if let Some(c) = pacing.robocommand {
+            println!(
+                "robocommand: {} heartbeats, {} reports accepted, {} duplicates, {} seq violations, {} of another run, {} malformed",
+                pacing.heartbeats, c.accepted, c.duplicates, c.seq_violations, c.other_run, c.malformed
+            );
+        }
         report
     } else {
         robotx::run::run(&opts, progress)?

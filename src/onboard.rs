@@ -11,6 +11,8 @@ use crate::stack::{self, StackConfig};
 use anyhow::{Context as _, Result, bail};
 use robotx_bus::{Bus, BusConfig, ExecConfig, Realtime, RunClock};
 use robotx_msgs::{Briefing, ClockTick, NodeHealth, topic};
+use robotx_robocommand::proto::VehicleType;
+use robotx_robocommand::{Link, LinkConfig, LinkEvent, ShoreLinkNode};
 use std::collections::BTreeMap;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -31,6 +33,22 @@ pub struct OnboardOptions {
     pub duration_s: Option<f64>,
     /// Seconds between health summaries.
     pub summary_every_s: f64,
+    /// The judges' RoboCommand link (`None`: the briefing comes on the bus, as a simulator
+    /// serves it).
+    pub robocommand: Option<RoboCommand>,
+}
+
+/// Where and who to be on RoboCommand.
+#[derive(Clone, Debug)]
+pub struct RoboCommand {
+    /// The broker's host.
+    pub host: String,
+    /// Its port.
+    pub port: u16,
+    /// The team's id.
+    pub team: String,
+    /// This vehicle's id.
+    pub vehicle: String,
 }
 
 /// The newest health of every node, as `system/health` carries it.
@@ -98,24 +116,15 @@ pub struct OnboardReport {
     pub health: HealthBoard,
 }
 
-/// Waits up to `wait` for the judges' briefing, and for the clock that comes with it.
-fn wait_for_briefing(bus: &Bus, wait: Duration, stop: &AtomicBool) -> Result<(Briefing, Option<ClockTick>)> {
+/// Waits up to `wait` for the judges' briefing on the bus.
+fn wait_for_briefing(bus: &Bus, wait: Duration, stop: &AtomicBool) -> Result<Briefing> {
     let mut briefs = bus.subscriber::<topic::Briefing>()?;
-    let mut clocks = bus.subscriber::<topic::Clock>()?;
     let t0 = Instant::now();
-    let (mut brief, mut clock, mut brief_at) = (None, None, None);
     while !stop.load(Ordering::Relaxed) {
-        clocks.drain(|c| clock = Some(*c))?;
+        let mut brief = None;
         briefs.drain(|b| brief = Some(*b))?;
-        if brief.is_some() && brief_at.is_none() {
-            brief_at = Some(Instant::now());
-        }
-        // A simulator announces its clock every 10 ms: half a second after the briefing with no
-        // clock, this is the boat, on the wall clock.
-        if let (Some(b), Some(at)) = (brief, brief_at)
-            && (clock.is_some() || at.elapsed() > Duration::from_millis(500))
-        {
-            return Ok((b, clock.filter(|c| c.simulated)));
+        if let Some(b) = brief {
+            return Ok(b);
         }
         if t0.elapsed() > wait {
             bail!(
@@ -127,6 +136,70 @@ fn wait_for_briefing(bus: &Bus, wait: Duration, stop: &AtomicBool) -> Result<(Br
         std::thread::sleep(Duration::from_millis(10));
     }
     bail!("stopped while waiting for the briefing")
+}
+
+/// The simulator's clock, if one is announced on the bus: a simulator publishes
+/// `system/clock` every 10 ms, so half a second without one means the boat's wall clock.
+fn wait_for_clock(clocks: &mut robotx_bus::Subscriber<topic::Clock>) -> Result<Option<ClockTick>> {
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_millis(500) {
+        let mut clock = None;
+        clocks.drain(|c| clock = Some(*c))?;
+        if let Some(c) = clock {
+            return Ok(c.simulated.then_some(c));
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    Ok(None)
+}
+
+/// Joins RoboCommand: the course, then a run declared and started (the boat holds, motors
+/// off, until the judges start it).
+fn join_robocommand(rc: &RoboCommand, wait: Duration, stop: &AtomicBool) -> Result<(Briefing, Link)> {
+    use robotx_robocommand::proto;
+    let link = Link::connect(LinkConfig::new(rc.host.clone(), rc.port, rc.team.clone()))
+        .with_context(|| format!("connecting to RoboCommand at {}:{}", rc.host, rc.port))?;
+    tracing::info!(broker = %format!("{}:{}", rc.host, rc.port), team = rc.team, "waiting for the judges' course");
+    let t0 = Instant::now();
+    let left = |what: &str| -> Result<Duration> {
+        if stop.load(Ordering::Relaxed) {
+            bail!("stopped while waiting for {what}");
+        }
+        wait.checked_sub(t0.elapsed())
+            .filter(|d| !d.is_zero())
+            .with_context(|| format!("no {what} from RoboCommand within {:.0} s", wait.as_secs_f64()))
+    };
+    let brief = loop {
+        match link.events().recv_timeout(left("course")?.min(Duration::from_millis(100))) {
+            Ok(LinkEvent::Course { briefing, .. }) => break *briefing,
+            Ok(_) | Err(crossbeam_channel::RecvTimeoutError::Timeout) => {}
+            Err(crossbeam_channel::RecvTimeoutError::Disconnected) => bail!("the RoboCommand link closed"),
+        }
+    };
+    let vehicle =
+        proto::DeclaredVehicle { vehicle_id: rc.vehicle.clone(), vehicle_type: proto::VehicleType::Usv as i32 };
+    let tiers = brief
+        .tasks
+        .iter()
+        .map(|t| proto::TaskTier { task: robotx_robocommand::convert::task_to_proto(t.task) as i32, tier: 1 })
+        .collect();
+    let seq = link.declare_run(vec![vehicle], tiers);
+    tracing::info!(
+        course = brief.course.as_str(),
+        declaration = seq,
+        "run declared; holding until the judges start it"
+    );
+    loop {
+        match link.events().recv_timeout(left("run start")?.min(Duration::from_millis(100))) {
+            Ok(LinkEvent::RunStarted(r)) if r.declaration_seq == seq => {
+                tracing::info!(run = r.run_id, "run started");
+                break;
+            }
+            Ok(_) | Err(crossbeam_channel::RecvTimeoutError::Timeout) => {}
+            Err(crossbeam_channel::RecvTimeoutError::Disconnected) => bail!("the RoboCommand link closed"),
+        }
+    }
+    Ok((brief, link))
 }
 
 /// Keeps `clock` anchored to the simulator's `system/clock` until `stop`.
@@ -163,8 +236,19 @@ pub fn run_onboard(
         bail!("the wait for the briefing must be a positive number of seconds, got {}", o.wait_s);
     }
     let bus = Bus::new(&o.bus, "robotx_run").context("joining the bus")?;
-    tracing::info!(prefix = %o.bus.prefix, "waiting for the judges' briefing");
-    let (brief, sim_clock) = wait_for_briefing(&bus, Duration::from_secs_f64(o.wait_s), stop)?;
+    let mut clocks = bus.subscriber::<topic::Clock>()?;
+    let wait = Duration::from_secs_f64(o.wait_s);
+    let (brief, link) = match &o.robocommand {
+        Some(rc) => {
+            let (b, l) = join_robocommand(rc, wait, stop)?;
+            (b, Some(l))
+        }
+        None => {
+            tracing::info!(prefix = %o.bus.prefix, "waiting for the judges' briefing on the bus");
+            (wait_for_briefing(&bus, wait, stop)?, None)
+        }
+    };
+    let sim_clock = wait_for_clock(&mut clocks)?;
     let clock = match sim_clock {
         Some(c) => match RunClock::follow(c.stamp, c.rate as f64) {
             Some(clock) => clock,
@@ -181,6 +265,9 @@ pub fn run_onboard(
     let mut rt = Realtime::new(o.bus.clone(), o.exec.clone()).with_clock(clock.clone());
     for n in stack::nodes(&brief, &o.stack)? {
         rt.add_boxed(n);
+    }
+    if let (Some(l), Some(rc)) = (&link, &o.robocommand) {
+        rt.add(ShoreLinkNode::new(l.handle(), rc.vehicle.clone(), VehicleType::Usv).with_briefing(brief));
     }
     let mut health = bus.subscriber::<topic::Health>()?;
     let handle = rt.start()?;
@@ -207,6 +294,11 @@ pub fn run_onboard(
         let _ = f.join();
     }
     let _ = health.drain(|h| board.update(h));
+    if let Some(l) = &link {
+        let s = l.stats();
+        tracing::info!(stats = ?s, "RoboCommand link");
+    }
+    drop(link);
     for (name, s) in stats {
         tracing::debug!(node = %name, ticks = s.ticks, errors = s.errors, "node stopped");
     }

@@ -10,8 +10,9 @@
 use crate::bridge::BridgeNode;
 use crate::run::{RunOptions, RunReport, course_with_faults, environment, labelled_track};
 use crate::summary::{Event, SummaryNode};
-use anyhow::{Result, bail};
+use anyhow::{Context as _, Result, bail};
 use robotx_bus::{BusConfig, LockStep};
+use robotx_robocommand::{Judges, JudgesConfig};
 use robotx_sim::{JudgeView, Scorecard, SimNode};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -26,9 +27,10 @@ pub struct ServeOptions {
     pub speed: f64,
     /// The run's bus.
     pub bus: BusConfig,
-    /// Announce the course on `mission/briefing` (off when the judges announce it over
-    /// RoboCommand instead).
-    pub announce: bool,
+    /// The judges on RoboCommand (broker host and port): the course goes out as the retained
+    /// course message and the judge scores the task reports received there. `None`: the
+    /// briefing goes out on `mission/briefing` and reports come on `mission/report`.
+    pub robocommand: Option<(String, u16)>,
 }
 
 /// Wall seconds the simulator may fall behind its pace before it says so.
@@ -45,6 +47,10 @@ pub struct Pacing {
     pub thrust_received: u64,
     /// Samples dropped on the way to the bus.
     pub dropped: u64,
+    /// The judges' RoboCommand counters, when the run was judged over it.
+    pub robocommand: Option<robotx_robocommand::Counts>,
+    /// Heartbeats the judges accepted over RoboCommand.
+    pub heartbeats: u64,
 }
 
 /// Runs `o` until the mission is through, the duration is up or `stop` is set.
@@ -66,10 +72,23 @@ pub fn serve(o: &ServeOptions, stop: &AtomicBool, mut progress: impl FnMut(&Even
     let mut ls = LockStep::new();
     let (env, course) = (environment(r), course_with_faults(r));
     let (mut sim, _handle) = SimNode::with_sensors(&course, env, sensors.clone(), &r.stack.calib, r.seed)?;
-    sim.set_announce(o.announce);
+    sim.set_announce(o.robocommand.is_none());
     ls.add(sim)?;
-    let (bridge, stats) = BridgeNode::new(&o.bus, o.speed, o.announce)?;
+    let (bridge, stats) = BridgeNode::new(&o.bus, o.speed, o.robocommand.is_none())?;
+    let inject = bridge.injector();
     ls.add(bridge)?;
+    let brief = course.briefing(robotx_sim::JudgeConfig::default().dock_dwell_s);
+    let judges = match &o.robocommand {
+        Some((host, port)) => {
+            let j = Judges::connect(JudgesConfig::new(host.clone(), *port))
+                .with_context(|| format!("the judges connecting to RoboCommand at {host}:{port}"))?;
+            j.publish_course(&robotx_robocommand::convert::course_from_briefing(&brief)?);
+            tracing::info!(broker = %format!("{host}:{port}"), course = brief.course.as_str(), "course announced on RoboCommand");
+            Some(j)
+        }
+        None => None,
+    };
+    let mut judged_reports = 0usize;
     let (node, seen) = SummaryNode::new();
     ls.add(node)?;
     let (node, judged) = JudgeView::new();
@@ -95,6 +114,23 @@ pub fn serve(o: &ServeOptions, stop: &AtomicBool, mut progress: impl FnMut(&Even
         pacing.max_behind_s = pacing.max_behind_s.max(wall - due);
         if t + 1e-9 >= next_progress {
             next_progress += 1.0;
+            // The judges' reports from RoboCommand, once a simulated second.
+            if let Some(j) = &judges {
+                let v = j.view();
+                for r in &v.task_reports[judged_reports.min(v.task_reports.len())..] {
+                    match robotx_robocommand::convert::task_report_from_proto(&r.report, &brief.origin) {
+                        Ok(rep) => {
+                            inject.report(rep);
+                        }
+                        Err(e) => {
+                            tracing::warn!(team = r.team, seq = r.seq, error = %e, "a task report the judge cannot read")
+                        }
+                    }
+                }
+                judged_reports = v.task_reports.len();
+                pacing.robocommand = Some(v.counts);
+                pacing.heartbeats = v.heartbeats.len() as u64;
+            }
             let s = seen.lock();
             for e in &s.events[shown..] {
                 progress(e);

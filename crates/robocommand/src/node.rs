@@ -68,6 +68,13 @@ impl ShoreLinkNode {
         }
     }
 
+    /// Starts with the course already announced: `robotx run` builds the stack from the
+    /// briefing, so it takes the course event off the link before this node exists.
+    pub fn with_briefing(mut self, b: Briefing) -> Self {
+        self.briefing = Some(b);
+        self
+    }
+
     /// The counters now.
     pub fn counts(&self) -> ShoreLinkCounts {
         self.counts
