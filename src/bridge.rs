@@ -30,7 +30,7 @@ enum Down {
     Lidar(Stamp, LidarScanMeta, Vec<LidarPoint>),
     Camera(Stamp, CameraFrameMeta, Vec<u8>),
     Hydrophones(Stamp, HydrophoneBlockMeta, Vec<i16>),
-    Briefing(Stamp, Briefing),
+    Briefing(Stamp, Box<Briefing>),
     Clock(ClockTick),
 }
 
@@ -186,7 +186,7 @@ impl Node for BridgeNode {
         ctx.read(&p.fix, |m| out.push(Down::Fix(m.stamp, *m)));
         ctx.read(&p.heading, |m| out.push(Down::Heading(m.stamp, *m)));
         if let Some(b) = &p.briefing {
-            ctx.read(b, |m| out.push(Down::Briefing(m.stamp, *m)));
+            ctx.read(b, |m| out.push(Down::Briefing(m.stamp, Box::new(*m))));
         }
         ctx.read_slice(&p.lidar, |m, d| out.push(Down::Lidar(m.stamp, *m, d.to_vec())));
         ctx.read_slice(&p.camera, |m, d| out.push(Down::Camera(m.stamp, *m, d.to_vec())));

@@ -143,6 +143,9 @@ pub fn serve(o: &ServeOptions, stop: &AtomicBool, mut progress: impl FnMut(&Even
     }
     let wall_s = t0.elapsed().as_secs_f64();
     drop(ls);
+    drop(judges);
+    // The bridge has left the bus: its shared memory goes once the stack has left too.
+    o.bus.cleanup_if_unused();
     pacing.thrust_received = stats.thrust.load(Ordering::Relaxed);
     pacing.dropped = stats.dropped.load(Ordering::Relaxed);
     let s = seen.snapshot();
