@@ -96,7 +96,7 @@ struct SimArgs {
 /// `robotx run`'s options.
 #[derive(clap::Args)]
 struct RunArgs {
-    /// Per-node executor settings (TOML `[nodes.NAME]`: period_ms, deadline_ms).
+    /// Per-node executor settings (TOML `[nodes.NAME]`: period_ms, deadline_ms, cpus, rt_priority).
     #[arg(long)]
     exec_config: Option<PathBuf>,
     /// The mission file (TOML); default: the embedded data/missions/default.toml.

@@ -19,6 +19,7 @@ mod memory;
 pub mod node;
 mod port;
 pub mod realtime;
+mod sched;
 mod shm;
 pub mod testing;
 

@@ -205,6 +205,8 @@ pub struct NodeStats {
     pub errors: u64,
     /// Messages that could not be sent or received.
     pub dropped: u64,
+    /// Scheduling settings (`cpus`, `rt_priority`) the OS refused (Realtime).
+    pub sched_refused: u64,
 }
 
 /// A node's view of the bus during one tick.

@@ -4,7 +4,9 @@
 //! input a deadline. Ticks are stamped from the wall clock (UTC ns); a tick that starts later
 //! than the node's deadline after it was due is a deadline miss. Every node's counters are
 //! published once a second on `system/health`. No node ticks before every node is set up and
-//! no topic has two writers.
+//! no topic has two writers. A node's thread takes the CPUs and SCHED_FIFO priority of its
+//! config (`cpus`, `rt_priority`) after its setup, or runs on without them where the OS
+//! refuses (a warning, and `sched_refused` on `system/health`).
 
 use crate::clock::RunClock;
 use crate::ipc::Bus;
@@ -144,6 +146,7 @@ fn health(name: &str, s: &NodeStats, now: Stamp, last_ns: u64, ticks: &Window, a
         age_p50_ns: a.p50,
         age_p99_ns: a.p99,
         age_max_ns: a.max,
+        sched_refused: s.sched_refused,
     }
 }
 
@@ -218,7 +221,10 @@ fn run_node(
     };
     drop(ready);
 
-    let mut stats = NodeStats::default();
+    // On the node's own thread, after its setup (which may allocate and touch files at the
+    // default policy) and before its first tick.
+    let sched_refused = crate::sched::apply(&name, &exec.sched(&name));
+    let mut stats = NodeStats { sched_refused, ..NodeStats::default() };
     // Periods and timeouts are in the run's time; the WaitSet counts wall time.
     let period_guard = match spec.period.map(|p| waitset.attach_interval(clock.to_wall(p))) {
         Some(Ok(g)) => Some(g),

@@ -102,4 +102,7 @@ pub struct NodeHealth {
     pub age_p99_ns: u64,
     /// Largest reported age of the run, ns.
     pub age_max_ns: u64,
+    /// Scheduling settings of the executor's config (`cpus`, `rt_priority`) the OS refused:
+    /// the node runs, with the default affinity or policy.
+    pub sched_refused: u64,
 }
