@@ -96,8 +96,9 @@ fn cast(sensor: [f64; 3], buoys: &[[f64; 2]], rng: &mut Rng, out: &mut Vec<Lidar
             let (se, ce) = el.sin_cos();
             let d = [ce * ca, ce * sa, se];
             let mut best: Option<(f64, f32)> = None;
-            for (c, baz, half) in &rel {
-                let daz = (az - baz + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+            for (c, centre_az, half) in &rel {
+                let daz =
+                    (az - centre_az + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
                 if daz.abs() > *half {
                     continue;
                 }
@@ -273,9 +274,21 @@ impl Harness {
             if found {
                 break t_pub.elapsed();
             }
-            let left = TIMEOUT
-                .checked_sub(t_pub.elapsed())
-                .ok_or_else(|| anyhow::anyhow!("no control/thrust carried scan {} within {TIMEOUT:?}", self.seq))?;
+            let Some(left) = TIMEOUT.checked_sub(t_pub.elapsed()) else {
+                // Where the scan stopped: the newest stamp each stage passed on, after it.
+                let (mut f, mut o, mut a) = (Stamp::ZERO, Stamp::ZERO, Stamp::ZERO);
+                self.features.drain(|m| f = f.max(m.stamp))?;
+                self.obstacles.drain(|m| o = o.max(m.stamp))?;
+                self.auto.drain(|m| a = a.max(m.scan_stamp))?;
+                let rel = |s: Stamp| (s.0 - stamp_end.0) as f64 * 1e-6;
+                anyhow::bail!(
+                    "no control/thrust carried scan {} within {TIMEOUT:?} (newest stamps relative to it, ms: features {:.1}, obstacles {:.1}, thrust_auto {:.1})",
+                    self.seq,
+                    rel(f),
+                    rel(o),
+                    rel(a)
+                );
+            };
             self.thrust_wake.timed_wait(|_| {}, left).map_err(|e| anyhow::anyhow!("listener: {e:?}"))?;
         };
         let _ = self.obstacles.drain(|o| self.obstacles_seen = o.obstacles.len());
