@@ -6,7 +6,7 @@
 //! obstacle is avoided in the first tick that can know of it.
 
 use crate::helm::{BoatState, Helm, HelmConfig};
-use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, SliceOutput, Trigger};
+use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, SliceOutput, TickCause, Trigger};
 use robotx_msgs::{HelmGridMeta, Stamp, ThrustCommand, topic};
 use robotx_nav::{NavPorts, NavSource};
 use std::time::Duration;
@@ -22,6 +22,9 @@ struct Ports {
     grid: SliceOutput<topic::HelmGrid>,
 }
 
+/// A period tick this soon after the last decision (as a fraction of the period) is skipped.
+const SKIP_FRACTION: f64 = 0.9;
+
 /// The helm node.
 pub struct HelmNode {
     helm: Helm,
@@ -30,6 +33,8 @@ pub struct HelmNode {
     ports: Option<Ports>,
     /// The stamp of the newest obstacle list taken in (its lidar scan's), for the thrust.
     scan_stamp: Stamp,
+    /// When the helm last decided.
+    last_tick: Option<Stamp>,
 }
 
 /// Why the helm node could not be made.
@@ -41,7 +46,7 @@ impl HelmNode {
     /// A helm with `cfg`, ticking every `period`.
     pub fn new(cfg: HelmConfig, period: Duration) -> Result<Self, DomainError> {
         let helm = Helm::new(cfg).ok_or(DomainError(cfg.domain))?;
-        Ok(Self { helm, nav: NavSource::new(), period, ports: None, scan_stamp: Stamp::ZERO })
+        Ok(Self { helm, nav: NavSource::new(), period, ports: None, scan_stamp: Stamp::ZERO, last_tick: None })
     }
 
     /// The helm.
@@ -74,6 +79,14 @@ impl Node for HelmNode {
     fn tick(&mut self, ctx: &mut Context<'_>) -> Result<(), NodeError> {
         let Some(p) = self.ports else { return Err("helm node not set up".into()) };
         let now = ctx.now();
+        // While obstacle lists keep waking it, the period is only a fallback: a period tick
+        // just after a decision would make the next list wait for a whole tick of the helm.
+        if ctx.cause() == TickCause::Period
+            && self.last_tick.is_some_and(|t| now.secs_since(t) < SKIP_FRACTION * self.period.as_secs_f64())
+        {
+            return Ok(());
+        }
+        self.last_tick = Some(now);
         p.nav.read(ctx, &mut self.nav);
         let boat = self.nav.pose().map(|n| BoatState {
             stamp: n.stamp,

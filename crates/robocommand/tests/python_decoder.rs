@@ -3,7 +3,8 @@
 //! encoded (every field compared), and encodes a course that Rust decodes.
 //!
 //! Needs `protoc` (Debian `protobuf-compiler`) and a Python with `google.protobuf`
-//! (`ROBOTX_PYTHON`, else `python3`); a missing one fails the test with what to install.
+//! (`ROBOTX_PYTHON`, else a venv made once under the target dir with `protobuf==4.21.12`); a
+//! missing `protoc` or Python fails the test with what to install.
 
 mod common;
 
@@ -18,7 +19,10 @@ const PROTO_DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/proto");
 const SCRIPT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/decode.py");
 
 fn python() -> PathBuf {
-    let p: PathBuf = std::env::var("ROBOTX_PYTHON").map(PathBuf::from).unwrap_or_else(|_| "python3".into());
+    // ROBOTX_PYTHON (CI's venv), else a venv with the pinned runtime made once under the target
+    // dir, as the MCAP tests make theirs.
+    let p = robotx_bus::testing::python_with(Path::new(env!("CARGO_TARGET_TMPDIR")), &["protobuf==4.21.12"])
+        .unwrap_or_else(|e| panic!("a Python with PyPI protobuf==4.21.12: {e}"));
     let ok = Command::new(&p).args(["-c", "import google.protobuf"]).output().map(|o| o.status.success());
     assert!(
         matches!(ok, Ok(true)),
