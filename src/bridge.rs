@@ -182,19 +182,16 @@ impl Node for BridgeNode {
     fn tick(&mut self, ctx: &mut Context<'_>) -> Result<(), NodeError> {
         let Some(p) = self.ports else { return Err("bridge not set up".into()) };
         let now = ctx.now();
-        let mut out = Vec::new();
-        ctx.read(&p.fix, |m| out.push(Down::Fix(m.stamp, *m)));
-        ctx.read(&p.heading, |m| out.push(Down::Heading(m.stamp, *m)));
+        let send = |d| self.send(d);
+        ctx.read(&p.fix, |m| send(Down::Fix(m.stamp, *m)));
+        ctx.read(&p.heading, |m| send(Down::Heading(m.stamp, *m)));
         if let Some(b) = &p.briefing {
-            ctx.read(b, |m| out.push(Down::Briefing(m.stamp, Box::new(*m))));
+            ctx.read(b, |m| send(Down::Briefing(m.stamp, Box::new(*m))));
         }
-        ctx.read_slice(&p.lidar, |m, d| out.push(Down::Lidar(m.stamp, *m, d.to_vec())));
-        ctx.read_slice(&p.camera, |m, d| out.push(Down::Camera(m.stamp, *m, d.to_vec())));
-        ctx.read_slice(&p.hydrophones, |m, d| out.push(Down::Hydrophones(m.stamp, *m, d.to_vec())));
-        out.push(Down::Clock(ClockTick { stamp: now, simulated: true, rate: self.rate }));
-        for d in out {
-            self.send(d);
-        }
+        ctx.read_slice(&p.lidar, |m, d| send(Down::Lidar(m.stamp, *m, d.to_vec())));
+        ctx.read_slice(&p.camera, |m, d| send(Down::Camera(m.stamp, *m, d.to_vec())));
+        ctx.read_slice(&p.hydrophones, |m, d| send(Down::Hydrophones(m.stamp, *m, d.to_vec())));
+        send(Down::Clock(ClockTick { stamp: now, simulated: true, rate: self.rate }));
         while let Ok(u) = self.up.try_recv() {
             match u {
                 Up::Thrust(m) => ctx.publish(&p.thrust, &m),

@@ -42,9 +42,6 @@ struct SimArgs {
     /// Seed of the weather and the sensors' noise.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// The mission file (TOML); default: the embedded data/missions/default.toml.
-    #[arg(long)]
-    mission: Option<PathBuf>,
     /// Write the scorecard as JSON here.
     #[arg(long)]
     scorecard: Option<PathBuf>,
@@ -63,26 +60,15 @@ struct SimArgs {
     /// Sensor model parameters (TOML); default: the embedded data/sensors/robotx.toml.
     #[arg(long)]
     sensors: Option<PathBuf>,
-    /// Sensor calibration (TOML); default: the embedded data/calib/wamv.toml.
-    #[arg(long)]
-    calib: Option<PathBuf>,
     /// Write camera frames as PNG files into this directory.
     #[arg(long)]
     dump_frames: Option<PathBuf>,
     /// Seconds between dumped frames.
     #[arg(long, default_value_t = 1.0, requires = "dump_frames")]
     dump_interval: f64,
-    /// Algorithm 1's parameters (TOML); default: data/lidar/algorithm1.toml with the
-    /// course's boundary.
-    #[arg(long)]
-    lidar_config: Option<PathBuf>,
-    /// The acoustic nodes' parameters (TOML); default: data/acoustic/acoustic.toml with the
-    /// course's announced pinger frequency.
-    #[arg(long)]
-    acoustic_config: Option<PathBuf>,
-    /// The helm's parameters (TOML); default: the embedded data/helm/helm.toml.
-    #[arg(long)]
-    helm_config: Option<PathBuf>,
+    /// The stack's configuration files.
+    #[command(flatten)]
+    files: StackFiles,
     /// Run the simulator alone at wall-clock pace, for a stack in another process
     /// (`robotx run`) on the same bus prefix: it publishes the drivers' topics and the
     /// course's briefing, and takes `control/thrust`, reports and status from the bus.
@@ -97,27 +83,37 @@ struct SimArgs {
     robocommand: Option<String>,
 }
 
-/// `robotx run`'s options.
+/// The stack's configuration files, the same for `robotx sim` and `robotx run`.
 #[derive(clap::Args)]
-struct RunArgs {
-    /// Per-node executor settings (TOML `[nodes.NAME]`: period_ms, deadline_ms, cpus, rt_priority).
-    #[arg(long)]
-    exec_config: Option<PathBuf>,
+struct StackFiles {
     /// The mission file (TOML); default: the embedded data/missions/default.toml.
     #[arg(long)]
     mission: Option<PathBuf>,
     /// Sensor calibration (TOML); default: the embedded data/calib/wamv.toml.
     #[arg(long)]
     calib: Option<PathBuf>,
-    /// Algorithm 1's parameters (TOML).
+    /// Algorithm 1's parameters (TOML); default: data/lidar/algorithm1.toml with the
+    /// course's boundary.
     #[arg(long)]
     lidar_config: Option<PathBuf>,
-    /// The acoustic nodes' parameters (TOML).
+    /// The acoustic nodes' parameters (TOML); default: data/acoustic/acoustic.toml with the
+    /// course's announced pinger frequency.
     #[arg(long)]
     acoustic_config: Option<PathBuf>,
-    /// The helm's parameters (TOML).
+    /// The helm's parameters (TOML); default: the embedded data/helm/helm.toml.
     #[arg(long)]
     helm_config: Option<PathBuf>,
+}
+
+/// `robotx run`'s options.
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Per-node executor settings (TOML `[nodes.NAME]`: period_ms, deadline_ms, cpus, rt_priority).
+    #[arg(long)]
+    exec_config: Option<PathBuf>,
+    /// The stack's configuration files.
+    #[command(flatten)]
+    files: StackFiles,
     /// Seconds to wait for the judges' briefing.
     #[arg(long, default_value_t = 60.0)]
     wait: f64,
@@ -296,26 +292,20 @@ fn check_wind(wind: f64) -> Result<()> {
 }
 
 /// The stack's configuration from the embedded defaults and the files given.
-fn stack_config(
-    mission: Option<&Path>,
-    calib: Option<&Path>,
-    lidar: Option<&Path>,
-    acoustic: Option<&Path>,
-    helm: Option<&Path>,
-) -> Result<robotx::stack::StackConfig> {
+fn stack_config(f: &StackFiles) -> Result<robotx::stack::StackConfig> {
     let mut stack = robotx::stack::StackConfig::embedded()?;
-    stack.plan = load_plan(mission)?;
-    if let Some(p) = calib {
+    stack.plan = load_plan(f.mission.as_deref())?;
+    if let Some(p) = &f.calib {
         stack.calib = robotx_calib::Calibration::from_file(p)?;
     }
-    if let Some(p) = lidar {
+    if let Some(p) = &f.lidar_config {
         stack.lidar = robotx_lidar::LidarConfig::from_file(p)?;
     }
-    if let Some(p) = acoustic {
+    if let Some(p) = &f.acoustic_config {
         stack.acoustic = robotx_acoustic::AcousticConfig::from_file(p)?;
         stack.acoustic_from_file = true;
     }
-    if let Some(p) = helm {
+    if let Some(p) = &f.helm_config {
         stack.helm = robotx_helm::HelmConfig::from_file(p)?;
     }
     Ok(stack)
@@ -338,13 +328,7 @@ fn run_onboard(a: RunArgs, prefix: &Option<String>) -> Result<()> {
     let o = robotx::onboard::OnboardOptions {
         bus: bus_config(prefix)?,
         exec,
-        stack: stack_config(
-            a.mission.as_deref(),
-            a.calib.as_deref(),
-            a.lidar_config.as_deref(),
-            a.acoustic_config.as_deref(),
-            a.helm_config.as_deref(),
-        )?,
+        stack: stack_config(&a.files)?,
         wait_s: a.wait,
         duration_s: a.duration,
         summary_every_s: a.summary_every,
@@ -378,13 +362,7 @@ fn sim(a: SimArgs, prefix: &Option<String>) -> Result<()> {
         bail!("--duration must be within 0..=86400 s, got {d}");
     }
     let course = load_course(a.course.as_deref(), a.random_course)?;
-    let stack = stack_config(
-        a.mission.as_deref(),
-        a.calib.as_deref(),
-        a.lidar_config.as_deref(),
-        a.acoustic_config.as_deref(),
-        a.helm_config.as_deref(),
-    )?;
+    let stack = stack_config(&a.files)?;
     let sensors = match (a.no_sensors, &a.sensors) {
         (true, _) => None,
         (false, Some(p)) => Some(SensorConfig::from_file(p)?),

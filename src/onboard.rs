@@ -229,7 +229,7 @@ fn follow_clock(cfg: BusConfig, clock: RunClock, stop: Arc<AtomicBool>) -> std::
 /// every `summary_every_s`.
 pub fn run_onboard(
     o: &OnboardOptions,
-    stop: &Arc<AtomicBool>,
+    stop: &AtomicBool,
     mut summary: impl FnMut(f64, &HealthBoard),
 ) -> Result<OnboardReport> {
     if !(o.wait_s.is_finite() && o.wait_s > 0.0) {
@@ -261,7 +261,8 @@ pub fn run_onboard(
         clock = if clock.is_wall() { "wall".to_owned() } else { format!("simulated, {}x", clock.rate()) },
         "briefing received; starting the stack"
     );
-    let follower = (!clock.is_wall()).then(|| follow_clock(o.bus.clone(), clock.clone(), stop.clone()));
+    let follower_stop = Arc::new(AtomicBool::new(false));
+    let follower = (!clock.is_wall()).then(|| follow_clock(o.bus.clone(), clock.clone(), follower_stop.clone()));
     let mut rt = Realtime::new(o.bus.clone(), o.exec.clone()).with_clock(clock.clone());
     for n in stack::nodes(&brief, &o.stack)? {
         rt.add_boxed(n);
@@ -289,7 +290,7 @@ pub fn run_onboard(
     }
     let run_s = elapsed(&clock);
     let stats = handle.stop();
-    stop.store(true, Ordering::Relaxed);
+    follower_stop.store(true, Ordering::Relaxed);
     if let Some(f) = follower {
         let _ = f.join();
     }

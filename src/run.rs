@@ -144,7 +144,7 @@ pub(crate) fn course_with_faults(o: &RunOptions) -> Course {
 
 /// The judges' true track, each point marked with the task the mission was in then (the last
 /// task turned `Active` before it and not yet ended).
-pub(crate) fn labelled_track(track: &[(f64, [f64; 2])], events: &[Event]) -> Vec<TrackPoint> {
+fn labelled_track(track: &[(f64, [f64; 2])], events: &[Event]) -> Vec<TrackPoint> {
     let mut k = 0;
     let mut task = TaskId::None;
     track
@@ -221,13 +221,7 @@ pub fn run(o: &RunOptions, mut progress: impl FnMut(&Event)) -> Result<RunReport
         let step = (limit - t).min(1.0);
         ls.run_for(Duration::from_secs_f64(step));
         t += step;
-        let s = seen.lock();
-        for e in &s.events[shown..] {
-            progress(e);
-        }
-        shown = s.events.len();
-        // The mission is through: a few seconds more so its last report lands.
-        if o.stop_when_done && s.done_at.is_some_and(|d| t >= d + 3.0) {
+        if show_progress(&seen, &mut shown, &mut progress, o.stop_when_done, t) {
             break;
         }
     }
@@ -237,16 +231,44 @@ pub fn run(o: &RunOptions, mut progress: impl FnMut(&Event)) -> Result<RunReport
         Some(r) => Some(r.finish()?.written),
         None => None,
     };
+    report(o, &seen, &judged, t, wall_s, recorded)
+}
+
+/// Passes the task events seen since the last call to `progress`; true once the mission has
+/// been through for a few seconds (so its last report has landed) and the run should stop.
+pub(crate) fn show_progress(
+    seen: &SummaryHandle,
+    shown: &mut usize,
+    progress: &mut impl FnMut(&Event),
+    stop_when_done: bool,
+    t: f64,
+) -> bool {
+    let s = seen.lock();
+    for e in &s.events[*shown..] {
+        progress(e);
+    }
+    *shown = s.events.len();
+    stop_when_done && s.done_at.is_some_and(|d| t >= d + 3.0)
+}
+
+/// The run's report from what the stack's summary node and the judges' view saw.
+pub(crate) fn report(
+    o: &RunOptions,
+    seen: &SummaryHandle,
+    judged: &JudgedHandle,
+    simulated_s: f64,
+    wall_s: f64,
+    recorded: Option<u64>,
+) -> Result<RunReport> {
     let s = seen.snapshot();
     let j = judged.snapshot();
     let Some(score) = j.score else { bail!("the simulator published no scorecard on sim/score") };
-    let scorecard = Scorecard::from_msg(&score);
     let track = labelled_track(&j.track, &s.events);
     Ok(RunReport {
         course: o.course.name.clone(),
         course_run_time_s: o.course.announcement.run_time_s,
-        scorecard,
-        simulated_s: t,
+        scorecard: Scorecard::from_msg(&score),
+        simulated_s,
         wall_s,
         mission_done: s.done_at.is_some(),
         events: s.events,

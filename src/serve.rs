@@ -8,12 +8,12 @@
 //! they see, as in every run.
 
 use crate::bridge::BridgeNode;
-use crate::run::{RunOptions, RunReport, course_with_faults, environment, labelled_track};
+use crate::run::{RunOptions, RunReport, course_with_faults, environment, report, show_progress};
 use crate::summary::{Event, SummaryNode};
 use anyhow::{Context as _, Result, bail};
 use robotx_bus::{BusConfig, LockStep};
 use robotx_robocommand::{Judges, JudgesConfig};
-use robotx_sim::{JudgeView, Scorecard, SimNode};
+use robotx_sim::{JudgeView, SimNode};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
@@ -131,12 +131,7 @@ pub fn serve(o: &ServeOptions, stop: &AtomicBool, mut progress: impl FnMut(&Even
                 pacing.robocommand = Some(v.counts);
                 pacing.heartbeats = v.heartbeats.len() as u64;
             }
-            let s = seen.lock();
-            for e in &s.events[shown..] {
-                progress(e);
-            }
-            shown = s.events.len();
-            if r.stop_when_done && s.done_at.is_some_and(|d| t >= d + 3.0) {
+            if show_progress(&seen, &mut shown, &mut progress, r.stop_when_done, t) {
                 break;
             }
         }
@@ -148,29 +143,5 @@ pub fn serve(o: &ServeOptions, stop: &AtomicBool, mut progress: impl FnMut(&Even
     o.bus.cleanup_if_unused();
     pacing.thrust_received = stats.thrust.load(Ordering::Relaxed);
     pacing.dropped = stats.dropped.load(Ordering::Relaxed);
-    let s = seen.snapshot();
-    let j = judged.snapshot();
-    let Some(score) = j.score else { bail!("the simulator published no scorecard on sim/score") };
-    let track = labelled_track(&j.track, &s.events);
-    Ok((
-        RunReport {
-            course: r.course.name.clone(),
-            course_run_time_s: r.course.announcement.run_time_s,
-            scorecard: Scorecard::from_msg(&score),
-            simulated_s: t,
-            wall_s,
-            mission_done: s.done_at.is_some(),
-            events: s.events,
-            contacts: j.contacts,
-            track,
-            tracks: s.tracks,
-            gates: s.gates,
-            pinger: s.pinger,
-            dock: s.dock,
-            reports: s.reports,
-            counts: s.counts,
-            recorded: None,
-        },
-        pacing,
-    ))
+    Ok((report(r, &seen, &judged, t, wall_s, None)?, pacing))
 }
