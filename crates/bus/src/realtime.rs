@@ -284,8 +284,13 @@ fn run_node(
             stats.errors += 1;
             std::thread::sleep(STOP_POLL);
         }
-        for (_, _, _, l) in &guards {
-            let _ = l.try_wait(|_| {});
+        // Drained so the next wait blocks. A notification that came after the wait returned
+        // (on its timeout, or the period) is taken here: it must wake the node now, or its
+        // sample would sit unread until the next one (a lost scan on `robotx run`).
+        for (_, trig, _, l) in &guards {
+            if l.try_wait(|_| {}).is_ok_and(|n| n > 0) && trig.wakes() && cause.is_none() {
+                cause = Some(TickCause::Input);
+            }
         }
         let now = clock.now();
         if cause.is_none() && next_tick.is_some_and(|t| t <= now) {

@@ -76,6 +76,81 @@ impl Domain {
     }
 }
 
+/// A set of course rows of a grid (up to the domain's largest, 4096), as a bitset: the rows
+/// an avoidance function shaped this tick, the others being 100 at every moving speed, so
+/// that summing and vetoing skip them (see [`crate::solver::sum_less_sparse_penalties`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rows {
+    bits: [u64; 64],
+}
+
+impl Default for Rows {
+    fn default() -> Self {
+        Self { bits: [0; 64] }
+    }
+}
+
+impl Rows {
+    /// No row.
+    pub fn clear(&mut self) {
+        self.bits = [0; 64];
+    }
+
+    /// Rows `0..n`.
+    pub fn all(n: usize) -> Self {
+        let mut r = Self::default();
+        r.insert_below(n);
+        r
+    }
+
+    /// Every row below `n` added.
+    pub fn insert_below(&mut self, n: usize) {
+        let n = n.min(64 * 64);
+        for w in 0..n / 64 {
+            self.bits[w] = u64::MAX;
+        }
+        if !n.is_multiple_of(64) {
+            self.bits[n / 64] |= (1u64 << (n % 64)) - 1;
+        }
+    }
+
+    /// Row `i` added (ignored beyond the largest domain).
+    pub fn insert(&mut self, i: usize) {
+        if let Some(w) = self.bits.get_mut(i / 64) {
+            *w |= 1 << (i % 64);
+        }
+    }
+
+    /// Whether row `i` is in.
+    pub fn contains(&self, i: usize) -> bool {
+        self.bits.get(i / 64).is_some_and(|w| w & (1 << (i % 64)) != 0)
+    }
+
+    /// How many rows are in.
+    pub fn len(&self) -> usize {
+        self.bits.iter().map(|w| w.count_ones() as usize).sum()
+    }
+
+    /// Whether no row is in.
+    pub fn is_empty(&self) -> bool {
+        self.bits.iter().all(|&w| w == 0)
+    }
+
+    /// The rows, ascending.
+    pub fn iter(&self) -> impl Iterator<Item = usize> + '_ {
+        self.bits.iter().enumerate().flat_map(|(k, &w)| {
+            let mut w = w;
+            std::iter::from_fn(move || {
+                (w != 0).then(|| {
+                    let b = w.trailing_zeros() as usize;
+                    w &= w - 1;
+                    64 * k + b
+                })
+            })
+        })
+    }
+}
+
 /// An objective function (or the sum of several): utilities over a [`Domain`], row-major
 /// `[course][speed]`.
 #[derive(Clone, Debug, PartialEq)]
@@ -89,6 +164,16 @@ impl Grid {
     /// A grid of zeros over `domain`.
     pub fn new(domain: &Domain) -> Self {
         Self { courses: domain.courses, speeds: domain.speeds, v: vec![0.0; domain.cells()] }
+    }
+
+    /// Courses (rows).
+    pub fn courses(&self) -> usize {
+        self.courses
+    }
+
+    /// Speeds (columns).
+    pub fn speeds(&self) -> usize {
+        self.speeds
     }
 
     /// All utilities, row-major `[course][speed]`.
@@ -134,10 +219,24 @@ impl Grid {
     /// Every utility brought into 0..=100, NaN to 0: a behavior's bug cannot outweigh the
     /// others or poison the sum.
     pub fn normalise(&mut self) {
-        for u in &mut self.v {
-            *u = if u.is_nan() { 0.0 } else { u.clamp(0.0, 100.0) };
+        self.v.iter_mut().for_each(normalise_cell);
+    }
+
+    /// [`Self::normalise`] on the rows of `rows` and on speed 0 of every row (an avoidance
+    /// function's other cells are 100 already).
+    pub fn normalise_rows(&mut self, rows: &Rows) {
+        for i in 0..self.courses {
+            normalise_cell(&mut self.v[i * self.speeds]);
+        }
+        let courses = self.courses;
+        for i in rows.iter().take_while(|&i| i < courses) {
+            self.row_mut(i).iter_mut().for_each(normalise_cell);
         }
     }
+}
+
+fn normalise_cell(u: &mut f32) {
+    *u = if u.is_nan() { 0.0 } else { u.clamp(0.0, 100.0) };
 }
 
 /// The utility of being `off` rad from a peak: 100 within `peak / 2`, then falling linearly to

@@ -743,10 +743,20 @@ impl Helm {
             slot.weight =
                 if self.avoiding { slot.behavior.build(params, &s, &mut slot.grid).unwrap_or(0.0) } else { 0.0 };
             if slot.weight > 0.0 {
-                slot.grid.normalise();
+                // Only the rows the behavior shaped, and everywhere speed 0: its other cells
+                // are 100, which neither clamps nor lowers the least.
+                let rows = slot.behavior.rows();
+                slot.grid.normalise_rows(rows);
                 any_avoid = true;
-                for (m, &u) in self.safe.values_mut().iter_mut().zip(slot.grid.values()) {
-                    *m = m.min(u);
+                let sp = dom.speeds;
+                let (safe, u) = (self.safe.values_mut(), slot.grid.values());
+                for i in 0..dom.courses {
+                    safe[i * sp] = safe[i * sp].min(u[i * sp]);
+                }
+                for i in rows.iter().take_while(|&i| i < dom.courses) {
+                    for (m, &u) in safe[i * sp..(i + 1) * sp].iter_mut().zip(&u[i * sp..(i + 1) * sp]) {
+                        *m = m.min(u);
+                    }
                 }
             }
         }
@@ -759,11 +769,12 @@ impl Helm {
     fn combine(&mut self, persist: f32, share: f32) {
         let parts = std::iter::once((self.goal_weight, &self.goal_grid))
             .chain((persist > 0.0).then_some((persist, &self.persist_grid)));
-        let avoids = self.slots.iter().filter(|s| s.weight > 0.0 && !s.veto_only).map(|s| (s.weight, &s.grid));
+        let avoids = self.slots.iter().filter(|s| s.weight > 0.0 && !s.veto_only);
         if share < 1.0 {
-            crate::solver::sum_less_penalties(parts, avoids, share, &mut self.combined);
+            let avoids = avoids.map(|s| (s.weight, &s.grid, s.behavior.rows()));
+            crate::solver::sum_less_sparse_penalties(parts, avoids, share, &mut self.combined);
         } else {
-            crate::solver::sum(parts.chain(avoids), &mut self.combined);
+            crate::solver::sum(parts.chain(avoids.map(|s| (s.weight, &s.grid))), &mut self.combined);
         }
     }
 

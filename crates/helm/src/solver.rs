@@ -5,7 +5,7 @@
 //! the current heading, then to the lower speed: the helm does not turn, or speed up, for
 //! nothing.
 
-use crate::domain::{Domain, Grid};
+use crate::domain::{Domain, Grid, Rows};
 
 /// The chosen cell.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -47,25 +47,50 @@ pub fn sum<'a>(parts: impl IntoIterator<Item = (f32, &'a Grid)>, combined: &mut 
 /// many mild penalties do not add up. `share = 1` is the plain sum (less a constant).
 pub fn sum_less_penalties<'a>(
     parts: impl IntoIterator<Item = (f32, &'a Grid)>,
-    penalties: impl IntoIterator<Item = (f32, &'a Grid)> + Clone,
+    penalties: impl Iterator<Item = (f32, &'a Grid)> + Clone,
     share: f32,
     combined: &mut Grid,
 ) {
+    let all = Rows::all(combined.courses());
+    sum_less_sparse_penalties(parts, penalties.map(|(w, f)| (w, f, &all)), share, combined);
+}
+
+/// [`sum_less_penalties`] where each penalty's function is 100 at every moving speed
+/// (`j >= 1`) outside its `Rows`: there its penalty is 0, and `max(c, 0) = c` and
+/// `c - 0 = c` exactly, so those cells are skipped with the same result to the bit. An
+/// avoidance function shapes the few courses that pass near its obstacle; summing fifty of
+/// them whole was most of the helm's tick.
+pub fn sum_less_sparse_penalties<'a, 'r>(
+    parts: impl IntoIterator<Item = (f32, &'a Grid)>,
+    penalties: impl IntoIterator<Item = (f32, &'a Grid, &'r Rows)> + Clone,
+    share: f32,
+    combined: &mut Grid,
+) {
+    /// `op(cell, utility)` on speed 0 of every row and on the moving cells of `rows`.
+    fn each(combined: &mut Grid, f: &Grid, rows: &Rows, op: impl Fn(&mut f32, f32)) {
+        let (courses, speeds) = (combined.courses(), combined.speeds());
+        let (c, u) = (combined.values_mut(), f.values());
+        for i in 0..courses {
+            op(&mut c[i * speeds], u[i * speeds]);
+        }
+        for i in rows.iter().take_while(|&i| i < courses) {
+            let cells = i * speeds + 1..(i + 1) * speeds;
+            for (c, &u) in c[cells.clone()].iter_mut().zip(&u[cells]) {
+                op(c, u);
+            }
+        }
+    }
     let share = share.clamp(0.0, 1.0);
     combined.fill(0.0);
-    for (w, f) in penalties.clone() {
-        for (c, &u) in combined.values_mut().iter_mut().zip(f.values()) {
-            *c = c.max(w * (100.0 - u));
-        }
+    for (w, f, rows) in penalties.clone() {
+        each(combined, f, rows, |c, u| *c = c.max(w * (100.0 - u)));
     }
     for c in combined.values_mut() {
         *c *= share - 1.0;
     }
     if share > 0.0 {
-        for (w, f) in penalties {
-            for (c, &u) in combined.values_mut().iter_mut().zip(f.values()) {
-                *c -= share * w * (100.0 - u);
-            }
+        for (w, f, rows) in penalties {
+            each(combined, f, rows, |c, u| *c -= share * w * (100.0 - u));
         }
     }
     for (w, f) in parts {
@@ -140,6 +165,57 @@ mod tests {
         two.row_mut(30)[2] = 50.0;
         assert_eq!(solve(&d, [(1.0, &two)], &mut sum, d.course(28)).course, 30);
         assert_eq!(solve(&d, [(1.0, &two)], &mut sum, d.course(8)).course, 5);
+    }
+
+    #[test]
+    fn sparse_penalties_sum_to_the_same_bits_as_whole_ones() {
+        let d = Domain::default();
+        let mut seed = 11u64;
+        let mut uniform = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut goal = Grid::new(&d);
+        goal.values_mut().iter_mut().for_each(|u| *u = 100.0 * uniform());
+        // Thirty functions, each shaping a band of courses and 100 elsewhere but at speed 0.
+        let mut grids = Vec::new();
+        for k in 0..30 {
+            let (mut g, mut rows) = (Grid::new(&d), Rows::default());
+            let (from, width) = ((uniform() * 360.0) as usize, 1 + (uniform() * 40.0) as usize);
+            for i in 0..d.courses {
+                let row = g.row_mut(i);
+                row.fill(100.0);
+                row[0] = 100.0 * uniform();
+                if (i + 360 - from) % 360 < width {
+                    rows.insert(i);
+                    row[1..].iter_mut().for_each(|u| *u = if k % 7 == 0 { 100.0 } else { 100.0 * uniform() });
+                }
+            }
+            grids.push((0.5 + 59.5 * uniform(), g, rows));
+        }
+        for share in [0.0, 0.5, 1.0] {
+            let (mut whole, mut sparse) = (Grid::new(&d), Grid::new(&d));
+            sum_less_penalties([(1.0, &goal)], grids.iter().map(|(w, g, _)| (*w, g)), share, &mut whole);
+            sum_less_sparse_penalties([(1.0, &goal)], grids.iter().map(|(w, g, r)| (*w, g, r)), share, &mut sparse);
+            let bits = |g: &Grid| g.values().iter().map(|u| u.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&whole), bits(&sparse), "share {share}");
+        }
+    }
+
+    #[test]
+    fn rows_insert_iterate_and_fill() {
+        let mut r = Rows::default();
+        assert!(r.is_empty());
+        for i in [0, 63, 64, 359, 4095, 4096] {
+            r.insert(i);
+        }
+        assert_eq!(r.iter().collect::<Vec<_>>(), vec![0, 63, 64, 359, 4095]);
+        assert!(r.contains(359) && !r.contains(358) && !r.contains(4096));
+        assert_eq!(Rows::all(360).len(), 360);
+        assert_eq!(Rows::all(360).iter().last(), Some(359));
+        r.clear();
+        r.insert_below(65);
+        assert_eq!((r.len(), r.contains(64), r.contains(65)), (65, true, false));
     }
 
     #[test]

@@ -74,11 +74,20 @@ real!(f64);
 /// distance to `a`), and the distance `|p - a - t (b - a)|`.
 #[inline]
 pub fn point_segment_distance<T: Real>(p: [T; 2], a: [T; 2], b: [T; 2]) -> T {
+    let [ex, ey] = point_segment_offset(p, a, b);
+    ex.hypot(ey)
+}
+
+/// The vector from the nearest point of the segment `a b` to `p` (see
+/// [`point_segment_distance`], which is its length): comparing squared lengths finds the
+/// nearest of many segments without a `hypot` for each.
+#[inline]
+pub fn point_segment_offset<T: Real>(p: [T; 2], a: [T; 2], b: [T; 2]) -> [T; 2] {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
     let l2 = dx * dx + dy * dy;
     let t =
         if l2 > T::ZERO { (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(T::ZERO, T::ONE) } else { T::ZERO };
-    (p[0] - a[0] - t * dx).hypot(p[1] - a[1] - t * dy)
+    [p[0] - a[0] - t * dx, p[1] - a[1] - t * dy]
 }
 
 /// Twice the signed area of `poly` (the shoelace sum `sum v_i x v_{i+1}`): positive
@@ -128,13 +137,20 @@ pub fn polygon_contains(poly: &[[f64; 2]], p: [f64; 2]) -> bool {
 /// point or a line) has no inside: every point is its distance from it. Infinite for no
 /// vertices.
 pub fn convex_signed_distance(poly: &[[f64; 2]], p: [f64; 2]) -> f64 {
-    let (mut best, mut inside, mut twice_area) = (f64::INFINITY, true, 0.0);
+    // The nearest edge by squared distance, and one `hypot` for it (it is the router's inner
+    // loop: a `hypot` per edge was most of a route's search).
+    let (mut best, mut best2, mut inside, mut twice_area) = ([f64::INFINITY; 2], f64::INFINITY, true, 0.0);
     for k in 0..poly.len() {
         let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
         inside &= cross([b[0] - a[0], b[1] - a[1]], [p[0] - a[0], p[1] - a[1]]) >= 0.0;
         twice_area += cross(a, b);
-        best = best.min(point_segment_distance(p, a, b));
+        let e = point_segment_offset(p, a, b);
+        let e2 = e[0] * e[0] + e[1] * e[1];
+        if e2 < best2 {
+            (best, best2) = (e, e2);
+        }
     }
+    let best = best[0].hypot(best[1]);
     if inside && twice_area > 1e-9 { -best } else { best }
 }
 

@@ -34,8 +34,8 @@ pub use control::*;
 pub use fixed::{CapacityError, FixedStr, FixedVec};
 pub use geo::{GeoOrigin, MAX_REGION, Point2, Pose2, Region, compass_deg_from_yaw, yaw_from_compass_deg};
 pub use geometry::{
-    convex_signed_distance, cross, crosses_right_of, edge_inverse_slope, point_segment_distance, polygon_contains,
-    twice_signed_area, wrap_pi,
+    convex_signed_distance, cross, crosses_right_of, edge_inverse_slope, point_segment_distance, point_segment_offset,
+    polygon_contains, twice_signed_area, wrap_pi,
 };
 pub use mission::*;
 pub use nav::*;

@@ -37,7 +37,7 @@
 //! sweeps something and the boat is left with no way on.
 
 use super::Situation;
-use crate::domain::Grid;
+use crate::domain::{Grid, Rows};
 use robotx_msgs::{FixedStr, MAX_POLYGON, Obstacle, Stamp, convex_signed_distance, point_segment_distance};
 
 /// Parameters.
@@ -120,6 +120,12 @@ impl Default for AvoidParams {
     }
 }
 
+/// The most speeds a domain has (`Domain`'s own limit).
+const MAX_SPEEDS: usize = 256;
+
+/// See `far` in [`AvoidObstacle::build`], m.
+const FAR_SLACK_M: f32 = 0.01;
+
 /// The behavior for one obstacle.
 #[derive(Clone, Debug)]
 pub struct AvoidObstacle {
@@ -136,6 +142,8 @@ pub struct AvoidObstacle {
     pub updated: Stamp,
     /// Range from the boat to the polygon at the last build, m (negative inside).
     pub range_m: f64,
+    /// The rows the last build shaped; the others are 100 at every moving speed.
+    rows: Rows,
 }
 
 impl AvoidObstacle {
@@ -152,6 +160,7 @@ impl AvoidObstacle {
             buffer: 0.0,
             updated: stamp,
             range_m: f64::INFINITY,
+            rows: Rows::default(),
         };
         a.update(o, stamp);
         a
@@ -189,9 +198,23 @@ impl AvoidObstacle {
         convex_signed_distance(self.polygon(), x)
     }
 
+    /// The rows (courses) the last [`Self::build`] shaped: in every other row the function is
+    /// 100 at every moving speed (the course passes the obstacle by `max_clearance_m` or
+    /// more), and only speed 0 (the clearance where the boat is) is the obstacle's.
+    pub fn rows(&self) -> &Rows {
+        &self.rows
+    }
+
     /// Builds the function into `grid`; the weight (the priority times the relevance), or
     /// `None` beyond `outer_m` or with no polygon.
     pub fn build(&mut self, p: &AvoidParams, s: &Situation<'_>, grid: &mut Grid) -> Option<f32> {
+        self.build_with(p, s, grid, true)
+    }
+
+    /// [`Self::build`], projecting every course's vertices when not `skip_far` (the tests'
+    /// reference: skipping the far courses changes no cell).
+    fn build_with(&mut self, p: &AvoidParams, s: &Situation<'_>, grid: &mut Grid, skip_far: bool) -> Option<f32> {
+        self.rows.clear();
         if self.len == 0 {
             return None;
         }
@@ -205,9 +228,13 @@ impl AvoidObstacle {
         // The turns past which the hull meets the core, inside the polygon as well as near it.
         let sweep =
             if p.sweep_m > 0.0 && range < p.sweep_m { self.sweep_limits(p, s) } else { (f64::INFINITY, f64::INFINITY) };
+        // (Most obstacles are beyond the sweep's reach: no angle to wrap then.)
+        let sweeping = sweep.0.is_finite() || sweep.1.is_finite();
         let swept = |i: usize| {
-            let turn_by = robotx_msgs::wrap_pi(d.course(i) - s.yaw);
-            turn_by > sweep.0 || -turn_by > sweep.1
+            sweeping && {
+                let turn_by = robotx_msgs::wrap_pi(d.course(i) - s.yaw);
+                turn_by > sweep.0 || -turn_by > sweep.1
+            }
         };
         if range < 0.0 {
             // Inside: out, away from the centre, slowly, and by no turn that swings the hull
@@ -223,6 +250,7 @@ impl AvoidObstacle {
                 }
             }
             grid.normalise();
+            self.rows.insert_below(d.courses);
             return Some(p.weight as f32);
         }
         // Vertices relative to the boat, in f32 (metres from the boat: plenty of precision).
@@ -243,12 +271,45 @@ impl AvoidObstacle {
         // refuge from them.
         let stay = (100.0 * (range32 - b) / p.max_clearance_m.max(1e-3) as f32).clamp(0.0, 100.0);
         let (ttc_span, max_clear) = ((clear - allow).max(1e-3), p.max_clearance_m.max(1e-3) as f32);
+        // The speeds as the cells reckon with them, once (the same f32 values per cell).
+        let mut speed = [0f32; MAX_SPEEDS];
+        for (j, v) in speed.iter_mut().enumerate().take(d.speeds.min(MAX_SPEEDS)) {
+            *v = (d.speed(j) as f32).max(floor);
+        }
+        let speed = &speed[..d.speeds.min(MAX_SPEEDS)];
+        // A ray whose line passes the polygon's circle farther than this across misses it by
+        // `max_clearance_m` or more: every moving cell is 100 (`100 - 0 * soon`), with no
+        // need to project the vertices. The slack covers the f32 rounding of the vertices.
+        let far = self.radius as f32 + b + max_clear + FAR_SLACK_M;
+        let to_centre = c[0].hypot(c[1]);
         let t = s.turn;
         for i in 0..d.courses {
             let [dx, dy] = t.dir[i];
             let [ex, ey] = t.end[i];
             // The polygon's extent across and along the ray from the turn's end.
             let (np, dp) = (-dy * ex + dx * ey, dx * ex + dy * ey);
+            // The arc, when it is long enough to reach the polygon's circle and brings the boat
+            // nearer its centre than it is.
+            let arc_hit = t.length[i] + b >= range32 && {
+                let r = self.radius as f32 + b;
+                // In f32 (the generic's f32 form), as the rest of this per-course loop.
+                let nearest =
+                    point_segment_distance(c, [0.0, 0.0], t.mid[i]).min(point_segment_distance(c, t.mid[i], t.end[i]));
+                nearest < r && nearest < to_centre - 0.05
+            };
+            let swept = swept(i);
+            let row = grid.row_mut(i);
+            row[0] = stay;
+            if arc_hit || swept {
+                row[1..].fill(0.0);
+                self.rows.insert(i);
+                continue;
+            }
+            if skip_far && (-dy * c[0] + dx * c[1] - np).abs() > far {
+                row[1..].fill(100.0);
+                continue;
+            }
+            self.rows.insert(i);
             let (mut n_min, mut n_max, mut d_min, mut d_max) = (f32::MAX, f32::MIN, f32::MAX, f32::MIN);
             for (&x, &y) in vx.iter().zip(vy) {
                 let (n, a) = (-dy * x + dx * y - np, dx * x + dy * y - dp);
@@ -260,24 +321,10 @@ impl AvoidObstacle {
             // A ray whose corridor overlaps the polygon hits it, unless the polygon is mostly
             // behind: already alongside, a course that opens the distance is the way out.
             let hit = n_min - b <= 0.0 && n_max + b >= 0.0 && d_max > 0.0 && d_min + d_max > 0.0;
-            // The arc, when it is long enough to reach the polygon's circle and brings the boat
-            // nearer its centre than it is.
-            let arc_hit = t.length[i] + b >= range32 && {
-                let r = self.radius as f32 + b;
-                // In f32 (the generic's f32 form), as the rest of this per-course loop.
-                let nearest =
-                    point_segment_distance(c, [0.0, 0.0], t.mid[i]).min(point_segment_distance(c, t.mid[i], t.end[i]));
-                nearest < r && nearest < c[0].hypot(c[1]) - 0.05
-            };
-            let swept = swept(i);
-            let row = grid.row_mut(i);
-            row[0] = stay;
-            if arc_hit || swept {
-                row[1..].fill(0.0);
-            } else if hit {
+            if hit {
                 let (entry, turn) = ((d_min - bow).max(0.0), t.time[i]);
-                for (j, cell) in row.iter_mut().enumerate().skip(1) {
-                    let ttc = turn + entry / (d.speed(j) as f32).max(floor);
+                for (cell, &v) in row.iter_mut().zip(speed).skip(1) {
+                    let ttc = turn + entry / v;
                     *cell = (100.0 * (ttc - allow) / ttc_span).clamp(0.0, 100.0);
                 }
             } else {
@@ -288,8 +335,8 @@ impl AvoidObstacle {
                 // a choice the helm can still revisit, and a field of buoys must not add up
                 // to a wall.
                 let (pass, turn) = ((0.5 * (d_min + d_max)).max(0.0), t.time[i]);
-                for (j, cell) in row.iter_mut().enumerate().skip(1) {
-                    let soon = (1.0 - (turn + pass / (d.speed(j) as f32).max(floor)) / clear).clamp(0.0, 1.0);
+                for (cell, &v) in row.iter_mut().zip(speed).skip(1) {
+                    let soon = (1.0 - (turn + pass / v) / clear).clamp(0.0, 1.0);
                     *cell = 100.0 - (100.0 - miss) * soon;
                 }
             }
@@ -399,6 +446,55 @@ mod tests {
             o.polygon.push(Point2 { x: c[0] + x, y: c[1] + y }).unwrap();
         }
         o
+    }
+
+    #[test]
+    fn skipping_the_far_courses_changes_no_cell_and_the_rows_hold_every_other_cell() {
+        // Random 16-gons (buoys, and a few larger hulls) round a boat at a random heading and
+        // speed, some within the sweep's reach and some inside their buffer.
+        let mut seed = 0x5eed_u64;
+        let mut uniform = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let d = Domain::default();
+        let p = AvoidParams::default();
+        let (mut fast, mut slow) = (Grid::new(&d), Grid::new(&d));
+        let (mut shaped, mut far) = (0usize, 0usize);
+        for k in 0..400 {
+            let (yaw, speed) = (std::f64::consts::TAU * uniform(), 3.0 * uniform());
+            let mut t = TurnTable::new(&d);
+            t.update(&d, yaw, speed, 0.3 * (uniform() - 0.5), &TurnParams::default());
+            let s = Situation { position: [3.0, -2.0], yaw, speed, domain: &d, turn: &t };
+            let (r, a) = (45.0 * uniform(), std::f64::consts::TAU * uniform());
+            let size = if k % 10 == 0 { 4.0 } else { 0.3 + 1.2 * uniform() };
+            let mut o = Obstacle { id: k, buffer_m: 1.0, ..Default::default() };
+            for v in 0..16 {
+                let th = (v as f64 + 0.5) * std::f64::consts::TAU / 16.0;
+                let q = Point2 { x: 3.0 + r * a.cos() + size * th.cos(), y: -2.0 + r * a.sin() + size * th.sin() };
+                o.polygon.push(q).unwrap();
+            }
+            let mut b = AvoidObstacle::new(&o, Stamp::ZERO);
+            let w_fast = b.build_with(&p, &s, &mut fast, true);
+            let rows = *b.rows();
+            let w_slow = b.build_with(&p, &s, &mut slow, false);
+            assert_eq!(w_fast.map(f32::to_bits), w_slow.map(f32::to_bits), "obstacle {k}");
+            if w_fast.is_none() {
+                continue;
+            }
+            let bits = |g: &Grid| g.values().iter().map(|u| u.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&fast), bits(&slow), "obstacle {k} at {r:.1} m");
+            for i in 0..d.courses {
+                if rows.contains(i) {
+                    shaped += 1;
+                } else {
+                    far += 1;
+                    assert!(fast.row(i)[1..].iter().all(|&u| u == 100.0), "obstacle {k}, course {i}");
+                }
+            }
+        }
+        // Both kinds were exercised, most courses being far from any one obstacle.
+        assert!(shaped > 5_000 && far > 2 * shaped, "shaped {shaped}, far {far}");
     }
 
     #[test]

@@ -242,7 +242,8 @@ impl Router {
                 for x in ax..=bx {
                     let k = y * w + x;
                     let q = self.centre(k as u32);
-                    if self.near[k] >= self.grow && (q[0] - c[0]).hypot(q[1] - c[1]) < r + soft {
+                    let (ex, ey) = (q[0] - c[0], q[1] - c[1]);
+                    if self.near[k] >= self.grow && ex * ex + ey * ey < (r + soft) * (r + soft) {
                         self.near[k] = self.near[k].min(o.signed_distance(q) as f32);
                     }
                 }
