@@ -13,6 +13,8 @@
 //!
 //! See `README.md` for what is supported and the counts measured on the sample captures.
 
+pub mod daq;
 pub mod estop;
+pub mod ocu;
 pub mod pcap;
 pub mod velodyne;
