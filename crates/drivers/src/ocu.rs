@@ -312,7 +312,7 @@ impl OcuState {
         match m {
             OcuMsg::State { estop, .. } => {
                 self.last = Some((now, m));
-                if estop && !(self.engaged && self.reason == "OCU e-stop pressed") {
+                if estop {
                     self.engage(EStopSource::Ocu, "OCU e-stop pressed");
                 }
             }
@@ -334,7 +334,7 @@ impl OcuState {
 
     /// Checks the heartbeat at `now`.
     pub fn check(&mut self, now: Stamp) {
-        if !self.heard(now) && !(self.engaged && self.reason == "OCU heartbeat lost") && self.last.is_some() {
+        if self.last.is_some() && !self.heard(now) {
             self.engage(EStopSource::Watchdog, "OCU heartbeat lost");
         }
     }

@@ -4,7 +4,6 @@
 //! truncated and corrupted datagrams among them. Every sample that was sent and not lost comes
 //! out on `sensors/hydrophones` at its place, the losses counted to the sample.
 
-use robotx_bus::testing::Script;
 use robotx_bus::{LockStep, RunClock};
 use robotx_drivers::daq::wire::{FLAG_DEVICE_TIME, FrameHeader, encode};
 use robotx_drivers::daq::{DaqConfig, DaqReceiver, HydrophoneNode};
@@ -135,8 +134,11 @@ fn fake_daq(to: SocketAddr, frames: usize, start: u64, device_time: bool) -> Sen
     s
 }
 
+/// A block as the tests keep it.
+type Block = (HydrophoneBlockMeta, Vec<i16>);
+
 /// Checks every block against the stream: each at its place, the holes where frames were lost.
-fn check_blocks(blocks: &[(HydrophoneBlockMeta, Vec<i16>)], sent: &Sent, per_block: usize) -> u64 {
+fn check_blocks(blocks: &[Block], sent: &Sent, per_block: usize) -> u64 {
     let mut pos = 0usize;
     let mut gaps = 0u64;
     for (i, (m, s)) in blocks.iter().enumerate() {
@@ -214,9 +216,7 @@ fn device_time_stamps_are_exact_and_the_node_publishes_the_blocks() {
     let to = rx.local_addr();
     let mut ls = LockStep::new();
     ls.add(HydrophoneNode::new(blocks, Duration::from_millis(10))).unwrap();
-    // A subscriber of the topic, as the acoustic node is.
-    ls.add(Script::<topic::Heartbeat>::new("idle", Duration::from_secs(1), |_| None)).unwrap();
-    let seen: Rc<RefCell<Vec<(HydrophoneBlockMeta, Vec<i16>)>>> = Default::default();
+    let seen: Rc<RefCell<Vec<Block>>> = Default::default();
     let s = seen.clone();
     ls.tap_slice::<topic::Hydrophones>(move |_, m, d| s.borrow_mut().push((*m, d.to_vec()))).unwrap();
     let sender = std::thread::spawn(move || fake_daq(to, 419, 1_000_000, true));
