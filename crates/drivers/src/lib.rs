@@ -10,9 +10,13 @@
 //! - [`estop`]: the e-stop chain that chooses the motors' command among the autonomy's, a
 //!   human's and zero (e-stop, lost commands or heartbeat).
 //! - [`pcap`]: classic libpcap captures read as UDP datagrams, for tests and replay.
+//! - [`roboteq`]: the Roboteq motor controller on a serial port: protocol, thrust mapping, the
+//!   IO-thread driver with its watchdog and reconnection, the `roboteq` bus node
+//!   (`control/thrust` in, `drivers/motors` out) and a fake controller on a pty for tests.
 //!
 //! See `README.md` for what is supported and the counts measured on the sample captures.
 
 pub mod estop;
 pub mod pcap;
+pub mod roboteq;
 pub mod velodyne;

@@ -191,3 +191,48 @@ impl ThrustCommand {
         self
     }
 }
+
+/// The motor controller's state, on `drivers/motors`: what the Roboteq reports (its `?A`, `?V`
+/// and `?FF` answers), what the driver last wrote to it, and the link's health. Channels are
+/// the controller's: index 0 is channel 1, index 1 channel 2 (the driver's config says which
+/// is the port motor).
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub struct MotorTelemetry {
+    /// Time, ns.
+    pub stamp: Stamp,
+    /// True while the serial port is open (the controller may still be silent: see
+    /// `reply_age_s`).
+    pub connected: bool,
+    /// True once amps, volts and fault flags have each been answered since the port was
+    /// (re)opened; until then those fields hold the last values known (zero at first).
+    pub valid: bool,
+    /// Motor amps per channel, A (`?A`, tenths of amps on the wire).
+    pub amps: [f32; 2],
+    /// Main battery voltage, V (`?V`'s second field, tenths of volts on the wire).
+    pub battery_v: f32,
+    /// Internal (motor driver stage) voltage, V (`?V`'s first field).
+    pub internal_v: f32,
+    /// Fault flags (`?FF`): 1 overheat, 2 overvoltage, 4 undervoltage, 8 short circuit,
+    /// 16 emergency stop, 32 sensor/setup fault, 64 MOSFET failure, 128 default configuration
+    /// loaded at start-up.
+    pub fault_flags: u16,
+    /// The last motor command written per channel, -1000..1000.
+    pub command: [i16; 2],
+    /// True while the driver's own thrust commands are fresh and written at its steady rate;
+    /// false once they went stale (zero written, the controller's watchdog left to act) or
+    /// before the first.
+    pub commanding: bool,
+    /// True while an emergency stop (`!EX`) asked of the driver has not been released (`!MG`).
+    pub estop_requested: bool,
+    /// Seconds since the controller last answered anything (since the port opened, when it has
+    /// not yet); 0 while disconnected.
+    pub reply_age_s: f32,
+    /// Replies that did not parse (garbage, truncated or unknown lines), since the driver
+    /// started.
+    pub malformed: u32,
+    /// Commands the controller refused (`-`), since the driver started.
+    pub rejected: u32,
+    /// Times the port was lost and opened again, since the driver started.
+    pub reconnects: u32,
+}

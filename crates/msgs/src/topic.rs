@@ -179,6 +179,8 @@ topic_table! {
     ThrustManual: crate::ThrustCommand = "control/thrust_manual", depth 64, writer "ocu";
     /// The thrust the motor driver applies: the e-stop chain's choice among the above.
     Thrust: crate::ThrustCommand = "control/thrust", depth 64, writer "estop_chain";
+    /// The motor controller's telemetry and link health.
+    Motors: crate::MotorTelemetry = "drivers/motors", depth 64, writer "roboteq";
     /// Task status.
     TaskStatus: crate::TaskStatus = "mission/status", depth 64, writer "mission";
     /// Task reports.
