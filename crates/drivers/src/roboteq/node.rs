@@ -6,6 +6,10 @@
 //! zero instead. It publishes each telemetry message of the driver on `drivers/motors`,
 //! stamped with the run's clock. It talks to the IO thread only through the driver's
 //! channels, so a slow or lost port never blocks a tick.
+//!
+//! `system/estop` engaged (the OCU's button, its lost heartbeat, the shore console) sends the
+//! controller `!EX` as well as zero thrust, so the controller itself refuses to move until
+//! the e-stop is released (`!MG` on the release).
 
 use super::driver::{RoboteqDriver, RoboteqHandle};
 use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, Trigger};
@@ -28,11 +32,16 @@ pub struct RoboteqNodeCounts {
     pub silent_ticks: u64,
     /// Telemetry messages published.
     pub telemetry: u64,
+    /// `!EX` sent on an engaged `system/estop`.
+    pub emergency_stops: u64,
+    /// `!MG` sent on its release.
+    pub releases: u64,
 }
 
 #[derive(Clone, Copy)]
 struct Ports {
     thrust: Input<topic::Thrust>,
+    estop: Input<topic::EStop>,
     motors: Output<topic::Motors>,
 }
 
@@ -44,6 +53,8 @@ pub struct RoboteqNode {
     last: Option<(Stamp, ThrustCommand)>,
     /// Whether the last tick was silent, for logging the change.
     silent: bool,
+    /// The last `system/estop` state acted on (`None` before the first).
+    engaged: Option<bool>,
     counts: RoboteqNodeCounts,
 }
 
@@ -57,6 +68,7 @@ impl RoboteqNode {
             ports: None,
             last: None,
             silent: true,
+            engaged: None,
             counts: RoboteqNodeCounts::default(),
         }
     }
@@ -81,6 +93,8 @@ impl Node for RoboteqNode {
         self.ports = Some(Ports {
             // A command reaches the motors as soon as the e-stop chain makes it.
             thrust: s.subscribe::<topic::Thrust>(Trigger::Wake)?,
+            // A press must reach the controller now, not at the next period.
+            estop: s.subscribe::<topic::EStop>(Trigger::Wake)?,
             motors: s.publish::<topic::Motors>()?,
         });
         s.period(PERIOD);
@@ -96,6 +110,23 @@ impl Node for RoboteqNode {
         if let Some(c) = newest {
             self.last = Some((now, c));
         }
+        if let Some(e) = ctx.latest(&p.estop)
+            && self.engaged != Some(e.engaged)
+        {
+            let sent = if e.engaged {
+                tracing::warn!(reason = %e.reason, "e-stop engaged: !EX to the controller");
+                self.counts.emergency_stops += 1;
+                self.driver.handle().emergency_stop()
+            } else {
+                tracing::info!("e-stop released: !MG to the controller");
+                self.counts.releases += 1;
+                self.driver.handle().release_emergency_stop()
+            };
+            if sent {
+                self.engaged = Some(e.engaged);
+            }
+        }
+        let engaged = self.engaged == Some(true);
         let fresh = self.last.filter(|(t, _)| now.secs_since(*t) <= self.timeout_s).map(|(_, c)| c);
         let silent = fresh.is_none();
         if silent != self.silent {
@@ -107,6 +138,7 @@ impl Node for RoboteqNode {
             self.silent = silent;
         }
         let cmd = match fresh {
+            _ if engaged => ThrustCommand::zero(now, ThrustSource::EStop),
             Some(c) => c.clamped(),
             None => {
                 self.counts.silent_ticks += 1;
