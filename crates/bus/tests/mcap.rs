@@ -75,6 +75,9 @@ fn write_sample(path: &Path) -> Sample {
         velocity_valid: true,
         sog_mps: 1.5,
         cog_rad: 0.3,
+        receive_latency_s: 0.05,
+        stale: false,
+        jump: true,
     };
     let mut obs = ObstacleList { stamp: Stamp(7), ..Default::default() };
     for id in 0..3u32 {

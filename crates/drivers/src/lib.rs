@@ -9,10 +9,13 @@
 //!   a capture. Transport-free: a sink receives each rotation (the bus node comes later).
 //! - [`estop`]: the e-stop chain that chooses the motors' command among the autonomy's, a
 //!   human's and zero (e-stop, lost commands or heartbeat).
+//! - [`gnss`]: GPS and compass over NMEA 0183 on a serial port: `nav/fix` and `nav/heading`
+//!   with receive latency, stale and jump flags; every bad line counted by reason.
 //! - [`pcap`]: classic libpcap captures read as UDP datagrams, for tests and replay.
 //!
 //! See `README.md` for what is supported and the counts measured on the sample captures.
 
 pub mod estop;
+pub mod gnss;
 pub mod pcap;
 pub mod velodyne;

@@ -54,6 +54,15 @@ pub struct GpsFix {
     pub sog_mps: f32,
     /// Course over ground as ENU yaw, rad.
     pub cog_rad: f32,
+    /// From the fix's UTC time of position to the receipt of its sentence's last byte, on the
+    /// driver's clock, s (0 when unknown). Says how old the position already was on arrival.
+    pub receive_latency_s: f32,
+    /// The receiver repeated a fix time it had already sent, or the fix time was older than the
+    /// driver's threshold when it arrived: the position is not new information.
+    pub stale: bool,
+    /// The position moved farther since the previous fix than the reported (or plausible)
+    /// speed allows, plus a margin: a multipath jump or a receiver reset.
+    pub jump: bool,
 }
 
 /// A heading measurement (dual-antenna GPS compass, magnetic compass, or IMU), on `nav/heading`.
@@ -70,6 +79,11 @@ pub struct Heading {
     pub rate_valid: bool,
     /// 1-sigma heading error, rad.
     pub sigma: f32,
+    /// From the measurement's time to the receipt of its sentence's last byte, s (0 when
+    /// unknown: NMEA heading sentences carry no time).
+    pub receive_latency_s: f32,
+    /// Not a new measurement: repeated, or extrapolated by the compass from an old one.
+    pub stale: bool,
 }
 
 /// The vehicle's fused navigation state in the local ENU frame, on `nav/state`.

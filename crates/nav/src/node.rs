@@ -206,8 +206,13 @@ mod tests {
         let mut n = NavNode::new(origin());
         let s = n.on_fix(&fix(1.0, 5.0), Stamp::from_secs_f64(1.05)).unwrap();
         assert!(!s.valid, "no heading yet");
-        n.heading =
-            Some(Heading { stamp: Stamp::from_secs_f64(0.9), yaw: 0.5, yaw_rate: 0.1, rate_valid: true, sigma: 0.0 });
+        n.heading = Some(Heading {
+            stamp: Stamp::from_secs_f64(0.9),
+            yaw: 0.5,
+            yaw_rate: 0.1,
+            rate_valid: true,
+            ..Default::default()
+        });
         let s = n.on_fix(&fix(1.05, 5.05), Stamp::from_secs_f64(1.1)).unwrap();
         assert!(s.valid);
         assert_eq!(s.stamp, Stamp::from_secs_f64(1.05));

@@ -168,9 +168,12 @@ impl GnssSim {
                 velocity_valid: true,
                 sog_mps: vx.hypot(vy) as f32,
                 cog_rad: vy.atan2(vx) as f32,
+                receive_latency_s: p.latency_s as f32,
+                stale: false,
+                jump: false,
             };
             let fix = match (gps.frozen, self.last_fix) {
-                (true, Some(last)) => GpsFix { stamp: fresh.stamp, ..last },
+                (true, Some(last)) => GpsFix { stamp: fresh.stamp, stale: true, ..last },
                 _ => fresh,
             };
             self.last_fix = Some(fix);
@@ -189,9 +192,11 @@ impl GnssSim {
                 yaw_rate: (truth.yaw_rate + p.yaw_rate_sigma * compass.noise_gain * self.rng.normal()) as f32,
                 rate_valid: true,
                 sigma: sigma as f32,
+                receive_latency_s: p.heading_latency_s as f32,
+                stale: false,
             };
             let h = match (compass.frozen, self.last_heading) {
-                (true, Some(last)) => Heading { stamp: fresh.stamp, ..last },
+                (true, Some(last)) => Heading { stamp: fresh.stamp, stale: true, ..last },
                 _ => fresh,
             };
             self.last_heading = Some(h);
