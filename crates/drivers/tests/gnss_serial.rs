@@ -186,6 +186,9 @@ fn the_bad_lines_are_counted_and_the_port_is_reopened_when_it_comes_back() {
         }
         got.iter().filter(|d| matches!(d, Decoded::Fix(_))).count() == 5
     });
+    // Keep the master open until the reader has every line (the epoch's tail follows its GGA).
+    let first: u64 = all[..5].iter().map(|e| e.len() as u64 + 1).sum();
+    wait("the first 5 epochs' lines", || driver.counts().lines == first);
     // The adapter is pulled: both ends close; the driver sees the error and retries.
     drop(master);
     drop(slave);

@@ -28,7 +28,8 @@ pub enum FixQuality {
     Simulated,
 }
 
-/// A GPS position fix. Published by the GPS driver and the simulator on `nav/fix`.
+/// A GPS position fix. Published by the GPS driver and the simulator on `nav/fix`. The last
+/// three fields read as 0/false from recordings made before they existed.
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[repr(C)]
 pub struct GpsFix {
@@ -56,16 +57,20 @@ pub struct GpsFix {
     pub cog_rad: f32,
     /// From the fix's UTC time of position to the receipt of its sentence's last byte, on the
     /// driver's clock, s (0 when unknown). Says how old the position already was on arrival.
+    #[serde(default)]
     pub receive_latency_s: f32,
     /// The receiver repeated a fix time it had already sent, or the fix time was older than the
     /// driver's threshold when it arrived: the position is not new information.
+    #[serde(default)]
     pub stale: bool,
     /// The position moved farther since the previous fix than the reported (or plausible)
     /// speed allows, plus a margin: a multipath jump or a receiver reset.
+    #[serde(default)]
     pub jump: bool,
 }
 
 /// A heading measurement (dual-antenna GPS compass, magnetic compass, or IMU), on `nav/heading`.
+/// The last two fields read as 0/false from recordings made before they existed.
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[repr(C)]
 pub struct Heading {
@@ -81,8 +86,10 @@ pub struct Heading {
     pub sigma: f32,
     /// From the measurement's time to the receipt of its sentence's last byte, s (0 when
     /// unknown: NMEA heading sentences carry no time).
+    #[serde(default)]
     pub receive_latency_s: f32,
     /// Not a new measurement: repeated, or extrapolated by the compass from an old one.
+    #[serde(default)]
     pub stale: bool,
 }
 

@@ -131,6 +131,9 @@ kind = { type = "gps_jump", offset_m = [30.0, 0.0] }
     // GPS frozen: identical positions in [2.0, 2.5); then 30 m east for a second.
     let frozen: Vec<&GpsFix> = seen.fixes.iter().filter(|f| (2.0..2.5).contains(&f.stamp.secs_f64())).collect();
     assert!(frozen.len() >= 9 && frozen.windows(2).all(|w| w[0].lat_deg == w[1].lat_deg));
+    // A frozen receiver repeats its fix: flagged stale, as the driver flags a repeated fix time.
+    assert!(frozen.iter().all(|f| f.stale));
+    assert!(seen.fixes.iter().filter(|f| f.stamp.secs_f64() < 1.9).all(|f| !f.stale));
     let o = course.origin;
     let east = |f: &GpsFix| o.to_enu(f.lat_deg, f.lon_deg).0;
     let jumped: Vec<f64> = seen.fixes.iter().filter(|f| (2.6..3.4).contains(&f.stamp.secs_f64())).map(east).collect();
