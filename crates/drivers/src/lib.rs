@@ -7,8 +7,14 @@
 //!   allocation, assembled into rotations of [`robotx_msgs::LidarPoint`] with a
 //!   [`robotx_msgs::LidarScanMeta`], stamped from the packets' hour clock, from a UDP socket or
 //!   a capture. Transport-free: a sink receives each rotation (the bus node comes later).
+//! - [`daq`]: the hydrophone DAQ's framed UDP stream, put back in sample order with losses
+//!   counted to the sample, on `sensors/hydrophones`.
+//! - [`ocu`]: the operator control unit's serial radio link: heartbeat, e-stop button, explicit
+//!   release and manual sticks, on `system/estop` and `control/thrust_manual`.
 //! - [`estop`]: the e-stop chain that chooses the motors' command among the autonomy's, a
 //!   human's and zero (e-stop, lost commands or heartbeat).
+//! - [`gnss`]: GPS and compass over NMEA 0183 on a serial port: `nav/fix` and `nav/heading`
+//!   with receive latency, stale and jump flags; every bad line counted by reason.
 //! - [`pcap`]: classic libpcap captures read as UDP datagrams, for tests and replay.
 //! - [`roboteq`]: the Roboteq motor controller on a serial port: protocol, thrust mapping, the
 //!   IO-thread driver with its watchdog and reconnection, the `roboteq` bus node
@@ -18,6 +24,7 @@
 
 pub mod daq;
 pub mod estop;
+pub mod gnss;
 pub mod ocu;
 pub mod pcap;
 pub mod roboteq;
