@@ -117,8 +117,12 @@ proptest! {
         let i = 1 + at % (b.len() - 1);
         b[i] ^= x;
         if let Ok(s) = std::str::from_utf8(&b) {
-            // One changed character: the XOR checksum catches it, or the frame breaks.
-            prop_assert!(parse(s).is_err() || s.trim_end() == line.trim_end());
+            // One changed character: the XOR checksum catches it, or the frame breaks; a
+            // checksum digit in the other case ("*3a" for "*3A") is the same message.
+            match parse(s) {
+                Err(_) => {}
+                Ok(m) => prop_assert_eq!(Ok(m), parse(&line)),
+            }
         }
     }
 }
