@@ -46,6 +46,9 @@ pub enum BusError {
         /// What failed.
         what: String,
     },
+    /// A slice sample was to be sent from an open loan, and none was open.
+    #[error("topic {0}: no open loan to send")]
+    NoOpenLoan(&'static str),
 }
 
 impl BusError {

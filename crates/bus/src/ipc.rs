@@ -34,6 +34,9 @@ pub struct SliceHeader<M> {
     pub envelope: Envelope,
     /// Topic metadata.
     pub meta: M,
+    /// Elements of the payload that are the sample, from the front: subscribers see these
+    /// only. Less than the payload's length when an open loan is sent part-filled.
+    pub len: u64,
 }
 
 // SAFETY: repr(C) of two ZeroCopySend fields; no pointers.
@@ -200,7 +203,7 @@ impl Bus {
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .create()
             .map_err(|e| BusError::ipc(format!("publisher {}", T::NAME), e))?;
-        Ok(SlicePublisher { port, stamper: self.stamper(T::NAME, notify)? })
+        Ok(SlicePublisher { port, stamper: self.stamper(T::NAME, notify)?, open: None })
     }
 
     /// A subscriber on a slice topic.
@@ -348,6 +351,8 @@ impl<T: Topic> Subscriber<T> {
 pub struct SlicePublisher<T: SliceTopic> {
     port: IoxPublisher<ipc::Service, [T::Elem], SliceHeader<T::Meta>>,
     stamper: Stamper,
+    /// The open loan ([`Self::open_loan`]), kept across calls until sent.
+    open: Option<iceoryx2::sample_mut::SampleMut<ipc::Service, [T::Elem], SliceHeader<T::Meta>>>,
 }
 
 impl<T: SliceTopic> SlicePublisher<T> {
@@ -366,7 +371,7 @@ impl<T: SliceTopic> SlicePublisher<T> {
         BusError,
     > {
         let mut sample = self.port.loan_slice_uninit(len).map_err(|e| self.stamper.loan_err(e))?;
-        *sample.user_header_mut() = SliceHeader { envelope: self.stamper.envelope(now), meta: *meta };
+        *sample.user_header_mut() = SliceHeader { envelope: self.stamper.envelope(now), meta: *meta, len: len as u64 };
         Ok(sample)
     }
 
@@ -414,6 +419,29 @@ impl<T: SliceTopic> SlicePublisher<T> {
         self.stamper.sent(r)
     }
 
+    /// The open loan: `len` zeroed elements in shared memory, loaned when none is open (an open
+    /// one is returned whatever `len`), kept until [`Self::send_open`]. A sensor writes a
+    /// rotation into it packet by packet, over many calls, with no copy.
+    pub fn open_loan(&mut self, len: usize) -> Result<&mut [T::Elem], BusError> {
+        let sample = match self.open.take() {
+            Some(s) => s,
+            None => self
+                .loan(Stamp::ZERO, &T::Meta::default(), len)?
+                .write_from_fn(|_| <T::Elem as bytemuck::Zeroable>::zeroed()),
+        };
+        Ok(self.open.insert(sample).payload_mut())
+    }
+
+    /// Sends the open loan with `meta`, stamped `now`; subscribers see its first `len`
+    /// elements.
+    pub fn send_open(&mut self, now: Stamp, meta: &T::Meta, len: usize) -> Result<(), BusError> {
+        let Some(mut sample) = self.open.take() else { return Err(BusError::NoOpenLoan(T::NAME)) };
+        let len = len.min(sample.payload().len()) as u64;
+        *sample.user_header_mut() = SliceHeader { envelope: self.stamper.envelope(now), meta: *meta, len };
+        let r = sample.send();
+        self.stamper.sent(r)
+    }
+
     /// Copies `data` into a loaned slice and sends it.
     pub fn send(&mut self, now: Stamp, meta: &T::Meta, data: &[T::Elem]) -> Result<(), BusError> {
         let r = self.loan(now, meta, data.len())?.write_from_slice(data).send();
@@ -431,6 +459,11 @@ impl<T: SliceTopic> LoanedSlice<T> {
     }
 }
 
+/// The part of a payload that is the sample (see [`SliceHeader::len`]).
+fn visible<'a, M, E>(h: &SliceHeader<M>, payload: &'a [E]) -> &'a [E] {
+    &payload[..usize::try_from(h.len).unwrap_or(usize::MAX).min(payload.len())]
+}
+
 /// Receives a slice topic.
 pub struct SliceSubscriber<T: SliceTopic> {
     port: IoxSubscriber<ipc::Service, [T::Elem], SliceHeader<T::Meta>>,
@@ -442,7 +475,7 @@ impl<T: SliceTopic> SliceSubscriber<T> {
     pub fn drain(&mut self, mut f: impl FnMut(&T::Meta, &[T::Elem])) -> Result<usize, BusError> {
         let mut n = 0;
         while let Some(s) = self.port.receive().map_err(|e| BusError::ipc(format!("receive {}", T::NAME), e))? {
-            f(&s.user_header().meta, s.payload());
+            f(&s.user_header().meta, visible(s.user_header(), s.payload()));
             n += 1;
         }
         Ok(n)
@@ -457,7 +490,7 @@ impl<T: SliceTopic> SliceSubscriber<T> {
         while let Some(s) = self.port.receive().map_err(|e| BusError::ipc(format!("receive {}", T::NAME), e))? {
             let h = s.user_header();
             self.gaps.observe(&h.envelope);
-            f(&h.envelope, &h.meta, s.payload());
+            f(&h.envelope, &h.meta, visible(h, s.payload()));
             n += 1;
         }
         Ok(n)

@@ -132,8 +132,13 @@ impl World {
     }
 
     pub(crate) fn slice_out<T: SliceTopic>(&mut self, _node: usize) -> Result<Box<dyn Any>, BusError> {
-        let p: Box<dyn SliceOutPort<T::Meta, T::Elem>> =
-            Box::new(LsSliceOut { topic: self.slice::<T>()?, wakes: self.wakes.clone(), pool: Vec::new() });
+        let p: Box<dyn SliceOutPort<T::Meta, T::Elem>> = Box::new(LsSliceOut {
+            topic: self.slice::<T>()?,
+            wakes: self.wakes.clone(),
+            pool: Vec::new(),
+            open: None,
+            name: T::NAME,
+        });
         Ok(Box::new(p))
     }
 }
@@ -206,10 +211,14 @@ struct LsSliceOut<H, E> {
     topic: Rc<RefCell<SliceTopicState<H, E>>>,
     wakes: Rc<RefCell<Vec<usize>>>,
     pool: Vec<Rc<Vec<E>>>,
+    /// The open loan (`loan`), unshared until sent.
+    open: Option<Rc<Vec<E>>>,
+    name: &'static str,
 }
 
-impl<H: Copy + 'static, E: bytemuck::Pod + 'static> SliceOutPort<H, E> for LsSliceOut<H, E> {
-    fn send_with(&mut self, now: Stamp, h: &H, len: usize, fill: &mut dyn FnMut(&mut [E])) -> Result<(), BusError> {
+impl<H: Copy + 'static, E: bytemuck::Pod + 'static> LsSliceOut<H, E> {
+    /// A buffer no subscriber holds, `len` zeroed elements.
+    fn take_free(&mut self, len: usize) -> Rc<Vec<E>> {
         let free = self.pool.iter().position(|b| Rc::strong_count(b) == 1);
         let mut buf = match free {
             Some(i) => self.pool.swap_remove(i),
@@ -219,7 +228,10 @@ impl<H: Copy + 'static, E: bytemuck::Pod + 'static> SliceOutPort<H, E> for LsSli
         let v = Rc::make_mut(&mut buf);
         v.clear();
         v.resize(len, E::zeroed());
-        fill(v);
+        buf
+    }
+
+    fn deliver(&mut self, now: Stamp, h: &H, buf: Rc<Vec<E>>) {
         let mut t = self.topic.borrow_mut();
         for s in &t.subs {
             push_bounded(s, (*h, buf.clone()), now, &self.wakes);
@@ -228,6 +240,30 @@ impl<H: Copy + 'static, E: bytemuck::Pod + 'static> SliceOutPort<H, E> for LsSli
             tap(now, h, &buf);
         }
         self.pool.push(buf);
+    }
+}
+
+impl<H: Copy + 'static, E: bytemuck::Pod + 'static> SliceOutPort<H, E> for LsSliceOut<H, E> {
+    fn send_with(&mut self, now: Stamp, h: &H, len: usize, fill: &mut dyn FnMut(&mut [E])) -> Result<(), BusError> {
+        let mut buf = self.take_free(len);
+        fill(Rc::make_mut(&mut buf).as_mut_slice());
+        self.deliver(now, h, buf);
+        Ok(())
+    }
+
+    fn loan(&mut self, len: usize) -> Result<&mut [E], BusError> {
+        let buf = match self.open.take() {
+            Some(b) => b,
+            None => self.take_free(len),
+        };
+        Ok(Rc::make_mut(self.open.insert(buf)).as_mut_slice())
+    }
+
+    fn send_loan(&mut self, now: Stamp, h: &H, len: usize) -> Result<(), BusError> {
+        let Some(mut buf) = self.open.take() else { return Err(BusError::NoOpenLoan(self.name)) };
+        let v = Rc::make_mut(&mut buf);
+        v.truncate(len);
+        self.deliver(now, h, buf);
         Ok(())
     }
 }

@@ -209,6 +209,15 @@ pub struct NodeStats {
     pub sched_refused: u64,
 }
 
+fn port_of<'p, P: ?Sized + 'static>(ports: &'p mut [Box<dyn Any>], idx: usize, node: &str) -> &'p mut Box<P> {
+    // A handle only comes from this node's setup, so the index and type always match; a
+    // mismatch is a programming error in the executor.
+    match ports.get_mut(idx).and_then(|p| p.downcast_mut::<Box<P>>()) {
+        Some(p) => p,
+        None => unreachable!("port {idx} of node {node} has another type"),
+    }
+}
+
 /// A node's view of the bus during one tick.
 pub struct Context<'a> {
     pub(crate) now: Stamp,
@@ -254,12 +263,7 @@ impl Context<'_> {
     }
 
     fn port<P: ?Sized + 'static>(&mut self, idx: usize) -> &mut Box<P> {
-        // A handle only comes from this node's setup, so the index and type always match; a
-        // mismatch is a programming error in the executor.
-        match self.ports.get_mut(idx).and_then(|p| p.downcast_mut::<Box<P>>()) {
-            Some(p) => p,
-            None => unreachable!("port {idx} of node {} has another type", self.node),
-        }
+        port_of(self.ports, idx, self.node)
     }
 
     fn count(&mut self, r: Result<usize, BusError>) -> usize {
@@ -321,6 +325,37 @@ impl Context<'_> {
         let now = self.now;
         let r = self.port::<dyn SliceOutPort<T::Meta, T::Elem>>(output.idx).send_with(now, meta, len, &mut fill);
         self.sent(r, T::NAME);
+    }
+
+    /// The open loan of `output`: a sample of `len` zeroed elements (in shared memory under
+    /// `Realtime`) that the executor keeps across ticks until [`Self::send_loan`], so a node
+    /// can fill it over many ticks (a lidar rotation, packet by packet) and send it without a
+    /// copy. An open loan is returned as it is, whatever `len`. `None` when the loan fails
+    /// (logged and counted as a drop).
+    pub fn loan_slice<T: SliceTopic>(&mut self, output: &SliceOutput<T>, len: usize) -> Option<&mut [T::Elem]> {
+        let Context { ports, dropped, node, .. } = self;
+        match port_of::<dyn SliceOutPort<T::Meta, T::Elem>>(ports, output.idx, node).loan(len) {
+            Ok(s) => Some(s),
+            Err(e) => {
+                **dropped += 1;
+                tracing::warn!(node = *node, topic = T::NAME, error = %e, "loan failed");
+                None
+            }
+        }
+    }
+
+    /// Sends the open loan of `output` with `meta`; subscribers see its first `len` elements.
+    /// No open loan, or a failed send, is logged and counted.
+    pub fn send_loan<T: SliceTopic>(&mut self, output: &SliceOutput<T>, meta: &T::Meta, len: usize) {
+        let now = self.now;
+        let r = self.port::<dyn SliceOutPort<T::Meta, T::Elem>>(output.idx).send_loan(now, meta, len);
+        self.sent(r, T::NAME);
+    }
+
+    /// Adds `n` to the node's drop count on `system/health`: losses the node sees itself (a
+    /// sensor's lost packets, a rotation it could not send).
+    pub fn count_dropped(&mut self, n: u64) {
+        *self.dropped += n;
     }
 
     /// Publishes a copy of `data`.

@@ -51,4 +51,9 @@ pub(crate) trait SliceInPort<H, E>: Any {
 /// A backend's sending end of a slice topic.
 pub(crate) trait SliceOutPort<H, E>: Any {
     fn send_with(&mut self, now: Stamp, h: &H, len: usize, fill: &mut dyn FnMut(&mut [E])) -> Result<(), BusError>;
+    /// The open loan, `len` zeroed elements loaned when none is open; it stays open across
+    /// ticks until [`Self::send_loan`].
+    fn loan(&mut self, len: usize) -> Result<&mut [E], BusError>;
+    /// Sends the open loan's first `len` elements (subscribers see those only).
+    fn send_loan(&mut self, now: Stamp, h: &H, len: usize) -> Result<(), BusError>;
 }

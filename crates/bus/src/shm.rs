@@ -100,4 +100,10 @@ impl<T: SliceTopic> SliceOutPort<T::Meta, T::Elem> for IpcSliceOut<T> {
     ) -> Result<(), BusError> {
         self.0.send_with(now, h, len, fill)
     }
+    fn loan(&mut self, len: usize) -> Result<&mut [T::Elem], BusError> {
+        self.0.open_loan(len)
+    }
+    fn send_loan(&mut self, now: Stamp, h: &T::Meta, len: usize) -> Result<(), BusError> {
+        self.0.send_open(now, h, len)
+    }
 }

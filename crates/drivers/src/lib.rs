@@ -6,7 +6,8 @@
 //! - [`velodyne`]: VLP-16, VLP-32C and HDL-32E data and position packets decoded without
 //!   allocation, assembled into rotations of [`robotx_msgs::LidarPoint`] with a
 //!   [`robotx_msgs::LidarScanMeta`], stamped from the packets' hour clock, from a UDP socket or
-//!   a capture. Transport-free: a sink receives each rotation (the bus node comes later).
+//!   a capture; [`velodyne::VelodyneNode`] publishes them on `sensors/lidar`, written in place
+//!   into the loaned sample.
 //! - [`estop`]: the e-stop chain that chooses the motors' command among the autonomy's, a
 //!   human's and zero (e-stop, lost commands or heartbeat).
 //! - [`pcap`]: classic libpcap captures read as UDP datagrams, for tests and replay.

@@ -207,8 +207,9 @@ topic_table! {
     LidarHits: crate::LidarHits = "sim/lidar_hits", depth 16, writer "sim";
     }
     slice {
-    /// Lidar rotations: up to ~130k points each.
-    LidarScan: crate::LidarScanMeta, [crate::LidarPoint; 32_768] = "sensors/lidar", depth 4, writer "velodyne";
+    /// Lidar rotations. 65,536 points reserved (1.5 MiB a sample): an HDL-32E turn at 10 Hz is
+    /// about 44,000; a larger one grows the publisher's segment (power of two).
+    LidarScan: crate::LidarScanMeta, [crate::LidarPoint; 65_536] = "sensors/lidar", depth 4, writer "velodyne";
     /// Camera images (bytes).
     CameraFrame: crate::CameraFrameMeta, [u8; 1280 * 720 * 3] = "sensors/camera", depth 4, writer "camera";
     /// Hydrophone blocks (interleaved int16).

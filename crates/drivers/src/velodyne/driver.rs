@@ -191,7 +191,7 @@ impl VelodyneDriver {
 }
 
 #[cfg(unix)]
-fn set_recv_buffer(sock: &UdpSocket, bytes: usize) -> io::Result<()> {
+pub(crate) fn set_recv_buffer(sock: &UdpSocket, bytes: usize) -> io::Result<()> {
     use std::os::fd::AsRawFd;
     let v = bytes.min(i32::MAX as usize) as libc::c_int;
     // SAFETY: setsockopt reads size_of::<c_int>() bytes from `v`, which lives across the call;
@@ -209,7 +209,7 @@ fn set_recv_buffer(sock: &UdpSocket, bytes: usize) -> io::Result<()> {
 }
 
 #[cfg(unix)]
-fn recv_buffer(sock: &UdpSocket) -> io::Result<usize> {
+pub(crate) fn recv_buffer(sock: &UdpSocket) -> io::Result<usize> {
     use std::os::fd::AsRawFd;
     let mut v: libc::c_int = 0;
     let mut len = size_of::<libc::c_int>() as libc::socklen_t;
@@ -228,12 +228,12 @@ fn recv_buffer(sock: &UdpSocket) -> io::Result<usize> {
 }
 
 #[cfg(not(unix))]
-fn set_recv_buffer(_: &UdpSocket, _: usize) -> io::Result<()> {
+pub(crate) fn set_recv_buffer(_: &UdpSocket, _: usize) -> io::Result<()> {
     Ok(())
 }
 
 #[cfg(not(unix))]
-fn recv_buffer(_: &UdpSocket) -> io::Result<usize> {
+pub(crate) fn recv_buffer(_: &UdpSocket) -> io::Result<usize> {
     Err(io::Error::new(io::ErrorKind::Unsupported, "SO_RCVBUF is read on unix only"))
 }
 

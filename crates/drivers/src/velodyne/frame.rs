@@ -21,9 +21,14 @@
 //! [`FrameConfig::emit_partial`] (counted in [`FrameStats::partial_dropped`]). [`FrameAssembler::flush`]
 //! hands over the open, unfinished rotation (the end of a capture).
 //!
-//! Allocation: the point buffer is sized once from the model (a full turn at 300 rpm, the
-//! slowest setting, in the densest return mode); after construction nothing allocates. Points
-//! beyond it are dropped and counted.
+//! Where points go: [`FrameAssembler::push_into`] writes each point once, straight into a
+//! caller's [`RotationBuffer`] (the bus node's loaned shared-memory sample), and hands it back
+//! when the rotation ends. [`FrameAssembler::push`] does the same into the assembler's own
+//! buffer and lends a finished rotation to a [`FrameSink`].
+//!
+//! Allocation: the own buffer is sized once from the model (a full turn at 300 rpm, the
+//! slowest setting, in the densest return mode) at the first `push`; nothing else allocates.
+//! Points beyond a buffer's end are dropped and counted.
 
 use super::clock::{Anchor, HourClock};
 use super::model::{ModelSpec, VelodyneModel};
@@ -43,8 +48,35 @@ impl<F: FnMut(&LidarScanMeta, &[LidarPoint])> FrameSink for F {
     }
 }
 
+/// Caller-owned memory the open rotation is written into, point by point, with no copy after.
+pub trait RotationBuffer {
+    /// The open rotation's buffer: its first points are the rotation so far. Points that do not
+    /// fit are dropped and counted ([`FrameStats::overflow_points`]); an empty buffer drops all.
+    fn points_mut(&mut self) -> &mut [LidarPoint];
+    /// The open rotation is finished: its points are the first `meta.points` of
+    /// [`Self::points_mut`]. After this call `points_mut` is the next rotation's buffer.
+    fn rotation(&mut self, meta: &LidarScanMeta);
+}
+
+/// The assembler's own buffer lending each rotation to a sink.
+struct Lend<'a, S: ?Sized> {
+    points: &'a mut [LidarPoint],
+    sink: &'a mut S,
+}
+
+impl<S: FrameSink + ?Sized> RotationBuffer for Lend<'_, S> {
+    fn points_mut(&mut self) -> &mut [LidarPoint] {
+        self.points
+    }
+    fn rotation(&mut self, meta: &LidarScanMeta) {
+        let n = (meta.points as usize).min(self.points.len());
+        self.sink.rotation(meta, &self.points[..n]);
+    }
+}
+
 /// Where packet times come from.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum TimeSync {
     /// Free-running until a position packet brings a valid $GPRMC that agrees with the sensor's
     /// clock (its minutes and seconds within 3 s of the position packet's timestamp: the sensor
@@ -151,7 +183,11 @@ pub struct FrameAssembler {
     spec: &'static ModelSpec,
     decoder: PacketDecoder,
     packet: Box<PacketPoints>,
+    /// The own buffer (`push`), allocated at its first use.
     points: Vec<LidarPoint>,
+    capacity: usize,
+    /// Points of the open rotation written so far.
+    len: usize,
     cut_cdeg: f32,
     open: Option<Open>,
     last_rel_cdeg: Option<f32>,
@@ -178,7 +214,8 @@ fn default_capacity(spec: &ModelSpec) -> usize {
 }
 
 impl FrameAssembler {
-    /// An assembler; its buffers are allocated here, once.
+    /// An assembler; its buffers are allocated here, once (the own rotation buffer at the first
+    /// `push`, so a caller of `push_into` only never has it).
     pub fn new(cfg: FrameConfig) -> Self {
         let spec = cfg.decoder.model.spec();
         let capacity = if cfg.max_points == 0 { default_capacity(spec) } else { cfg.max_points };
@@ -186,7 +223,9 @@ impl FrameAssembler {
             spec,
             decoder: PacketDecoder::new(cfg.decoder),
             packet: Box::default(),
-            points: Vec::with_capacity(capacity),
+            points: Vec::new(),
+            capacity,
+            len: 0,
             cut_cdeg: cfg.cut_azimuth_deg.rem_euclid(360.0) * 100.0,
             open: None,
             last_rel_cdeg: None,
@@ -214,9 +253,9 @@ impl FrameAssembler {
         self.stats
     }
 
-    /// Points the rotation buffer holds at most.
+    /// Points the own rotation buffer (`push`) holds at most.
     pub fn capacity(&self) -> usize {
-        self.points.capacity()
+        self.capacity
     }
 
     /// The clock's anchor, once set.
@@ -233,6 +272,25 @@ impl FrameAssembler {
         payload: &[u8],
         reference: Stamp,
         sink: &mut S,
+    ) -> Result<PacketInfo, PacketError> {
+        if self.points.len() != self.capacity {
+            self.points.resize(self.capacity, LidarPoint::default());
+        }
+        let mut own = std::mem::take(&mut self.points);
+        let r = self.push_into(payload, reference, &mut Lend { points: &mut own, sink });
+        self.points = own;
+        r
+    }
+
+    /// As [`Self::push`], the points written straight into `out`, which gets each finished
+    /// rotation. The open rotation's points are in `out`'s buffer: it must stay the same
+    /// memory between calls until [`RotationBuffer::rotation`] (a restart may leave stale
+    /// points past the count there).
+    pub fn push_into<B: RotationBuffer + ?Sized>(
+        &mut self,
+        payload: &[u8],
+        reference: Stamp,
+        out: &mut B,
     ) -> Result<PacketInfo, PacketError> {
         self.stats.packets += 1;
         let info = match self.decoder.decode(payload, &mut self.packet) {
@@ -306,7 +364,7 @@ impl FrameAssembler {
             self.last_rel_cdeg = Some(rel);
             if wrapped || self.open.is_none() {
                 if wrapped {
-                    self.finish(sink);
+                    self.finish(out);
                 }
                 if self.rotation_boundary(ts, packet_ns, reference) {
                     packet_ns = self.packet_stamp(ts, reference);
@@ -322,15 +380,18 @@ impl FrameAssembler {
             }
             let Some(open) = self.open.as_mut() else { continue };
             let packet_after_stamp_ns = packet_ns - open.stamp_ns;
+            let buf = out.points_mut();
             for k in col.start as usize..col.end as usize {
                 let mut p = self.packet.points()[k];
-                if self.points.len() < self.points.capacity() {
-                    // In whole ns, rounded as the stamp was: the first firing is at exactly 0.
-                    let t_ns = packet_after_stamp_ns + (p.time as f64 * 1e9).round() as i64;
-                    p.time = (t_ns as f64 * 1e-9) as f32;
-                    self.points.push(p);
-                } else {
-                    self.stats.overflow_points += 1;
+                match buf.get_mut(self.len) {
+                    Some(slot) => {
+                        // In whole ns, rounded as the stamp was: the first firing is at exactly 0.
+                        let t_ns = packet_after_stamp_ns + (p.time as f64 * 1e9).round() as i64;
+                        p.time = (t_ns as f64 * 1e-9) as f32;
+                        *slot = p;
+                        self.len += 1;
+                    }
+                    None => self.stats.overflow_points += 1,
                 }
             }
             open.end_ns = packet_ns + (col.end_time_s as f64 * 1e9).round() as i64;
@@ -370,10 +431,17 @@ impl FrameAssembler {
     /// for it, e.g. at the end of a capture), then starts afresh as after construction (the
     /// clock's anchor and the counters stay).
     pub fn flush<S: FrameSink + ?Sized>(&mut self, sink: &mut S) {
+        let mut own = std::mem::take(&mut self.points);
+        self.flush_into(&mut Lend { points: &mut own, sink });
+        self.points = own;
+    }
+
+    /// As [`Self::flush`], for a caller of [`Self::push_into`].
+    pub fn flush_into<B: RotationBuffer + ?Sized>(&mut self, out: &mut B) {
         if let Some(o) = self.open.as_mut() {
             o.complete = true;
         }
-        self.finish(sink);
+        self.finish(out);
         self.last_rel_cdeg = None;
         self.last_packet_ns = None;
     }
@@ -382,7 +450,7 @@ impl FrameAssembler {
     /// rotation, the clock and its anchor.
     pub fn reset(&mut self) {
         self.open = None;
-        self.points.clear();
+        self.len = 0;
         self.last_rel_cdeg = None;
         self.last_packet_ns = None;
         self.clock.reset();
@@ -439,12 +507,12 @@ impl FrameAssembler {
         if self.open.take().is_some() {
             self.stats.restarts += 1;
         }
-        self.points.clear();
+        self.len = 0;
         self.last_rel_cdeg = None;
     }
 
     /// Ends the open rotation: emitted if it began at the cut (or partial ones are wanted).
-    fn finish<S: FrameSink + ?Sized>(&mut self, sink: &mut S) {
+    fn finish<B: RotationBuffer + ?Sized>(&mut self, out: &mut B) {
         if let Some(o) = self.open.take() {
             if o.complete || self.cfg.emit_partial {
                 self.seq += 1;
@@ -456,17 +524,17 @@ impl FrameAssembler {
                     model: self.cfg.decoder.model.msg_model(),
                     return_mode: o.return_mode,
                     beams: self.spec.lasers as u16,
-                    points: self.points.len() as u32,
+                    points: self.len as u32,
                     dropped_packets: o.dropped,
                     mount: self.cfg.mount,
                     frame_id: self.cfg.frame_id,
                 };
-                sink.rotation(&meta, &self.points);
+                out.rotation(&meta);
             } else {
                 self.stats.partial_dropped += 1;
             }
         }
-        self.points.clear();
+        self.len = 0;
     }
 }
 

@@ -6,11 +6,13 @@
 //! - [`frame`]: packets assembled into rotations cut at an azimuth, losses counted.
 //! - [`position`]: position packets (UDP 8308): timestamp, PPS state, $GPRMC time and date.
 //! - [`driver`]: a UDP receiver handing rotations to a sink, and a pcap replayer.
+//! - [`node`]: the bus node publishing rotations on `sensors/lidar`, written in the loan.
 
 pub mod clock;
 pub mod driver;
 pub mod frame;
 pub mod model;
+pub mod node;
 pub mod packet;
 pub mod position;
 
@@ -19,8 +21,9 @@ pub use driver::{
     DriverConfig, DriverStats, Pacing, ReplayConfig, ReplayError, ReplayStats, VelodyneDriver, replay_pcap,
     system_clock,
 };
-pub use frame::{FrameAssembler, FrameConfig, FrameSink, FrameStats, TimeSync};
+pub use frame::{FrameAssembler, FrameConfig, FrameSink, FrameStats, RotationBuffer, TimeSync};
 pub use model::{ModelSpec, VelodyneModel};
+pub use node::{StatsHandle, VelodyneConfig, VelodyneNode, VelodyneStats};
 pub use packet::{Column, DecoderConfig, PacketDecoder, PacketError, PacketInfo, PacketPoints};
 pub use position::{Nmea, NmeaError, PositionError, PositionPacket, PpsStatus, Rmc, parse_position_packet};
 

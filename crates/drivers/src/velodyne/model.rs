@@ -10,7 +10,8 @@ use robotx_msgs::LidarModel;
 
 /// A supported sensor. The product byte of a packet is not trusted to choose it (the sample
 /// captures carry 0x21 whatever the model): the configuration names it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum VelodyneModel {
     /// VLP-16 (Puck, and Puck LITE, which shares its product id and angles).
     Vlp16,
