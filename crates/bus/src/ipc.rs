@@ -352,7 +352,7 @@ pub struct SlicePublisher<T: SliceTopic> {
     port: IoxPublisher<ipc::Service, [T::Elem], SliceHeader<T::Meta>>,
     stamper: Stamper,
     /// The open loan ([`Self::open_loan`]), kept across calls until sent.
-    open: Option<iceoryx2::sample_mut::SampleMut<ipc::Service, [T::Elem], SliceHeader<T::Meta>>>,
+    open: Option<LoanedSlice<T>>,
 }
 
 impl<T: SliceTopic> SlicePublisher<T> {
@@ -425,17 +425,18 @@ impl<T: SliceTopic> SlicePublisher<T> {
     pub fn open_loan(&mut self, len: usize) -> Result<&mut [T::Elem], BusError> {
         let sample = match self.open.take() {
             Some(s) => s,
-            None => self
-                .loan(Stamp::ZERO, &T::Meta::default(), len)?
-                .write_from_fn(|_| <T::Elem as bytemuck::Zeroable>::zeroed()),
+            None => LoanedSlice(
+                self.loan(Stamp::ZERO, &T::Meta::default(), len)?
+                    .write_from_fn(|_| <T::Elem as bytemuck::Zeroable>::zeroed()),
+            ),
         };
-        Ok(self.open.insert(sample).payload_mut())
+        Ok(self.open.insert(sample).data_mut())
     }
 
     /// Sends the open loan with `meta`, stamped `now`; subscribers see its first `len`
     /// elements.
     pub fn send_open(&mut self, now: Stamp, meta: &T::Meta, len: usize) -> Result<(), BusError> {
-        let Some(mut sample) = self.open.take() else { return Err(BusError::NoOpenLoan(T::NAME)) };
+        let Some(LoanedSlice(mut sample)) = self.open.take() else { return Err(BusError::NoOpenLoan(T::NAME)) };
         let len = len.min(sample.payload().len()) as u64;
         *sample.user_header_mut() = SliceHeader { envelope: self.stamper.envelope(now), meta: *meta, len };
         let r = sample.send();

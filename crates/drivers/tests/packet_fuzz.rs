@@ -24,9 +24,12 @@ fn cases() -> u32 {
     std::env::var("PROPTEST_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(2_000)
 }
 
+/// Payloads of one kind.
+type Payloads = Vec<Vec<u8>>;
+
 /// Every data and position payload of the three captures.
-fn real() -> &'static (Vec<Vec<u8>>, Vec<Vec<u8>>) {
-    static REAL: OnceLock<(Vec<Vec<u8>>, Vec<Vec<u8>>)> = OnceLock::new();
+fn real() -> &'static (Payloads, Payloads) {
+    static REAL: OnceLock<(Payloads, Payloads)> = OnceLock::new();
     REAL.get_or_init(|| {
         let (mut data, mut position) = (Vec::new(), Vec::new());
         for name in [VLP16, VLP32, HDL32] {

@@ -78,10 +78,13 @@ fn replay(name: &'static str, speed: f64) -> impl FnOnce(SocketAddr, Option<Sock
     }
 }
 
+/// Capture, model, cut (degrees), full rotations of the README's table, data packets,
+/// position packets.
+type Case = (&'static str, VelodyneModel, f32, &'static [u32], u64, u64);
+
 #[test]
 fn the_captures_replayed_through_the_node_give_the_tables_rotations() {
-    // (capture, model, cut, full rotations of the README's table, packets, position packets)
-    let cases: [(&str, VelodyneModel, f32, &[u32], u64, u64); 4] = [
+    let cases: [Case; 4] = [
         (HDL32, VelodyneModel::Hdl32e, 0.0, &[43_908, 44_157, 44_150, 44_590, 44_541], 876, 100),
         (VLP16, VelodyneModel::Vlp16, 270.0, &[17_952], 84, 16),
         (VLP16, VelodyneModel::Vlp16, 0.0, &[], 84, 16),
