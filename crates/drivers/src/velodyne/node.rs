@@ -20,8 +20,8 @@
 //!
 //! Losses go to the node's drop count on `system/health` ([`Context::count_dropped`]): packets
 //! refused, missing (timestamp gaps) or out of order, open rotations discarded by a restart,
-//! and rotations that could not be sent (no loan). Points past the loan's end are counted in
-//! [`FrameStats::overflow_points`] and warned about once.
+//! and rotations that could not be sent (no loan). Points past the loan's end (and those of a
+//! rotation without a loan) are counted in [`FrameStats::overflow_points`] and warned about once.
 
 use super::driver::{recv_buffer, set_recv_buffer};
 use super::frame::{FrameAssembler, FrameConfig, FrameStats, RotationBuffer, TimeSync};
@@ -346,5 +346,29 @@ impl Node for VelodyneNode {
             Some(e) => Err(Box::new(e)),
             None => Ok(()),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_config_reads_from_toml_with_defaults_and_refuses_unknown_keys() {
+        assert_eq!(toml::from_str::<VelodyneConfig>("").unwrap(), VelodyneConfig::default());
+        let c: VelodyneConfig = toml::from_str(
+            "model = \"hdl32e\"\nsensor_ip = \"192.168.1.201\"\ncut_azimuth_deg = 180.0\n\
+             time_sync = \"free_running\"\nframe_id = \"lidar_top\"\n\
+             [mount]\nx = 1.2\ny = 0.0\nz = 1.9\nroll = 0.0\npitch = 0.01\nyaw = 0.0\n",
+        )
+        .unwrap();
+        assert_eq!(c.model, VelodyneModel::Hdl32e);
+        assert_eq!(c.sensor_ip, Some("192.168.1.201".parse().unwrap()));
+        assert_eq!((c.data_port, c.position_port, c.max_points), (2368, Some(8308), 65_536));
+        let f = c.frame();
+        assert_eq!((f.cut_azimuth_deg, f.time_sync, f.mount.z), (180.0, TimeSync::FreeRunning, 1.9));
+        assert_eq!(f.frame_id.as_str(), "lidar_top");
+        assert!(toml::from_str::<VelodyneConfig>("modle = \"vlp16\"").is_err());
+        assert!(toml::from_str::<VelodyneConfig>("model = \"vlp64\"").is_err());
     }
 }
