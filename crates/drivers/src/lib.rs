@@ -6,7 +6,8 @@
 //! - [`velodyne`]: VLP-16, VLP-32C and HDL-32E data and position packets decoded without
 //!   allocation, assembled into rotations of [`robotx_msgs::LidarPoint`] with a
 //!   [`robotx_msgs::LidarScanMeta`], stamped from the packets' hour clock, from a UDP socket or
-//!   a capture. Transport-free: a sink receives each rotation (the bus node comes later).
+//!   a capture; [`velodyne::VelodyneNode`] publishes them on `sensors/lidar`, written in place
+//!   into the loaned sample.
 //! - [`daq`]: the hydrophone DAQ's framed UDP stream, put back in sample order with losses
 //!   counted to the sample, on `sensors/hydrophones`.
 //! - [`ocu`]: the operator control unit's serial radio link: heartbeat, e-stop button, explicit
