@@ -133,6 +133,17 @@ struct RunArgs {
     /// This vehicle's id on RoboCommand.
     #[arg(long, default_value = "wamv", requires = "robocommand")]
     vehicle: String,
+    /// The boat file (TOML, e.g. data/boats/wamv.toml): the devices whose drivers run with the
+    /// stack. Default: none (the sensors come from `robotx sim --serve` on the bus).
+    #[arg(long, value_name = "BOAT.toml")]
+    config: Option<PathBuf>,
+    /// With --config: open every device, report what each gives, and exit (no motor moves:
+    /// the motor controller gets its set-up and zeros only). Exits non-zero if one fails.
+    #[arg(long, requires = "config")]
+    check: bool,
+    /// With --check: seconds to listen to each device.
+    #[arg(long, default_value_t = 3.0, requires = "check")]
+    check_wait: f64,
 }
 
 /// `HOST:PORT` of a broker.
@@ -312,6 +323,26 @@ fn stack_config(f: &StackFiles) -> Result<robotx::stack::StackConfig> {
 }
 
 fn run_onboard(a: RunArgs, prefix: &Option<String>) -> Result<()> {
+    let boat = match &a.config {
+        Some(p) => Some(robotx_drivers::boat::BoatConfig::from_file(p)?),
+        None => None,
+    };
+    if let (true, Some(b)) = (a.check, &boat) {
+        if !(a.check_wait.is_finite() && a.check_wait > 0.0 && a.check_wait <= 600.0) {
+            bail!("--check-wait must be within 0..=600 s, got {}", a.check_wait);
+        }
+        println!("boat {}: checking its devices for {:.1} s", b.name, a.check_wait);
+        let reports = robotx_drivers::boat::check_devices(b, Duration::from_secs_f64(a.check_wait));
+        for r in &reports {
+            println!("{r}");
+        }
+        let failed = reports.iter().filter(|r| !r.ok).count();
+        if failed > 0 {
+            bail!("{failed} of {} devices failed the check", reports.len());
+        }
+        println!("all {} devices ok", reports.len());
+        return Ok(());
+    }
     let stop = stop_on_signals()?;
     let exec = match &a.exec_config {
         Some(p) => robotx_bus::ExecConfig::load(p)?,
@@ -339,6 +370,7 @@ fn run_onboard(a: RunArgs, prefix: &Option<String>) -> Result<()> {
             }
             None => None,
         },
+        boat,
     };
     let r = robotx::onboard::run_onboard(&o, &stop, |t, board| {
         println!("[{t:7.1} s] health\n{}", board.table());

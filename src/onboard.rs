@@ -36,6 +36,9 @@ pub struct OnboardOptions {
     /// The judges' RoboCommand link (`None`: the briefing comes on the bus, as a simulator
     /// serves it).
     pub robocommand: Option<RoboCommand>,
+    /// The boat's devices, whose drivers run with the stack (`None`: the sensors come from a
+    /// simulator on the bus).
+    pub boat: Option<robotx_drivers::boat::BoatConfig>,
 }
 
 /// Where and who to be on RoboCommand.
@@ -266,6 +269,12 @@ pub fn run_onboard(
     let mut rt = Realtime::new(o.bus.clone(), o.exec.clone()).with_clock(clock.clone());
     for n in stack::nodes(&brief, &o.stack)? {
         rt.add_boxed(n);
+    }
+    if let Some(b) = &o.boat {
+        for n in robotx_drivers::boat::nodes(b, &clock)? {
+            rt.add_boxed(n);
+        }
+        tracing::info!(boat = b.name.as_str(), "the boat's drivers started");
     }
     if let (Some(l), Some(rc)) = (&link, &o.robocommand) {
         rt.add(ShoreLinkNode::new(l.handle(), rc.vehicle.clone(), VehicleType::Usv).with_briefing(brief));

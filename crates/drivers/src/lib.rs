@@ -23,6 +23,7 @@
 //!
 //! See `README.md` for what is supported and the counts measured on the sample captures.
 
+pub mod boat;
 pub mod daq;
 pub mod estop;
 pub mod gnss;

@@ -387,6 +387,8 @@ pub struct OcuNode {
     last_sent: Option<(Stamp, bool)>,
     status_seq: u32,
     last_status: Option<Stamp>,
+    /// The link, when the node owns it (its thread stops when the node goes).
+    link: Option<OcuLink>,
 }
 
 /// How often the node looks at the link: the heartbeat's loss is seen within this of the 1 s.
@@ -404,7 +406,14 @@ impl OcuNode {
             last_sent: None,
             status_seq: 0,
             last_status: None,
+            link: None,
         }
+    }
+
+    /// The node keeping `link` alive for as long as it runs.
+    pub fn owning(mut self, link: OcuLink) -> Self {
+        self.link = Some(link);
+        self
     }
 
     /// The e-stop logic's state.

@@ -245,13 +245,21 @@ pub struct HydrophoneNode {
     out: Option<SliceOutput<topic::Hydrophones>>,
     period: Duration,
     published: u64,
+    /// The receiver, when the node owns it (its thread stops when the node goes).
+    receiver: Option<DaqReceiver>,
 }
 
 impl HydrophoneNode {
     /// The node over a receiver's channel; it looks for blocks every `period` (a block is
     /// 0.1 s, so 10 ms adds at most a tenth of a block's latency).
     pub fn new(rx: Receiver<Block>, period: Duration) -> Self {
-        Self { rx, out: None, period, published: 0 }
+        Self { rx, out: None, period, published: 0, receiver: None }
+    }
+
+    /// The node keeping `receiver` alive for as long as it runs.
+    pub fn owning(mut self, receiver: DaqReceiver) -> Self {
+        self.receiver = Some(receiver);
+        self
     }
 
     /// Blocks published.
