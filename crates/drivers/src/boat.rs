@@ -173,7 +173,7 @@ fn within<T>(wait: Duration, mut f: impl FnMut() -> Option<T>) -> Option<T> {
 
 fn check_gnss(g: &GnssConfig, wait: Duration) -> DeviceReport {
     let r = |ok, detail| DeviceReport { device: "gnss", ok, detail };
-    let d = match GnssDriver::start(g, || robotx_bus::wall_clock()) {
+    let d = match GnssDriver::start(g, robotx_bus::wall_clock) {
         Ok(d) => d,
         Err(e) => return r(false, format!("{}: {e}", g.port)),
     };
