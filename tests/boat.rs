@@ -51,6 +51,19 @@ fn check_opens_every_device_and_moves_no_motor() {
     let stop = Arc::new(AtomicBool::new(false));
     let s = stop.clone();
     let log = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/nmea/gps.log")).unwrap();
+    // The HDL-32E capture's data packets, sent in turn, and a stranger's zeros between them.
+    let mut pcap = robotx_drivers::pcap::PcapReader::open(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/data/lidar/hdl32_example.pcap"
+    ))
+    .unwrap();
+    let mut packets = Vec::new();
+    while let Some(d) = pcap.next_udp().unwrap() {
+        if d.payload.len() == 1206 {
+            packets.push(d.payload.to_vec());
+        }
+    }
+    assert!(packets.len() > 100);
     let talker = std::thread::spawn(move || {
         let udp = UdpSocket::bind("127.0.0.1:0").unwrap();
         let mut lines = log.lines().filter(|l| l.starts_with('$')).cycle();
@@ -73,6 +86,7 @@ fn check_opens_every_device_and_moves_no_motor() {
             };
             assert!(encode(&h, &samples, &mut buf));
             let _ = udp.send_to(&buf, ("127.0.0.1", daq_port));
+            let _ = udp.send_to(&packets[k as usize % packets.len()], ("127.0.0.1", velo_port));
             let _ = udp.send_to(&[0u8; 1206], ("127.0.0.1", velo_port));
             k += 1;
             std::thread::sleep(Duration::from_millis(50));
@@ -88,6 +102,10 @@ fn check_opens_every_device_and_moves_no_motor() {
         assert!(line.contains(" ok "), "{line}");
     }
     assert!(out.contains("all 5 devices ok"), "{out}");
+    // The zeros are not Velodyne packets: half the lidar's datagrams decode.
+    let velo = out.lines().find(|l| l.starts_with("velodyne")).unwrap();
+    let nums: Vec<u64> = velo.split([' ', ',']).filter_map(|w| w.parse().ok()).collect();
+    assert!(nums.len() >= 2 && nums[0] + 1 >= 2 * nums[1] && nums[0] <= 2 * nums[1] + 1 && nums[1] > 0, "{velo}");
     assert!(out.contains("battery 24.6 V"), "the fake's battery, read by ?V: {out}");
     // Nothing moved, and the controller never got a release or a non-zero command.
     assert!(fake.history().iter().all(|h| h.output == [0, 0]), "{:?}", fake.history());

@@ -11,7 +11,7 @@ use crate::daq::{DaqConfig, DaqReceiver, HydrophoneNode};
 use crate::gnss::{GnssConfig, GnssDriver, GpsNode};
 use crate::ocu::{OcuConfig, OcuLink, OcuNode};
 use crate::roboteq::{RoboteqConfig, RoboteqDriver, RoboteqNode};
-use crate::velodyne::{VelodyneConfig, VelodyneNode};
+use crate::velodyne::{DecoderConfig, PacketDecoder, PacketPoints, VelodyneConfig, VelodyneNode};
 use robotx_bus::{Node, RunClock};
 use robotx_config::{Checks, Config, Range};
 use serde::Deserialize;
@@ -225,7 +225,14 @@ fn check_roboteq(cfg: &RoboteqConfig, wait: Duration) -> DeviceReport {
     }
 }
 
-fn check_udp(device: &'static str, bind: std::net::SocketAddr, wait: Duration) -> DeviceReport {
+/// Listens on `bind` for `wait`: datagrams counted, and those `valid` takes (the driver's own
+/// decoder) counted apart, so a wrong model or a stranger on the port fails the check.
+fn check_udp(
+    device: &'static str,
+    bind: std::net::SocketAddr,
+    wait: Duration,
+    mut valid: impl FnMut(&[u8]) -> bool,
+) -> DeviceReport {
     let r = |ok, detail| DeviceReport { device, ok, detail };
     let s = match UdpSocket::bind(bind) {
         Ok(s) => s,
@@ -233,15 +240,15 @@ fn check_udp(device: &'static str, bind: std::net::SocketAddr, wait: Duration) -
     };
     let _ = s.set_read_timeout(Some(Duration::from_millis(50)));
     let mut buf = vec![0u8; 65_536];
-    let (mut n, mut bytes) = (0u64, 0u64);
+    let (mut n, mut good) = (0u64, 0u64);
     let t0 = Instant::now();
     while t0.elapsed() < wait {
         if let Ok((len, _)) = s.recv_from(&mut buf) {
             n += 1;
-            bytes += len as u64;
+            good += u64::from(valid(&buf[..len]));
         }
     }
-    r(n > 0, format!("{bind}: {n} datagrams ({bytes} bytes) in {:.1} s", wait.as_secs_f64()))
+    r(good > 0, format!("{bind}: {n} datagrams, {good} decoded, in {:.1} s", wait.as_secs_f64()))
 }
 
 fn check_ocu(o: &OcuConfig, wait: Duration) -> DeviceReport {
@@ -269,10 +276,12 @@ pub fn check_devices(boat: &BoatConfig, wait: Duration) -> Vec<DeviceReport> {
         }
         if let Some(v) = &boat.velodyne {
             let bind = std::net::SocketAddr::new(v.bind, v.data_port);
-            jobs.push(s.spawn(move || check_udp("velodyne", bind, wait)));
+            let dec = PacketDecoder::new(DecoderConfig { model: v.model, min_range_m: v.min_range_m });
+            let mut points = PacketPoints::new();
+            jobs.push(s.spawn(move || check_udp("velodyne", bind, wait, |d| dec.decode(d, &mut points).is_ok())));
         }
         if let Some(d) = &boat.daq {
-            jobs.push(s.spawn(move || check_udp("daq", d.bind, wait)));
+            jobs.push(s.spawn(move || check_udp("daq", d.bind, wait, |b| crate::daq::wire::decode(b).is_ok())));
         }
         if let Some(o) = &boat.ocu {
             jobs.push(s.spawn(move || check_ocu(o, wait)));

@@ -14,6 +14,12 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+/// When the fake's motors last went to zero, s after `t0`.
+fn last_stop(fake: &FakeRoboteq, t0: Instant) -> f64 {
+    let h = fake.history();
+    h.iter().rev().find(|h| h.output == [0, 0]).map(|h| h.at.duration_since(t0).as_secs_f64()).unwrap_or(f64::NAN)
+}
+
 #[test]
 fn an_ocu_press_and_a_lost_ocu_stop_the_motors_in_manual_mode() {
     let dir = tempfile::tempdir().unwrap();
@@ -67,13 +73,7 @@ fn an_ocu_press_and_a_lost_ocu_stop_the_motors_in_manual_mode() {
     assert_eq!(fake.motors(), [0, 0], "the press is obeyed in manual mode");
     let st = fake.state();
     assert!(st.estop, "the controller got !EX");
-    let stopped = fake
-        .history()
-        .iter()
-        .rev()
-        .find(|h| h.output == [0, 0])
-        .map(|h| h.at.duration_since(t0).as_secs_f64())
-        .unwrap();
+    let stopped = last_stop(&fake, t0);
     assert!((2.0..2.45).contains(&stopped), "stopped {stopped} s after start (pressed at 2.0)");
     run_to(2.95);
     assert_eq!(fake.motors(), [0, 0]);
@@ -82,13 +82,7 @@ fn an_ocu_press_and_a_lost_ocu_stop_the_motors_in_manual_mode() {
     assert_eq!(fake.motors(), [500, 500]);
     run_to(6.0);
     assert_eq!(fake.motors(), [0, 0], "the OCU lost");
-    let lost = fake
-        .history()
-        .iter()
-        .rev()
-        .find(|h| h.output == [0, 0])
-        .map(|h| h.at.duration_since(t0).as_secs_f64())
-        .unwrap();
+    let lost = last_stop(&fake, t0);
     // The last heartbeat left just before 4.5 s: stopped within 1 s of it (and a tick).
     assert!((4.9..5.6).contains(&lost), "stopped at {lost} s; the OCU fell silent at 4.5 s");
     assert!(fake.state().estop, "!EX on the lost heartbeat too");
