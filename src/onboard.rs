@@ -238,6 +238,20 @@ pub fn run_onboard(
     if !(o.wait_s.is_finite() && o.wait_s > 0.0) {
         bail!("the wait for the briefing must be a positive number of seconds, got {}", o.wait_s);
     }
+    if let Some(cam) = o.boat.as_ref().and_then(|b| b.camera.as_ref()) {
+        // Vision back-projects with the calibration: a camera of another size is a wrong file.
+        let c = o.stack.calib.camera(&cam.name).with_context(|| format!("the boat's camera {:?}", cam.name))?;
+        if (c.width, c.height) != (cam.width, cam.height) {
+            bail!(
+                "the boat's camera {:?} is {}x{}, its calibration {}x{}",
+                cam.name,
+                cam.width,
+                cam.height,
+                c.width,
+                c.height
+            );
+        }
+    }
     let bus = Bus::new(&o.bus, "robotx_run").context("joining the bus")?;
     let mut clocks = bus.subscriber::<topic::Clock>()?;
     let wait = Duration::from_secs_f64(o.wait_s);

@@ -32,17 +32,27 @@ fn check_opens_every_device_and_moves_no_motor() {
     let (mut gps, gps_slave) = serialport::TTYPort::pair().unwrap();
     let (mut ocu, ocu_slave) = serialport::TTYPort::pair().unwrap();
     let (daq_port, velo_port) = (free_port(), free_port());
+    // The bench camera: a directory holding VRX's 64x64 placard texture.
+    let frames = dir.path().join("frames");
+    std::fs::create_dir(&frames).unwrap();
+    let placard = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/data/vrx/vrx_gz/models/placard_2022/materials/textures/Placard.png"
+    );
+    std::fs::copy(placard, frames.join("0000.png")).unwrap();
     let boat = format!(
         "name = \"test boat\"\n\
          [gnss]\nport = \"{}\"\nbaud = 19200\n\
          [roboteq]\nport = \"{}\"\n\
          [velodyne]\nmodel = \"hdl32e\"\nbind = \"127.0.0.1\"\ndata_port = {velo_port}\nposition_port = {}\n\
          [daq]\nbind = \"127.0.0.1:{daq_port}\"\n\
-         [ocu]\nport = \"{}\"\n",
+         [ocu]\nport = \"{}\"\n\
+         [camera]\nfiles = \"{}\"\nwidth = 64\nheight = 64\n",
         gps_slave.name().unwrap(),
         fake.port_name(),
         free_port(),
-        ocu_slave.name().unwrap()
+        ocu_slave.name().unwrap(),
+        frames.display()
     );
     let file = dir.path().join("boat.toml");
     std::fs::write(&file, boat).unwrap();
@@ -97,11 +107,12 @@ fn check_opens_every_device_and_moves_no_motor() {
     stop.store(true, Ordering::Relaxed);
     talker.join().unwrap();
     assert!(ok, "{out}");
-    for d in ["gnss", "roboteq", "velodyne", "daq", "ocu"] {
+    for d in ["gnss", "roboteq", "velodyne", "daq", "ocu", "camera"] {
         let line = out.lines().find(|l| l.starts_with(d)).unwrap_or_else(|| panic!("no {d} line: {out}"));
         assert!(line.contains(" ok "), "{line}");
     }
-    assert!(out.contains("all 5 devices ok"), "{out}");
+    assert!(out.contains("all 6 devices ok"), "{out}");
+    assert!(out.contains("1 PNG files, the first 64x64"), "{out}");
     // The zeros are not Velodyne packets: half the lidar's datagrams decode.
     let velo = out.lines().find(|l| l.starts_with("velodyne")).unwrap();
     let nums: Vec<u64> = velo.split([' ', ',']).filter_map(|w| w.parse().ok()).collect();
@@ -130,5 +141,5 @@ fn a_missing_device_fails_the_check_and_a_bad_file_is_refused_at_its_line() {
     // The shipped boat file reads.
     let shipped = concat!(env!("CARGO_MANIFEST_DIR"), "/data/boats/wamv.toml");
     let (_, out) = robotx(&["run", "--config", shipped, "--check", "--check-wait", "0.2"]);
-    assert!(out.contains("boat WAM-V") && out.contains("5 devices failed"), "no WAM-V hardware here: {out}");
+    assert!(out.contains("boat WAM-V") && out.contains("6 devices failed"), "no WAM-V hardware here: {out}");
 }

@@ -7,6 +7,7 @@
 //! [`check_devices`] opens each one and reports what it hears, for `robotx run --check`,
 //! without moving a motor: the Roboteq gets only its set-up and zeros, never `!MG`.
 
+use crate::camera::{CameraConfig, CameraNode};
 use crate::daq::{DaqConfig, DaqReceiver, HydrophoneNode};
 use crate::gnss::{GnssConfig, GnssDriver, GpsNode};
 use crate::ocu::{OcuConfig, OcuLink, OcuNode};
@@ -41,6 +42,9 @@ pub struct BoatConfig {
     /// shore console alone).
     #[serde(default)]
     pub ocu: Option<OcuConfig>,
+    /// The camera: a V4L2 device or a directory of PNG files (left out: none).
+    #[serde(default)]
+    pub camera: Option<CameraConfig>,
 }
 
 /// Serial baud rates a device may be set to.
@@ -91,6 +95,9 @@ impl Config for BoatConfig {
                 c.range("heartbeat_timeout_s", o.heartbeat_timeout_s, Range::new(0.2, 5.0));
             });
         }
+        if let Some(cam) = &self.camera {
+            c.under("camera", |c| cam.check(c));
+        }
     }
 }
 
@@ -136,6 +143,9 @@ pub fn nodes(boat: &BoatConfig, clock: &RunClock) -> Result<Vec<Box<dyn Node>>, 
     if let Some(o) = &boat.ocu {
         let (link, ch) = start("ocu", OcuLink::start(o))?;
         out.push(Box::new(OcuNode::new(ch, o.heartbeat_timeout_s).owning(link)));
+    }
+    if let Some(cam) = &boat.camera {
+        out.push(Box::new(start("camera", CameraNode::start(cam, clock.clone()))?));
     }
     Ok(out)
 }
@@ -264,6 +274,62 @@ fn check_ocu(o: &OcuConfig, wait: Duration) -> DeviceReport {
     r(heard.is_some(), format!("{} at {} baud: {n} sentences, {bad} refused", o.port, o.baud))
 }
 
+fn check_camera(cam: &CameraConfig, wait: Duration) -> DeviceReport {
+    let r = |ok, detail| DeviceReport { device: "camera", ok, detail };
+    let (w, h) = (cam.width, cam.height);
+    if let Some(dir) = &cam.files {
+        let mut seq = match crate::camera::FileSequence::open(dir, w, h, false) {
+            Ok(s) => s,
+            Err(e) => return r(false, e.to_string()),
+        };
+        let n = seq.files().len();
+        let mut buf = vec![0u8; w as usize * h as usize * 3];
+        return match seq.next_into(&mut buf) {
+            Some(Ok(_)) => r(true, format!("{}: {n} PNG files, the first {w}x{h}", dir.display())),
+            Some(Err(e)) => r(false, format!("{n} PNG files; the first: {e}")),
+            None => r(false, format!("{}: no frame", dir.display())),
+        };
+    }
+    let Some(dev) = &cam.device else { return r(false, "no device and no files".into()) };
+    check_v4l2(cam, dev, wait)
+}
+
+#[cfg(not(feature = "v4l2"))]
+fn check_v4l2(_cam: &CameraConfig, dev: &std::path::Path, _wait: Duration) -> DeviceReport {
+    let e = crate::camera::CameraError::NoV4l2(dev.to_path_buf());
+    DeviceReport { device: "camera", ok: false, detail: e.to_string() }
+}
+
+#[cfg(feature = "v4l2")]
+fn check_v4l2(cam: &CameraConfig, dev: &std::path::Path, wait: Duration) -> DeviceReport {
+    use std::sync::atomic::Ordering::Relaxed;
+    let r = |ok, detail| DeviceReport { device: "camera", ok, detail };
+    let (w, h) = (cam.width, cam.height);
+    let stats = std::sync::Arc::new(crate::camera::CameraStats::default());
+    let (cap, frames, _pool) = match crate::camera::V4l2Capture::start(cam, dev, RunClock::wall(), stats.clone()) {
+        Ok(x) => x,
+        Err(e) => return r(false, e.to_string()),
+    };
+    let o = cap.opened().clone();
+    let got = frames.recv_timeout(wait).is_ok();
+    drop(cap);
+    r(
+        got,
+        format!(
+            "{}: {} ({}), {w}x{h} {:?}: {}",
+            dev.display(),
+            o.card,
+            o.driver,
+            o.format,
+            if got {
+                format!("{} frames in the wait, {} lost", stats.frames.load(Relaxed), stats.lost.load(Relaxed))
+            } else {
+                format!("no frame in {:.1} s", wait.as_secs_f64())
+            }
+        ),
+    )
+}
+
 /// Opens every device in the boat file at once and reports what each gave within `wait`.
 pub fn check_devices(boat: &BoatConfig, wait: Duration) -> Vec<DeviceReport> {
     std::thread::scope(|s| {
@@ -286,6 +352,9 @@ pub fn check_devices(boat: &BoatConfig, wait: Duration) -> Vec<DeviceReport> {
         if let Some(o) = &boat.ocu {
             jobs.push(s.spawn(move || check_ocu(o, wait)));
         }
+        if let Some(c) = &boat.camera {
+            jobs.push(s.spawn(move || check_camera(c, wait)));
+        }
         jobs.into_iter()
             .map(|j| match j.join() {
                 Ok(r) => r,
@@ -304,6 +373,9 @@ mod tests {
         let b = BoatConfig::from_toml_str(include_str!("../../../data/boats/wamv.toml")).unwrap();
         assert_eq!(b.name, "WAM-V");
         assert!(b.gnss.is_some() && b.roboteq.is_some() && b.velodyne.is_some() && b.daq.is_some() && b.ocu.is_some());
+        assert!(b.camera.as_ref().is_some_and(|c| c.device.is_some() && (c.width, c.height) == (1280, 720)));
+        let e = BoatConfig::from_toml_str("name = \"x\"\n[camera]\nwidth = 1280\n").unwrap_err().to_string();
+        assert!(e.contains("camera.device"), "{e}");
         let e = BoatConfig::from_toml_str("name = \"x\"\n[ocu]\nport = \"/dev/ttyUSB1\"\nbaud = 9\n")
             .unwrap_err()
             .to_string();

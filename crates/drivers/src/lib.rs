@@ -21,9 +21,13 @@
 //!   IO-thread driver with its watchdog and reconnection, the `roboteq` bus node
 //!   (`control/thrust` in, `drivers/motors` out) and a fake controller on a pty for tests.
 //!
+//! - [`camera`]: a V4L2 camera (through the `v4l` crate) or a directory of PNG files for bench
+//!   tests, as RGB8 frames on `sensors/camera`, every lost frame counted.
+//!
 //! See `README.md` for what is supported and the counts measured on the sample captures.
 
 pub mod boat;
+pub mod camera;
 pub mod daq;
 pub mod estop;
 pub mod gnss;

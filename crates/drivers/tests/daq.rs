@@ -214,8 +214,9 @@ fn device_time_stamps_are_exact_and_the_node_publishes_the_blocks() {
     let cfg = DaqConfig { bind: "127.0.0.1:0".parse().unwrap(), samples_per_block: 12_500, ..Default::default() };
     let (rx, blocks) = DaqReceiver::start(&cfg, RunClock::wall()).unwrap();
     let to = rx.local_addr();
+    let stats = rx.stats().clone();
     let mut ls = LockStep::new();
-    ls.add(HydrophoneNode::new(blocks, Duration::from_millis(10))).unwrap();
+    ls.add(HydrophoneNode::new(blocks, Duration::from_millis(10)).owning(rx)).unwrap();
     let seen: Rc<RefCell<Vec<Block>>> = Default::default();
     let s = seen.clone();
     ls.tap_slice::<topic::Hydrophones>(move |_, m, d| s.borrow_mut().push((*m, d.to_vec()))).unwrap();
@@ -243,6 +244,14 @@ fn device_time_stamps_are_exact_and_the_node_publishes_the_blocks() {
         assert_eq!(m.stamp.0 as u64, 1_700_000_000_000_000_000 + pos * 4_000);
         pos += m.samples_per_channel as u64;
     }
+    // The stream's losses are the node's drops on `system/health`: one a hole, one a junk or
+    // repeated frame.
+    let a = stats.assembly();
+    let refused = stats.refused.load(std::sync::atomic::Ordering::Relaxed);
+    assert_eq!(a.holes, sent.lost_frames as u64);
+    let dropped = ls.stats("hydrophones").unwrap().dropped;
+    assert_eq!(dropped, a.holes + a.late + refused + stats.blocks_dropped.load(std::sync::atomic::Ordering::Relaxed));
+    assert!(a.holes > 0 && dropped >= a.holes, "{a:?}");
     sent.stream.clear();
 }
 

@@ -247,13 +247,15 @@ pub struct HydrophoneNode {
     published: u64,
     /// The receiver, when the node owns it (its thread stops when the node goes).
     receiver: Option<DaqReceiver>,
+    /// Losses already added to the node's drops on `system/health`.
+    dropped_reported: u64,
 }
 
 impl HydrophoneNode {
     /// The node over a receiver's channel; it looks for blocks every `period` (a block is
     /// 0.1 s, so 10 ms adds at most a tenth of a block's latency).
     pub fn new(rx: Receiver<Block>, period: Duration) -> Self {
-        Self { rx, out: None, period, published: 0, receiver: None }
+        Self { rx, out: None, period, published: 0, receiver: None, dropped_reported: 0 }
     }
 
     /// The node keeping `receiver` alive for as long as it runs.
@@ -284,6 +286,15 @@ impl Node for HydrophoneNode {
         while let Ok(b) = self.rx.try_recv() {
             ctx.publish_slice(&out, &b.meta, &b.samples);
             self.published += 1;
+        }
+        // The stream's losses go on `system/health` as the node's drops: holes in the sample
+        // stream, frames refused or too late to place, blocks the node did not take in time.
+        if let Some(r) = &self.receiver {
+            let (st, a) = (r.stats(), r.stats().assembly());
+            let lost =
+                a.holes + a.late + st.refused.load(Ordering::Relaxed) + st.blocks_dropped.load(Ordering::Relaxed);
+            ctx.count_dropped(lost.saturating_sub(self.dropped_reported));
+            self.dropped_reported = self.dropped_reported.max(lost);
         }
         Ok(())
     }
