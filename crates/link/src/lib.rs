@@ -1,0 +1,23 @@
+//! The boat-to-shore link's commands: what the shore console may ask of the boat, signed so
+//! that only the holder of the pre-shared key can ask it, numbered and stamped so that nothing
+//! old or replayed is obeyed.
+//!
+//! - [`command`]: the 80-byte wire format, HMAC-SHA256 over every other byte;
+//! - [`key`]: the pre-shared key file (hex, owner-only);
+//! - [`auth`]: [`Signer`] on the shore, [`Verifier`] on the boat, refusals counted by reason;
+//! - [`gate`]: [`ShoreGate`], the boat's state from what it accepted: the shore's e-stop (an
+//!   authentic one is always obeyed), auto/manual, and manual thrust zeroed when the link is
+//!   lost for more than a second.
+//!
+//! Transport-free: the bytes come from whatever carries them (zenoh on the boat, a channel in
+//! tests).
+
+pub mod auth;
+pub mod command;
+pub mod gate;
+pub mod key;
+
+pub use auth::{Refusal, RefusalCounts, Signer, Verifier, VerifierParams};
+pub use command::{CommandKind, ShoreCommand};
+pub use gate::{GateOutput, ShoreGate, ShoreMode};
+pub use key::{Key, KeyError};
