@@ -1,6 +1,7 @@
 //! The e-stop chain: the one node that decides what the motors get (`control/thrust`), from
-//! the autonomy's request (`control/thrust_auto`), a human's (`control/thrust_manual`) and the
-//! e-stop state (`system/estop`).
+//! the autonomy's request (`control/thrust_auto`), a human's (`control/thrust_manual` from the
+//! OCU, `shore/thrust` from the shore console) and the e-stop states (`system/estop` from the
+//! OCU, `shore/estop` from the shore console: either one engaged stops the motors).
 //!
 //! In order: an engaged e-stop gives zero thrust marked `EStop`; a manual command younger
 //! than `command_timeout` wins over the autonomy (the OCU's override); then the autonomy's,
@@ -36,6 +37,8 @@ struct Ports {
     auto: Input<topic::ThrustAuto>,
     manual: Input<topic::ThrustManual>,
     estop: Input<topic::EStop>,
+    shore_estop: Input<topic::ShoreEStop>,
+    shore_thrust: Input<topic::ShoreThrust>,
     heartbeat: Input<topic::Heartbeat>,
     out: Output<topic::Thrust>,
 }
@@ -47,6 +50,7 @@ pub struct EStopChain {
     auto: Option<(Stamp, ThrustCommand)>,
     manual: Option<(Stamp, ThrustCommand)>,
     estop: EStop,
+    shore_estop: EStop,
     heartbeat: Option<Stamp>,
     /// Why the last command was chosen, logged when it changes.
     last_reason: &'static str,
@@ -63,6 +67,7 @@ impl EStopChain {
             auto: None,
             manual: None,
             estop: EStop::default(),
+            shore_estop: EStop::default(),
             heartbeat: None,
             last_reason: "start",
             last_scan: Stamp::ZERO,
@@ -76,6 +81,9 @@ impl EStopChain {
         };
         if self.estop.engaged {
             return (ThrustCommand::zero(now, ThrustSource::EStop), "e-stop engaged");
+        }
+        if self.shore_estop.engaged {
+            return (ThrustCommand::zero(now, ThrustSource::EStop), "shore e-stop engaged");
         }
         if let Some(limit) = self.params.heartbeat_timeout_s
             && self.heartbeat.is_none_or(|t| now.secs_since(t) > limit)
@@ -103,6 +111,9 @@ impl Node for EStopChain {
             auto: s.subscribe::<topic::ThrustAuto>(Trigger::Wake)?,
             manual: s.subscribe::<topic::ThrustManual>(Trigger::Poll)?,
             estop: s.subscribe::<topic::EStop>(Trigger::Poll)?,
+            // The shore's e-stop wakes the chain: it crosses a radio link already.
+            shore_estop: s.subscribe::<topic::ShoreEStop>(Trigger::Wake)?,
+            shore_thrust: s.subscribe::<topic::ShoreThrust>(Trigger::Poll)?,
             heartbeat: s.subscribe::<topic::Heartbeat>(Trigger::Poll)?,
             out: s.publish::<topic::Thrust>()?,
         });
@@ -119,11 +130,18 @@ impl Node for EStopChain {
         if let Some(c) = new_auto {
             self.auto = Some((now, c));
         }
+        // The OCU's and the shore's manual commands: the newest counts.
         if let Some(c) = ctx.latest(&p.manual) {
+            self.manual = Some((now, c));
+        }
+        if let Some(c) = ctx.latest(&p.shore_thrust) {
             self.manual = Some((now, c));
         }
         if let Some(e) = ctx.latest(&p.estop) {
             self.estop = e;
+        }
+        if let Some(e) = ctx.latest(&p.shore_estop) {
+            self.shore_estop = e;
         }
         if ctx.latest(&p.heartbeat).is_some() {
             self.heartbeat = Some(now);

@@ -76,3 +76,40 @@ fn the_chain_passes_overrides_and_stops() {
     assert_eq!((at(0.5).left, at(0.5).right), (0.0, 0.3));
     assert_eq!((at(2.5).right, at(2.5).source), (0.0, ThrustSource::EStop), "heartbeat lost");
 }
+
+#[test]
+fn the_shore_consoles_thrust_overrides_and_its_estop_stops_whatever_the_ocu_says() {
+    // Autonomy 0.5/0.5 throughout; the shore's manual 0.1/-0.1 from 1 to 2 s; the shore's
+    // e-stop engaged from 3 s to 4 s; the OCU's e-stop released throughout.
+    let ms = 100_000_000i64;
+    let mut ls = LockStep::new();
+    ls.add(Script::<topic::ThrustAuto>::new("auto", Duration::from_millis(100), move |_| Some(cmd(0.5, 0.5)))).unwrap();
+    ls.add(Script::<topic::ShoreThrust>::new("shore_thrust", Duration::from_millis(50), move |t| {
+        (10..20).contains(&(t.0 / ms)).then(|| ThrustCommand { source: ThrustSource::Manual, ..cmd(0.1, -0.1) })
+    }))
+    .unwrap();
+    ls.add(Script::<topic::ShoreEStop>::new("shore_estop", Duration::from_millis(100), move |t| {
+        let engaged = (30..40).contains(&(t.0 / ms));
+        Some(EStop {
+            engaged,
+            source: if engaged { EStopSource::Shore } else { EStopSource::None },
+            ..Default::default()
+        })
+    }))
+    .unwrap();
+    ls.add(Script::<topic::EStop>::new("ocu", Duration::from_millis(500), move |_| Some(EStop::default()))).unwrap();
+    ls.add(EStopChain::new(ChainParams::default())).unwrap();
+    let seen: Rc<RefCell<Vec<(f64, ThrustCommand)>>> = Default::default();
+    let s = seen.clone();
+    ls.tap::<topic::Thrust>(move |t, m| s.borrow_mut().push((t.secs_f64(), *m))).unwrap();
+    ls.run_for(Duration::from_secs(5));
+    let seen = seen.borrow();
+    let at = |t: f64| seen.iter().rev().find(|(s, _)| *s <= t + 1e-9).map(|(_, c)| *c).unwrap();
+    assert_eq!((at(0.5).left, at(0.5).source), (0.5, ThrustSource::Auto));
+    assert_eq!((at(1.5).left, at(1.5).right, at(1.5).source), (0.1, -0.1, ThrustSource::Manual));
+    assert_eq!((at(2.8).left, at(2.8).source), (0.5, ThrustSource::Auto), "the shore's override ended");
+    for t in [3.05, 3.5, 3.95] {
+        assert_eq!((at(t).left, at(t).source), (0.0, ThrustSource::EStop), "{t}");
+    }
+    assert_eq!((at(4.5).left, at(4.5).source), (0.5, ThrustSource::Auto), "released");
+}

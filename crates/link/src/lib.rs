@@ -9,8 +9,12 @@
 //!   authentic one is always obeyed), auto/manual, and manual thrust zeroed when the link is
 //!   lost for more than a second.
 //!
-//! Transport-free: the bytes come from whatever carries them (zenoh on the boat, a channel in
-//! tests).
+//! - [`node`]: [`ShoreGateNode`], the gate on the bus (`shore/estop`, `shore/thrust`, for the
+//!   e-stop chain);
+//! - [`transport`]: zenoh peers over TCP: [`BoatLink`] receives the commands, [`ShoreLink`]
+//!   sends them.
+//!
+//! The rules are transport-free: the gate decides from the bytes alone.
 
 pub mod auth;
 pub mod command;
@@ -21,3 +25,8 @@ pub use auth::{Refusal, RefusalCounts, Signer, Verifier, VerifierParams};
 pub use command::{CommandKind, ShoreCommand};
 pub use gate::{GateOutput, ShoreGate, ShoreMode};
 pub use key::{Key, KeyError};
+pub mod node;
+pub mod transport;
+
+pub use node::ShoreGateNode;
+pub use transport::{BoatLink, Endpoints, LinkError, ShoreLink};

@@ -195,6 +195,10 @@ topic_table! {
     Heartbeat: crate::Heartbeat = "system/heartbeat", depth 64, writer "shore_link";
     /// E-stop state.
     EStop: crate::EStop = "system/estop", depth 64, writer "ocu";
+    /// The shore console's e-stop, from the commands the shore gate accepted.
+    ShoreEStop: crate::EStop = "shore/estop", depth 64, writer "shore_gate";
+    /// The shore console's thrust in manual mode (zero once the link is lost).
+    ShoreThrust: crate::ThrustCommand = "shore/thrust", depth 64, writer "shore_gate";
     /// Executor statistics per node.
     Health: crate::NodeHealth = "system/health", depth 64, writer "executor";
     /// Simulator ground truth: the boat's true state.
