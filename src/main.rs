@@ -137,6 +137,10 @@ struct RunArgs {
     /// stack. Default: none (the sensors come from `robotx sim --serve` on the bus).
     #[arg(long, value_name = "BOAT.toml")]
     config: Option<PathBuf>,
+    /// The shore console's link (TOML, e.g. data/links/shore.toml): zenoh endpoints, the key
+    /// file, the topics that cross. Default: none.
+    #[arg(long, value_name = "LINK.toml")]
+    shore_link: Option<PathBuf>,
     /// With --config: open every device, report what each gives, and exit (no motor moves:
     /// the motor controller gets its set-up and zeros only). Exits non-zero if one fails.
     #[arg(long, requires = "config")]
@@ -371,6 +375,10 @@ fn run_onboard(a: RunArgs, prefix: &Option<String>) -> Result<()> {
             None => None,
         },
         boat,
+        shore_link: match &a.shore_link {
+            Some(p) => Some(robotx_link::config::LinkConfig::from_file(p)?),
+            None => None,
+        },
     };
     let r = robotx::onboard::run_onboard(&o, &stop, |t, board| {
         println!("[{t:7.1} s] health\n{}", board.table());

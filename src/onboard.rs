@@ -39,6 +39,8 @@ pub struct OnboardOptions {
     /// The boat's devices, whose drivers run with the stack (`None`: the sensors come from a
     /// simulator on the bus).
     pub boat: Option<robotx_drivers::boat::BoatConfig>,
+    /// The shore console's link (`None`: no console; the OCU and RoboCommand only).
+    pub shore_link: Option<robotx_link::config::LinkConfig>,
 }
 
 /// Where and who to be on RoboCommand.
@@ -290,6 +292,14 @@ pub fn run_onboard(
         }
         tracing::info!(boat = b.name.as_str(), "the boat's drivers started");
     }
+    let shore_end = match &o.shore_link {
+        Some(c) => {
+            let (end, node) = robotx_link::boat::BoatEnd::start(c, &o.bus).context("the shore link")?;
+            rt.add(node);
+            Some(end)
+        }
+        None => None,
+    };
     if let (Some(l), Some(rc)) = (&link, &o.robocommand) {
         rt.add(ShoreLinkNode::new(l.handle(), rc.vehicle.clone(), VehicleType::Usv).with_briefing(brief));
     }
@@ -313,6 +323,7 @@ pub fn run_onboard(
     }
     let run_s = elapsed(&clock);
     let stats = handle.stop();
+    drop(shore_end);
     follower_stop.store(true, Ordering::Relaxed);
     if let Some(f) = follower {
         let _ = f.join();

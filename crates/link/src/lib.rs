@@ -9,6 +9,10 @@
 //!   authentic one is always obeyed), auto/manual, and manual thrust zeroed when the link is
 //!   lost for more than a second.
 //!
+//! - [`bridge`]: the gateway: chosen bus topics out to zenoh at their rates (the camera
+//!   reduced), chosen zenoh topics back onto a bus;
+//! - [`config`]: the link's file;
+//! - [`boat`]: the boat's end started from it (the gate's node and the gateway's threads);
 //! - [`node`]: [`ShoreGateNode`], the gate on the bus (`shore/estop`, `shore/thrust`, for the
 //!   e-stop chain);
 //! - [`transport`]: zenoh peers over TCP: [`BoatLink`] receives the commands, [`ShoreLink`]
@@ -17,7 +21,10 @@
 //! The rules are transport-free: the gate decides from the bytes alone.
 
 pub mod auth;
+pub mod boat;
+pub mod bridge;
 pub mod command;
+pub mod config;
 pub mod gate;
 pub mod key;
 
@@ -30,3 +37,6 @@ pub mod transport;
 
 pub use node::ShoreGateNode;
 pub use transport::{BoatLink, Endpoints, LinkError, ShoreLink};
+
+/// The zenoh the link is built on, for the console and the tests.
+pub use zenoh;
