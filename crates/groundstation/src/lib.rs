@@ -1,2 +1,15 @@
-//! Ground station: the shoreside egui console (map, tracks, hulls, objective functions, camera,
-//! task status, manual override and e-stop, log replay). This crate holds no code until its issue.
+//! The shore console (`robotx-gs`): the boat's state from the shore link, drawn with egui, and
+//! the operator's commands (E-STOP, auto/manual, manual thrust) signed and sent back over it.
+//!
+//! - [`state`]: what the console knows, built from the topics that cross the link;
+//! - [`app`]: the screen, and [`app::CommandSink`], where its commands go;
+//! - [`link`]: the sink and the feed over zenoh.
+//!
+//! The only crate with GUI dependencies: the onboard binary carries none.
+
+pub mod app;
+pub mod link;
+pub mod state;
+
+pub use app::{CommandSink, Console};
+pub use state::BoatState;

@@ -1,0 +1,268 @@
+//! The console's screen: the mode always on top with the E-STOP button, the map in the middle,
+//! manual thrust, tasks and health at the side. Commands leave through a [`CommandSink`] (the
+//! signed zenoh link in `robotx-gs`, a recorder in tests), so the screen is tested without a
+//! boat.
+//!
+//! Keys: Space is E-STOP; in manual mode W/S add or take 0.1 on both motors, A/D turn by 0.1,
+//! X zeroes.
+
+use crate::state::BoatState;
+use egui::{Color32, RichText};
+use egui_plot::{Line, MarkerShape, Plot, PlotPoints, Points, Polygon};
+use robotx_link::{CommandKind, ShoreMode};
+use robotx_msgs::Colour;
+
+/// Where the console's commands go.
+pub trait CommandSink {
+    /// Sends one command (thrust only for [`CommandKind::Thrust`]).
+    fn send(&mut self, kind: CommandKind, thrust: (f32, f32));
+}
+
+/// Manual thrust goes out at 20 Hz, the heartbeat at 5 Hz otherwise.
+const THRUST_PERIOD_S: f64 = 0.05;
+const HEARTBEAT_PERIOD_S: f64 = 0.2;
+
+/// The console.
+pub struct Console<S: CommandSink> {
+    /// What the boat sent.
+    pub state: BoatState,
+    /// Where commands go.
+    pub sink: S,
+    /// The mode the operator chose.
+    pub mode: ShoreMode,
+    /// Port and starboard thrust for manual mode, -1..1.
+    pub thrust: (f32, f32),
+    /// The operator pressed E-STOP and has not released it.
+    pub estop_pressed: bool,
+    next_send_s: f64,
+}
+
+/// A buoy colour on the map.
+pub fn colour32(c: Colour) -> Color32 {
+    match c {
+        Colour::Red => Color32::from_rgb(220, 40, 40),
+        Colour::Green => Color32::from_rgb(40, 180, 60),
+        Colour::Orange => Color32::from_rgb(255, 140, 0),
+        Colour::Yellow => Color32::from_rgb(230, 210, 0),
+        Colour::Blue => Color32::from_rgb(40, 90, 230),
+        Colour::White => Color32::from_rgb(240, 240, 240),
+        Colour::Black => Color32::from_rgb(20, 20, 20),
+        Colour::Unknown => Color32::GRAY,
+    }
+}
+
+impl<S: CommandSink> Console<S> {
+    /// A console sending to `sink`, in auto mode.
+    pub fn new(sink: S) -> Self {
+        Self {
+            state: BoatState::default(),
+            sink,
+            mode: ShoreMode::Auto,
+            thrust: (0.0, 0.0),
+            estop_pressed: false,
+            next_send_s: f64::NEG_INFINITY,
+        }
+    }
+
+    /// The mode as the operator must see it: E-STOP over everything.
+    pub fn mode_text(&self) -> &'static str {
+        if self.estop_pressed || self.state.estopped() {
+            "E-STOP"
+        } else {
+            match self.mode {
+                ShoreMode::Auto => "AUTO",
+                ShoreMode::Manual => "MANUAL",
+            }
+        }
+    }
+
+    fn estop(&mut self) {
+        self.estop_pressed = true;
+        self.sink.send(CommandKind::EStop, (0.0, 0.0));
+    }
+
+    fn set_mode(&mut self, m: ShoreMode) {
+        if m != self.mode {
+            self.mode = m;
+            self.thrust = (0.0, 0.0);
+            // The new mode's traffic starts now, not at the old schedule's next slot.
+            self.next_send_s = f64::NEG_INFINITY;
+            self.sink.send(if m == ShoreMode::Manual { CommandKind::Manual } else { CommandKind::Auto }, (0.0, 0.0));
+        }
+    }
+
+    /// Draws the screen and sends what is due at `ui`'s input time.
+    pub fn ui(&mut self, ui: &mut egui::Ui) {
+        let now = ui.input(|i| i.time);
+        self.keys(ui);
+        egui::Panel::top("mode").show(ui, |ui| self.top_bar(ui));
+        egui::Panel::right("side").default_size(280.0).show(ui, |ui| self.side(ui));
+        egui::CentralPanel::default().show(ui, |ui| self.map(ui));
+        // The link's traffic: thrust at 20 Hz in manual mode, a heartbeat at 5 Hz otherwise.
+        let period = if self.mode == ShoreMode::Manual { THRUST_PERIOD_S } else { HEARTBEAT_PERIOD_S };
+        // Due on a fixed schedule (not "a period after the last frame"), so frames that do not
+        // fall on the period do not slow the rate; a long stall restarts the schedule.
+        if now >= self.next_send_s {
+            self.next_send_s = if now - self.next_send_s > period { now + period } else { self.next_send_s + period };
+            match self.mode {
+                ShoreMode::Manual if !self.estop_pressed => self.sink.send(CommandKind::Thrust, self.thrust),
+                _ => self.sink.send(CommandKind::Heartbeat, (0.0, 0.0)),
+            }
+        }
+        ui.request_repaint_after(std::time::Duration::from_secs_f64(THRUST_PERIOD_S));
+    }
+
+    fn keys(&mut self, ui: &egui::Ui) {
+        use egui::Key;
+        let pressed = |k| ui.input(|i| i.key_pressed(k));
+        if pressed(Key::Space) {
+            self.estop();
+        }
+        if self.mode == ShoreMode::Manual {
+            let (mut l, mut r) = self.thrust;
+            if pressed(Key::W) {
+                (l, r) = (l + 0.1, r + 0.1);
+            }
+            if pressed(Key::S) {
+                (l, r) = (l - 0.1, r - 0.1);
+            }
+            if pressed(Key::A) {
+                (l, r) = (l - 0.1, r + 0.1);
+            }
+            if pressed(Key::D) {
+                (l, r) = (l + 0.1, r - 0.1);
+            }
+            if pressed(Key::X) {
+                (l, r) = (0.0, 0.0);
+            }
+            self.thrust = (l.clamp(-1.0, 1.0), r.clamp(-1.0, 1.0));
+        }
+    }
+
+    fn top_bar(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            let text = self.mode_text();
+            let colour = match text {
+                "E-STOP" => Color32::from_rgb(220, 30, 30),
+                "MANUAL" => Color32::from_rgb(230, 160, 0),
+                _ => Color32::from_rgb(40, 170, 70),
+            };
+            ui.label(RichText::new(text).size(28.0).strong().color(colour));
+            ui.separator();
+            let stop = egui::Button::new(RichText::new("E-STOP").size(22.0).strong().color(Color32::WHITE))
+                .fill(Color32::from_rgb(200, 0, 0))
+                .min_size(egui::vec2(120.0, 40.0));
+            if ui.add(stop).clicked() {
+                self.estop();
+            }
+            if ui.add_enabled(self.estop_pressed, egui::Button::new("Release")).clicked() {
+                self.estop_pressed = false;
+                self.sink.send(CommandKind::Release, (0.0, 0.0));
+            }
+            ui.separator();
+            let mut m = self.mode;
+            ui.selectable_value(&mut m, ShoreMode::Auto, "Auto");
+            ui.selectable_value(&mut m, ShoreMode::Manual, "Manual");
+            self.set_mode(m);
+            ui.separator();
+            let s = &self.state;
+            match &s.nav {
+                Some(n) => ui.label(format!(
+                    "x {:.1} y {:.1} m, heading {:.0} deg, {:.2} m/s",
+                    n.pose.x,
+                    n.pose.y,
+                    90.0 - n.pose.yaw.to_degrees(),
+                    n.speed()
+                )),
+                None => ui.label("no navigation yet"),
+            };
+            ui.label(format!("{} messages, {} refused", s.messages, s.refused));
+        });
+    }
+
+    fn side(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Manual thrust");
+        let manual = self.mode == ShoreMode::Manual;
+        ui.add_enabled(manual, egui::Slider::new(&mut self.thrust.0, -1.0..=1.0).text("port"));
+        ui.add_enabled(manual, egui::Slider::new(&mut self.thrust.1, -1.0..=1.0).text("starboard"));
+        if ui.add_enabled(manual, egui::Button::new("Zero")).clicked() {
+            self.thrust = (0.0, 0.0);
+        }
+        if let Some(t) = self.state.thrust {
+            ui.label(format!("motors: {:+.2} / {:+.2} ({:?})", t.left, t.right, t.source));
+        }
+        ui.separator();
+        ui.heading("Tasks");
+        for (name, t) in &self.state.tasks {
+            ui.label(format!("{name}: {:?} {:.0} % {}", t.state, t.progress * 100.0, t.detail.as_str()));
+        }
+        ui.label(format!("{} reports", self.state.reports.len()));
+        ui.separator();
+        ui.heading("Health");
+        egui::Grid::new("health").striped(true).show(ui, |ui| {
+            for h in ["node", "ticks", "p99 ms", "drops", "misses"] {
+                ui.strong(h);
+            }
+            ui.end_row();
+            for (name, h) in &self.state.health {
+                ui.label(name);
+                ui.label(h.ticks.to_string());
+                ui.label(format!("{:.2}", h.tick_p99_ns as f64 * 1e-6));
+                ui.label(h.dropped.to_string());
+                ui.label(h.deadline_misses.to_string());
+                ui.end_row();
+            }
+        });
+    }
+
+    fn map(&mut self, ui: &mut egui::Ui) {
+        let s = &self.state;
+        Plot::new("map").data_aspect(1.0).show(ui, |p| {
+            if !s.trail.is_empty() {
+                let pts: Vec<[f64; 2]> = s.trail.iter().copied().collect();
+                p.line(Line::new("trail", PlotPoints::from(pts)).color(Color32::from_rgb(90, 140, 255)));
+            }
+            for o in s.obstacles.obstacles.iter() {
+                let pts: Vec<[f64; 2]> = o.polygon.iter().map(|q| [q.x, q.y]).collect();
+                if pts.len() >= 3 {
+                    p.polygon(
+                        Polygon::new(format!("hull {}", o.id), PlotPoints::from(pts))
+                            .fill_color(colour32(o.colour).gamma_multiply(0.25))
+                            .stroke(egui::Stroke::new(1.0, colour32(o.colour))),
+                    );
+                }
+            }
+            for g in s.gates.gates.iter() {
+                let pts = vec![[g.left.x, g.left.y], [g.right.x, g.right.y]];
+                p.line(Line::new(format!("gate {}", g.id), PlotPoints::from(pts)).color(Color32::WHITE).width(2.0));
+            }
+            for t in s.tracks.tracks.iter() {
+                p.points(
+                    Points::new(format!("track {}", t.id), PlotPoints::from(vec![[t.position.x, t.position.y]]))
+                        .radius(4.0)
+                        .shape(MarkerShape::Circle)
+                        .color(colour32(t.colour)),
+                );
+            }
+            if let Some(e) = &s.pinger {
+                p.points(
+                    Points::new("pinger", PlotPoints::from(vec![[e.position.x, e.position.y]]))
+                        .radius(6.0)
+                        .shape(MarkerShape::Diamond)
+                        .color(Color32::from_rgb(255, 0, 255)),
+                );
+            }
+            if let Some(n) = &s.nav {
+                // The boat: a 5 m triangle along its heading.
+                let (c, sn) = (n.pose.yaw.cos(), n.pose.yaw.sin());
+                let at = |f: f64, l: f64| [n.pose.x + f * c - l * sn, n.pose.y + f * sn + l * c];
+                let hull = vec![at(3.0, 0.0), at(-2.0, 1.2), at(-2.0, -1.2)];
+                p.polygon(
+                    Polygon::new("boat", PlotPoints::from(hull))
+                        .fill_color(Color32::from_rgb(255, 220, 0))
+                        .stroke(egui::Stroke::new(1.5, Color32::BLACK)),
+                );
+            }
+        });
+    }
+}

@@ -1,0 +1,58 @@
+//! The console's end of the shore link: commands signed with the pre-shared key and sent over
+//! zenoh; the boat's topics received from `robotx/<vehicle>/bus/**` into a channel the screen
+//! drains each frame.
+
+use crate::app::CommandSink;
+use crossbeam_channel::Receiver;
+use robotx_link::zenoh::Wait;
+use robotx_link::{CommandKind, ShoreLink, Signer};
+
+/// Signs and sends.
+pub struct LinkSink {
+    signer: Signer,
+    link: ShoreLink,
+    /// Sends that failed (logged).
+    pub failed: u64,
+}
+
+impl LinkSink {
+    /// A sink over `link` signing with `signer`.
+    pub fn new(signer: Signer, link: ShoreLink) -> Self {
+        Self { signer, link, failed: 0 }
+    }
+}
+
+impl CommandSink for LinkSink {
+    fn send(&mut self, kind: CommandKind, thrust: (f32, f32)) {
+        let b = self.signer.sign(kind, thrust, robotx_link::boat::utc_ns());
+        if let Err(e) = self.link.send(&b) {
+            self.failed += 1;
+            tracing::warn!(error = %e, ?kind, "command not sent");
+        }
+    }
+}
+
+/// The boat's topics as they arrive: (topic, JSON bytes).
+pub struct Feed {
+    _sub: robotx_link::zenoh::pubsub::Subscriber<()>,
+    /// The messages.
+    pub rx: Receiver<(String, Vec<u8>)>,
+}
+
+impl Feed {
+    /// Subscribes to every topic `vehicle`'s gateway sends on `session`.
+    pub fn start(session: &robotx_link::zenoh::Session, vehicle: &str) -> Result<Self, String> {
+        let (tx, rx) = crossbeam_channel::bounded(8192);
+        let prefix = format!("robotx/{vehicle}/bus/");
+        let p = prefix.clone();
+        let sub = session
+            .declare_subscriber(format!("{prefix}**"))
+            .callback(move |s| {
+                let topic = s.key_expr().as_str().strip_prefix(p.as_str()).unwrap_or_default().to_owned();
+                let _ = tx.try_send((topic, s.payload().to_bytes().into_owned()));
+            })
+            .wait()
+            .map_err(|e| e.to_string())?;
+        Ok(Self { _sub: sub, rx })
+    }
+}
