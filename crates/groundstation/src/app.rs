@@ -8,7 +8,7 @@
 
 use crate::state::BoatState;
 use egui::{Color32, RichText};
-use egui_plot::{Line, MarkerShape, Plot, PlotPoints, Points, Polygon};
+use egui_plot::{Line, MarkerShape, Plot, PlotPoint, PlotPoints, Points, Polygon, Text};
 use robotx_link::{CommandKind, ShoreMode};
 use robotx_msgs::Colour;
 
@@ -34,7 +34,83 @@ pub struct Console<S: CommandSink> {
     pub thrust: (f32, f32),
     /// The operator pressed E-STOP and has not released it.
     pub estop_pressed: bool,
+    /// A log being replayed (then nothing is sent: the console only watches).
+    pub replay: Option<crate::replay::Replay>,
+    last_frame_s: Option<f64>,
     next_send_s: f64,
+}
+
+/// The helm's combined objective as a polar heat map (the paper's fig. 11): course around,
+/// speed outward, north up; dark for low utility, yellow for high; the chosen course and speed
+/// as a white dot.
+pub fn objective(ui: &mut egui::Ui, m: &robotx_msgs::HelmGridMeta, g: &[f32]) {
+    let side = ui.available_width().min(260.0);
+    let (rect, _) = ui.allocate_exact_size(egui::vec2(side, side), egui::Sense::hover());
+    let painter = ui.painter_at(rect);
+    let (c, r_max) = (rect.center(), side * 0.5 - 2.0);
+    let (lo, hi) = g.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let span = (hi - lo).max(1e-6);
+    let (nc, ns) = (m.courses as usize, m.speeds as usize);
+    // ENU yaw to screen: east is +x, north is up.
+    let at = |yaw: f64, r: f32| c + egui::vec2(yaw.cos() as f32 * r, -(yaw.sin() as f32) * r);
+    let mut mesh = egui::Mesh::default();
+    let dyaw = std::f64::consts::TAU / nc as f64;
+    for i in 0..nc {
+        let (y0, y1) = ((i as f64 - 0.5) * dyaw, (i as f64 + 0.5) * dyaw);
+        for j in 0..ns {
+            let (r0, r1) = (r_max * j as f32 / ns as f32, r_max * (j + 1) as f32 / ns as f32);
+            let u = ((g[i * ns + j] - lo) / span).clamp(0.0, 1.0);
+            let col =
+                Color32::from_rgb((40.0 + 215.0 * u) as u8, (20.0 + 200.0 * u * u) as u8, (90.0 * (1.0 - u)) as u8);
+            let base = mesh.vertices.len() as u32;
+            for p in [at(y0, r0), at(y1, r0), at(y1, r1), at(y0, r1)] {
+                mesh.colored_vertex(p, col);
+            }
+            mesh.add_triangle(base, base + 1, base + 2);
+            mesh.add_triangle(base, base + 2, base + 3);
+        }
+    }
+    painter.add(egui::Shape::mesh(mesh));
+    let best = at(m.best_course as f64 * dyaw, r_max * (m.best_speed as f32 + 0.5) / ns as f32);
+    painter.circle_filled(best, 4.0, Color32::WHITE);
+    painter.text(rect.center_top(), egui::Align2::CENTER_TOP, "N", egui::FontId::proportional(12.0), Color32::WHITE);
+    ui.label(format!(
+        "course {:.0} deg, speed {:.2} m/s, utility {:.0}..{:.0}",
+        (90.0 - m.best_course as f64 * dyaw.to_degrees()).rem_euclid(360.0),
+        m.speed_max as f64 * m.best_speed as f64 / (ns.max(2) - 1) as f64,
+        lo,
+        hi
+    ));
+}
+
+/// Every colour a track can have, in drawing order.
+const COLOURS: [Colour; 8] = [
+    Colour::Unknown,
+    Colour::White,
+    Colour::Black,
+    Colour::Red,
+    Colour::Green,
+    Colour::Orange,
+    Colour::Yellow,
+    Colour::Blue,
+];
+
+/// The points of `trail` at least `min_m` from the last one kept, and the last point: the
+/// polyline's shape at a resolution of `min_m`.
+pub fn decimate(trail: impl IntoIterator<Item = [f64; 2]>, min_m: f64) -> Vec<[f64; 2]> {
+    let mut out: Vec<[f64; 2]> = Vec::new();
+    let mut pending = None;
+    for p in trail {
+        match out.last() {
+            Some(q) if (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) < min_m * min_m => pending = Some(p),
+            _ => {
+                out.push(p);
+                pending = None;
+            }
+        }
+    }
+    out.extend(pending);
+    out
 }
 
 /// A buoy colour on the map.
@@ -60,6 +136,8 @@ impl<S: CommandSink> Console<S> {
             mode: ShoreMode::Auto,
             thrust: (0.0, 0.0),
             estop_pressed: false,
+            replay: None,
+            last_frame_s: None,
             next_send_s: f64::NEG_INFINITY,
         }
     }
@@ -94,6 +172,17 @@ impl<S: CommandSink> Console<S> {
     /// Draws the screen and sends what is due at `ui`'s input time.
     pub fn ui(&mut self, ui: &mut egui::Ui) {
         let now = ui.input(|i| i.time);
+        let dt = now - self.last_frame_s.unwrap_or(now);
+        self.last_frame_s = Some(now);
+        if let Some(r) = &mut self.replay {
+            // A replay only watches: the timeline at the bottom, no command goes anywhere.
+            r.advance(dt, &mut self.state);
+            egui::Panel::bottom("timeline").show(ui, |ui| r.ui(ui, &mut self.state));
+            egui::Panel::right("side").default_size(280.0).show(ui, |ui| self.side(ui));
+            egui::CentralPanel::default().show(ui, |ui| self.map(ui));
+            ui.request_repaint_after(std::time::Duration::from_secs_f64(THRUST_PERIOD_S));
+            return;
+        }
         self.keys(ui);
         egui::Panel::top("mode").show(ui, |ui| self.top_bar(ui));
         egui::Panel::right("side").default_size(280.0).show(ui, |ui| self.side(ui));
@@ -176,7 +265,7 @@ impl<S: CommandSink> Console<S> {
                 )),
                 None => ui.label("no navigation yet"),
             };
-            ui.label(format!("{} messages, {} refused", s.messages, s.refused));
+            ui.label(format!("{} messages, {} not drawn, {} refused", s.messages, s.ignored, s.refused));
         });
     }
 
@@ -190,6 +279,11 @@ impl<S: CommandSink> Console<S> {
         }
         if let Some(t) = self.state.thrust {
             ui.label(format!("motors: {:+.2} / {:+.2} ({:?})", t.left, t.right, t.source));
+        }
+        if let Some((m, g)) = &self.state.helm_grid {
+            ui.separator();
+            ui.heading("Helm objective");
+            objective(ui, m, g);
         }
         ui.separator();
         ui.heading("Tasks");
@@ -219,7 +313,10 @@ impl<S: CommandSink> Console<S> {
         let s = &self.state;
         Plot::new("map").data_aspect(1.0).show(ui, |p| {
             if !s.trail.is_empty() {
-                let pts: Vec<[f64; 2]> = s.trail.iter().copied().collect();
+                // Points closer than a pixel and a half draw nothing new: a 100,000-point trail
+                // becomes what the screen can show at this zoom.
+                let px_per_m = p.transform().dpos_dvalue_x().abs();
+                let pts = decimate(s.trail.iter().copied(), 1.5 / px_per_m.max(1e-9));
                 p.line(Line::new("trail", PlotPoints::from(pts)).color(Color32::from_rgb(90, 140, 255)));
             }
             for o in s.obstacles.obstacles.iter() {
@@ -236,12 +333,28 @@ impl<S: CommandSink> Console<S> {
                 let pts = vec![[g.left.x, g.left.y], [g.right.x, g.right.y]];
                 p.line(Line::new(format!("gate {}", g.id), PlotPoints::from(pts)).color(Color32::WHITE).width(2.0));
             }
+            // The lidar's raw features, faint; the tracks over them, one series a colour (a
+            // series per buoy would make hundreds of plot items), each with its id.
+            if !s.features.features.is_empty() {
+                let pts: Vec<[f64; 2]> = s.features.features.iter().map(|f| [f.position.x, f.position.y]).collect();
+                p.points(Points::new("lidar features", PlotPoints::from(pts)).radius(1.5).color(Color32::DARK_GRAY));
+            }
+            for c in COLOURS {
+                let pts: Vec<[f64; 2]> =
+                    s.tracks.tracks.iter().filter(|t| t.colour == c).map(|t| [t.position.x, t.position.y]).collect();
+                if !pts.is_empty() {
+                    p.points(
+                        Points::new(format!("{c:?}"), PlotPoints::from(pts))
+                            .radius(4.0)
+                            .shape(MarkerShape::Circle)
+                            .color(colour32(c)),
+                    );
+                }
+            }
             for t in s.tracks.tracks.iter() {
-                p.points(
-                    Points::new(format!("track {}", t.id), PlotPoints::from(vec![[t.position.x, t.position.y]]))
-                        .radius(4.0)
-                        .shape(MarkerShape::Circle)
-                        .color(colour32(t.colour)),
+                p.text(
+                    Text::new("ids", PlotPoint::new(t.position.x + 1.5, t.position.y + 1.5), t.id.to_string())
+                        .color(Color32::LIGHT_GRAY),
                 );
             }
             if let Some(e) = &s.pinger {

@@ -3,12 +3,14 @@
 //!
 //! - [`state`]: what the console knows, built from the topics that cross the link;
 //! - [`app`]: the screen, and [`app::CommandSink`], where its commands go;
-//! - [`link`]: the sink and the feed over zenoh.
+//! - [`link`]: the sink and the feed over zenoh;
+//! - [`replay`]: an MCAP log replayed with a timeline, play/pause and speed.
 //!
 //! The only crate with GUI dependencies: the onboard binary carries none.
 
 pub mod app;
 pub mod link;
+pub mod replay;
 pub mod state;
 
 pub use app::{CommandSink, Console};

@@ -2,10 +2,10 @@
 //! boat's trail. Fed the bytes as they arrive (`robotx/<vehicle>/bus/<topic>`, the logs' JSON),
 //! so the same state is built from a live link or a replayed log.
 
-use robotx_bus::log::FixedFormat;
+use robotx_bus::log::{FixedFormat, SliceFormat};
 use robotx_msgs::{
-    EStop, GateList, HelmDecision, NavState, NodeHealth, ObstacleList, PingerEstimate, TaskReport, TaskStatus,
-    ThrustCommand, TrackList, topic,
+    EStop, FeatureList, GateList, HelmDecision, HelmGridMeta, NavState, NodeHealth, ObstacleList, PingerEstimate,
+    TaskReport, TaskStatus, ThrustCommand, TrackList, topic,
 };
 use std::collections::{BTreeMap, VecDeque};
 
@@ -21,6 +21,8 @@ pub struct BoatState {
     pub trail: VecDeque<[f64; 2]>,
     /// Tracked features.
     pub tracks: TrackList,
+    /// The lidar's features of its newest scan (before tracking).
+    pub features: FeatureList,
     /// Obstacle hulls.
     pub obstacles: ObstacleList,
     /// Recognised gates.
@@ -29,6 +31,8 @@ pub struct BoatState {
     pub pinger: Option<PingerEstimate>,
     /// The helm's decision.
     pub decision: Option<HelmDecision>,
+    /// The helm's combined objective: its metadata and the utilities, `[course][speed]`.
+    pub helm_grid: Option<(HelmGridMeta, Vec<f32>)>,
     /// The motors' command.
     pub thrust: Option<ThrustCommand>,
     /// The OCU's e-stop state.
@@ -43,22 +47,24 @@ pub struct BoatState {
     pub health: BTreeMap<String, NodeHealth>,
     /// Messages taken.
     pub messages: u64,
-    /// Messages refused (a topic the console does not draw, or bytes that do not decode).
+    /// Messages of topics the console does not draw (yet): counted, not decoded.
+    pub ignored: u64,
+    /// Messages that did not decode.
     pub refused: u64,
 }
 
 impl BoatState {
     /// Takes one message of `topic` (JSON bytes).
     pub fn apply(&mut self, topic_name: &str, bytes: &[u8]) {
-        let ok = self.apply_inner(topic_name, bytes).is_ok();
-        if ok {
-            self.messages += 1;
-        } else {
-            self.refused += 1;
+        match self.apply_inner(topic_name, bytes) {
+            Ok(true) => self.messages += 1,
+            Ok(false) => self.ignored += 1,
+            Err(()) => self.refused += 1,
         }
     }
 
-    fn apply_inner(&mut self, name: &str, b: &[u8]) -> Result<(), ()> {
+    /// `Ok(false)` for a topic the console does not draw.
+    fn apply_inner(&mut self, name: &str, b: &[u8]) -> Result<bool, ()> {
         fn dec<T: FixedFormat>(b: &[u8]) -> Result<T::Msg, ()> {
             T::decode(b).map_err(|_| ())
         }
@@ -69,25 +75,35 @@ impl BoatState {
                 self.nav = Some(n);
             }
             "tracking/features" => self.tracks = dec::<topic::Tracks>(b)?,
+            "perception/features" => self.features = dec::<topic::LidarFeatures>(b)?,
             "tracking/obstacles" => self.obstacles = dec::<topic::Obstacles>(b)?,
             "tracking/gates" => self.gates = dec::<topic::Gates>(b)?,
             "acoustic/pinger" => self.pinger = Some(dec::<topic::Pinger>(b)?),
             "helm/decision" => self.decision = Some(dec::<topic::HelmDecision>(b)?),
+            "helm/grid" => {
+                let (m, g) = <topic::HelmGrid as SliceFormat>::decode(b).map_err(|_| ())?;
+                if g.len() != m.courses as usize * m.speeds as usize || m.courses == 0 || m.speeds == 0 {
+                    return Err(());
+                }
+                self.helm_grid = Some((m, g));
+            }
             "control/thrust" => self.thrust = Some(dec::<topic::Thrust>(b)?),
             "system/estop" => self.estop = Some(dec::<topic::EStop>(b)?),
             "shore/estop" => self.shore_estop = Some(dec::<topic::ShoreEStop>(b)?),
             "mission/status" => {
                 let s = dec::<topic::TaskStatus>(b)?;
-                self.tasks.insert(format!("{:?}", s.task), s);
+                if s.task != robotx_msgs::TaskId::None {
+                    self.tasks.insert(format!("{:?}", s.task), s);
+                }
             }
             "mission/report" => self.reports.push(dec::<topic::TaskReport>(b)?),
             "system/health" => {
                 let h = dec::<topic::Health>(b)?;
                 self.health.insert(h.node.as_str().to_owned(), h);
             }
-            _ => return Err(()),
+            _ => return Ok(false),
         }
-        Ok(())
+        Ok(true)
     }
 
     /// Adds a point to the trail, dropping the oldest beyond [`TRAIL`].

@@ -115,8 +115,106 @@ fn the_boats_messages_build_the_picture_and_junk_is_counted() {
     h.state_mut().state.apply("no/such/topic", b"{}");
     h.run_steps(2);
     let s = &h.state().state;
-    assert_eq!((s.messages, s.refused, s.trail.len()), (50, 2, 50));
+    assert_eq!((s.messages, s.ignored, s.refused, s.trail.len()), (50, 1, 1, 50));
     assert_eq!(s.trail.back(), Some(&[49.0, 98.0]));
     assert!(h.query_by_label_contains("x 49.0 y 98.0 m").is_some(), "the boat's position on screen");
-    assert!(h.query_by_label_contains("50 messages, 2 refused").is_some());
+    assert!(h.query_by_label_contains("50 messages, 1 not drawn, 1 refused").is_some());
+}
+
+#[test]
+fn replay_scrubbing_moves_the_boat() {
+    use robotx_bus::log::{Log, Recorder, RecorderOptions};
+    use robotx_groundstation::replay::Replay;
+    // A 20 s log: the boat going east at 1 m/s, 10 Hz.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.mcap");
+    let rec = Recorder::create(&path, RecorderOptions::deterministic()).unwrap();
+    let sink = rec.sink();
+    for k in 0..=200i64 {
+        let t = Stamp(k * 100_000_000);
+        let n = NavState {
+            stamp: t,
+            pose: Pose2 { x: k as f64 * 0.1, y: 0.0, yaw: 0.0 },
+            valid: true,
+            ..Default::default()
+        };
+        assert!(sink.record::<topic::NavState>(t, t, &n));
+    }
+    drop(sink);
+    rec.finish().unwrap();
+    let (mut h, sent) = harness();
+    h.state_mut().replay = Some(Replay::new(Log::read(&path).unwrap()));
+    // The harness drew one live frame before the log was attached; from here on, nothing.
+    sent.borrow_mut().clear();
+    h.run_steps(2);
+    assert_eq!(h.state().state.nav.map(|n| n.pose.x), Some(0.0), "the start");
+    // Scrub to 12.5 s: the boat at 12.5 m.
+    h.get_by_role_and_label(Role::Slider, "s").set_value_accesskit(12.5);
+    h.run_steps(2);
+    let x = h.state().state.nav.map(|n| n.pose.x).unwrap();
+    assert!((x - 12.5).abs() < 1e-9, "at 12.5 s the boat is at {x} m");
+    // Back to 3 s: the picture is rebuilt, the trail holds only what came before.
+    h.get_by_role_and_label(Role::Slider, "s").set_value_accesskit(3.0);
+    h.run_steps(2);
+    let s = &h.state().state;
+    assert!((s.nav.unwrap().pose.x - 3.0).abs() < 1e-9);
+    assert_eq!(s.trail.len(), 31);
+    // Play at 4x for 1 s of screen time: 4 s further.
+    h.get_by_role_and_label(Role::Button, "Play").click();
+    h.run_steps(1);
+    assert!(h.state().replay.as_ref().unwrap().playing, "Play pressed");
+    h.state_mut().replay.as_mut().unwrap().speed = 4.0;
+    h.run_steps(100);
+    let x = h.state().state.nav.unwrap().pose.x;
+    assert!((6.5..=7.5).contains(&x), "played 4 s at 4x: at {x} m");
+    // A replay sends nothing.
+    assert!(sent.borrow().is_empty(), "{:?}", sent.borrow());
+}
+
+#[test]
+fn the_trail_is_drawn_at_the_screens_resolution_and_keeps_its_ends() {
+    use robotx_groundstation::app::decimate;
+    // 10,000 points 1 cm apart along x, then a turn north.
+    let mut pts: Vec<[f64; 2]> = (0..10_000).map(|k| [k as f64 * 0.01, 0.0]).collect();
+    pts.extend((1..=100).map(|k| [99.99, k as f64 * 0.01]));
+    let d = decimate(pts.iter().copied(), 0.5);
+    assert_eq!(d.first(), Some(&[0.0, 0.0]));
+    assert_eq!(d.last(), pts.last());
+    assert!((200..=205).contains(&d.len()), "{} points", d.len());
+    assert!(d.windows(2).all(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt() >= 0.5 - 1e-9
+        || w[1] == *pts.last().unwrap()));
+    assert_eq!(decimate(pts.iter().copied(), 0.0).len(), pts.len(), "a zero resolution keeps every point");
+}
+
+#[test]
+fn the_helms_objective_is_drawn_with_the_chosen_course_and_speed() {
+    use robotx_bus::log::SliceFormat;
+    use robotx_msgs::HelmGridMeta;
+    let (mut h, _) = harness();
+    // 360 courses x 21 speeds, utility peaking at ENU yaw 90 deg (north) and full speed.
+    let (nc, ns) = (360usize, 21usize);
+    let g: Vec<f32> = (0..nc * ns)
+        .map(|k| {
+            let (i, j) = (k / ns, k % ns);
+            100.0 - ((i as f32 - 90.0).abs() + (20 - j) as f32)
+        })
+        .collect();
+    let m = HelmGridMeta {
+        courses: nc as u16,
+        speeds: ns as u16,
+        speed_max: 2.0,
+        best_course: 90,
+        best_speed: 20,
+        ..Default::default()
+    };
+    let mut b = Vec::new();
+    <topic::HelmGrid as SliceFormat>::encode(&m, &g, &mut b).unwrap();
+    h.state_mut().state.apply("helm/grid", &b);
+    let mut short = Vec::new();
+    <topic::HelmGrid as SliceFormat>::encode(&m, &g[..100], &mut short).unwrap();
+    h.state_mut().state.apply("helm/grid", &short);
+    h.run_steps(2);
+    assert_eq!(h.state().state.refused, 1, "a grid of the wrong size is refused");
+    assert!(h.query_by_label("Helm objective").is_some());
+    assert!(h.query_by_label_contains("course 0 deg, speed 2.00 m/s").is_some(), "north at full speed");
 }
