@@ -178,14 +178,18 @@ impl<S: CommandSink> Console<S> {
             // A replay only watches: the timeline at the bottom, no command goes anywhere.
             r.advance(dt, &mut self.state);
             egui::Panel::bottom("timeline").show(ui, |ui| r.ui(ui, &mut self.state));
-            egui::Panel::right("side").default_size(280.0).show(ui, |ui| self.side(ui));
+            egui::Panel::right("side").default_size(280.0).show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| self.side(ui));
+            });
             egui::CentralPanel::default().show(ui, |ui| self.map(ui));
             ui.request_repaint_after(std::time::Duration::from_secs_f64(THRUST_PERIOD_S));
             return;
         }
         self.keys(ui);
         egui::Panel::top("mode").show(ui, |ui| self.top_bar(ui));
-        egui::Panel::right("side").default_size(280.0).show(ui, |ui| self.side(ui));
+        egui::Panel::right("side").default_size(280.0).show(ui, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| self.side(ui));
+        });
         egui::CentralPanel::default().show(ui, |ui| self.map(ui));
         // The link's traffic: thrust at 20 Hz in manual mode, a heartbeat at 5 Hz otherwise.
         let period = if self.mode == ShoreMode::Manual { THRUST_PERIOD_S } else { HEARTBEAT_PERIOD_S };
