@@ -83,6 +83,30 @@ pub fn objective(ui: &mut egui::Ui, m: &robotx_msgs::HelmGridMeta, g: &[f32]) {
     ));
 }
 
+/// The 95 % ellipse of a 2-D Gaussian at (`x`, `y`) with covariance `[xx, xy, yy]`: the
+/// eigenvectors of the covariance scaled by `sqrt(5.991 * lambda)` (the chi-square 95 %
+/// point for two degrees of freedom), 48 points, closed. Empty for a covariance that is not one.
+pub fn ellipse95(x: f64, y: f64, cov: [f64; 3]) -> Vec<[f64; 2]> {
+    let [a, b, d] = cov;
+    if !(a.is_finite() && b.is_finite() && d.is_finite()) {
+        return Vec::new();
+    }
+    let (m, q) = (0.5 * (a + d), (0.25 * (a - d).powi(2) + b * b).sqrt());
+    let (l1, l2) = (m + q, m - q);
+    if l2 < 0.0 || l1 <= 0.0 {
+        return Vec::new();
+    }
+    let theta = 0.5 * (2.0 * b).atan2(a - d);
+    let (r1, r2) = ((5.991 * l1).sqrt(), (5.991 * l2).sqrt());
+    (0..=48)
+        .map(|k| {
+            let t = k as f64 / 48.0 * std::f64::consts::TAU;
+            let (u, v) = (r1 * t.cos(), r2 * t.sin());
+            [x + u * theta.cos() - v * theta.sin(), y + u * theta.sin() + v * theta.cos()]
+        })
+        .collect()
+}
+
 /// Every colour a track can have, in drawing order.
 const COLOURS: [Colour; 8] = [
     Colour::Unknown,
@@ -361,13 +385,41 @@ impl<S: CommandSink> Console<S> {
                         .color(Color32::LIGHT_GRAY),
                 );
             }
+            // Bearing lines: 60 m from where the boat heard each ping, fading with age.
+            for (k, b) in s.bearings.iter().enumerate() {
+                let (x, y) = (b.vehicle.x, b.vehicle.y);
+                let end = [x + 60.0 * b.azimuth.cos(), y + 60.0 * b.azimuth.sin()];
+                let alpha = 0.2 + 0.8 * (k + 1) as f32 / s.bearings.len() as f32;
+                p.line(
+                    Line::new("bearings", PlotPoints::from(vec![[x, y], end]))
+                        .color(Color32::from_rgb(255, 0, 255).gamma_multiply(alpha))
+                        .width(1.0),
+                );
+            }
             if let Some(e) = &s.pinger {
+                let ring = ellipse95(e.position.x, e.position.y, e.covariance);
+                if !ring.is_empty() {
+                    p.line(Line::new("pinger 95 %", PlotPoints::from(ring)).color(Color32::from_rgb(255, 0, 255)));
+                }
                 p.points(
                     Points::new("pinger", PlotPoints::from(vec![[e.position.x, e.position.y]]))
                         .radius(6.0)
                         .shape(MarkerShape::Diamond)
                         .color(Color32::from_rgb(255, 0, 255)),
                 );
+            }
+            if let Some(d) = s.dock.filter(|d| d.valid) {
+                let pts: Vec<[f64; 2]> = d.bays.iter().map(|q| [q.x, q.y]).collect();
+                p.points(
+                    Points::new("dock bays", PlotPoints::from(pts))
+                        .shape(MarkerShape::Square)
+                        .radius(5.0)
+                        .color(Color32::from_rgb(0, 200, 200)),
+                );
+                let (c, sn) = (d.pose.yaw.cos(), d.pose.yaw.sin());
+                let at = |f: f64, l: f64| [d.pose.x + f * c - l * sn, d.pose.y + f * sn + l * c];
+                let outline = vec![at(-2.0, -8.0), at(2.0, -8.0), at(2.0, 8.0), at(-2.0, 8.0), at(-2.0, -8.0)];
+                p.line(Line::new("dock", PlotPoints::from(outline)).color(Color32::from_rgb(0, 200, 200)));
             }
             if let Some(n) = &s.nav {
                 // The boat: a 5 m triangle along its heading.

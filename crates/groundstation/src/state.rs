@@ -4,13 +4,15 @@
 
 use robotx_bus::log::{FixedFormat, SliceFormat};
 use robotx_msgs::{
-    EStop, FeatureList, GateList, HelmDecision, HelmGridMeta, NavState, NodeHealth, ObstacleList, PingerEstimate,
-    TaskReport, TaskStatus, ThrustCommand, TrackList, topic,
+    Bearing, DockEstimate, EStop, FeatureList, GateList, HelmDecision, HelmGridMeta, NavState, NodeHealth,
+    ObstacleList, PingerEstimate, TaskReport, TaskStatus, ThrustCommand, TrackList, topic,
 };
 use std::collections::{BTreeMap, VecDeque};
 
 /// Trail points kept (at 10 Hz, close to three hours).
 pub const TRAIL: usize = 100_000;
+/// Bearing lines kept on the map.
+pub const BEARINGS: usize = 20;
 
 /// The console's picture of the boat.
 #[derive(Clone, Debug, Default)]
@@ -29,6 +31,10 @@ pub struct BoatState {
     pub gates: GateList,
     /// The pinger estimate.
     pub pinger: Option<PingerEstimate>,
+    /// The newest acoustic bearings, oldest first, at most [`BEARINGS`].
+    pub bearings: VecDeque<Bearing>,
+    /// The dock as the lidar fits it.
+    pub dock: Option<DockEstimate>,
     /// The helm's decision.
     pub decision: Option<HelmDecision>,
     /// The helm's combined objective: its metadata and the utilities, `[course][speed]`.
@@ -79,6 +85,13 @@ impl BoatState {
             "tracking/obstacles" => self.obstacles = dec::<topic::Obstacles>(b)?,
             "tracking/gates" => self.gates = dec::<topic::Gates>(b)?,
             "acoustic/pinger" => self.pinger = Some(dec::<topic::Pinger>(b)?),
+            "acoustic/bearing" => {
+                if self.bearings.len() == BEARINGS {
+                    self.bearings.pop_front();
+                }
+                self.bearings.push_back(dec::<topic::Bearing>(b)?);
+            }
+            "perception/dock" => self.dock = Some(dec::<topic::Dock>(b)?),
             "helm/decision" => self.decision = Some(dec::<topic::HelmDecision>(b)?),
             "helm/grid" => {
                 let (m, g) = <topic::HelmGrid as SliceFormat>::decode(b).map_err(|_| ())?;

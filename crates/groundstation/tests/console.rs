@@ -218,3 +218,32 @@ fn the_helms_objective_is_drawn_with_the_chosen_course_and_speed() {
     assert!(h.query_by_label("Helm objective").is_some());
     assert!(h.query_by_label_contains("course 0 deg, speed 2.00 m/s").is_some(), "north at full speed");
 }
+
+#[test]
+fn the_pingers_ellipse_is_its_95_percent_contour_and_bearings_are_capped() {
+    use robotx_groundstation::app::ellipse95;
+    // Every point of the ring at Mahalanobis distance^2 5.991 (chi-square, 2 dof, 95 %).
+    for cov in [[4.0, 0.0, 1.0], [2.0, 1.2, 3.0], [0.5, -0.4, 0.6]] {
+        let ring = ellipse95(10.0, -5.0, cov);
+        assert_eq!(ring.len(), 49);
+        let det = cov[0] * cov[2] - cov[1] * cov[1];
+        for p in &ring {
+            let (dx, dy) = (p[0] - 10.0, p[1] + 5.0);
+            let m2 = (cov[2] * dx * dx - 2.0 * cov[1] * dx * dy + cov[0] * dy * dy) / det;
+            assert!((m2 - 5.991).abs() < 1e-9, "{cov:?}: {m2}");
+        }
+    }
+    assert!(ellipse95(0.0, 0.0, [1.0, 2.0, 1.0]).is_empty(), "not a covariance");
+    assert!(ellipse95(0.0, 0.0, [f64::NAN, 0.0, 1.0]).is_empty());
+    let (mut h, _) = harness();
+    for k in 0..30 {
+        let b = robotx_msgs::Bearing { stamp: Stamp(k), azimuth: 0.1 * k as f64, ..Default::default() };
+        let mut bytes = Vec::new();
+        <topic::Bearing as FixedFormat>::encode(&b, &mut bytes).unwrap();
+        h.state_mut().state.apply("acoustic/bearing", &bytes);
+    }
+    h.run_steps(2);
+    let s = &h.state().state;
+    assert_eq!(s.bearings.len(), 20);
+    assert_eq!(s.bearings.front().map(|b| b.stamp), Some(Stamp(10)), "the newest 20");
+}
