@@ -283,6 +283,9 @@ impl<S: CommandSink> Console<S> {
             self.set_mode(m);
             ui.separator();
             let s = &self.state;
+            if let Some(b) = &s.briefing {
+                ui.label(format!("course {}", b.course.as_str()));
+            }
             match &s.nav {
                 Some(n) => ui.label(format!(
                     "x {:.1} y {:.1} m, heading {:.0} deg, {:.2} m/s",
@@ -340,6 +343,14 @@ impl<S: CommandSink> Console<S> {
     fn map(&mut self, ui: &mut egui::Ui) {
         let s = &self.state;
         Plot::new("map").data_aspect(1.0).show(ui, |p| {
+            // The course boundary, closed.
+            if let Some(b) = s.briefing.as_ref().filter(|b| b.boundary.len() >= 3) {
+                let mut ring: Vec<[f64; 2]> = b.boundary.iter().map(|q| [q.x, q.y]).collect();
+                ring.push(ring[0]);
+                p.line(
+                    Line::new("boundary", PlotPoints::from(ring)).color(Color32::from_rgb(200, 200, 120)).width(1.5),
+                );
+            }
             if !s.trail.is_empty() {
                 // Points closer than a pixel and a half draw nothing new: a 100,000-point trail
                 // becomes what the screen can show at this zoom.

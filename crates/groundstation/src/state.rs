@@ -4,7 +4,7 @@
 
 use robotx_bus::log::{FixedFormat, SliceFormat};
 use robotx_msgs::{
-    Bearing, DockEstimate, EStop, FeatureList, GateList, HelmDecision, HelmGridMeta, NavState, NodeHealth,
+    Bearing, Briefing, DockEstimate, EStop, FeatureList, GateList, HelmDecision, HelmGridMeta, NavState, NodeHealth,
     ObstacleList, PingerEstimate, TaskReport, TaskStatus, ThrustCommand, TrackList, topic,
 };
 use std::collections::{BTreeMap, VecDeque};
@@ -17,6 +17,8 @@ pub const BEARINGS: usize = 20;
 /// The console's picture of the boat.
 #[derive(Clone, Debug, Default)]
 pub struct BoatState {
+    /// The judges' announcement: the course's name and boundary (sent every second).
+    pub briefing: Option<Briefing>,
     /// Navigation.
     pub nav: Option<NavState>,
     /// Where the boat has been (east, north), oldest first, at most [`TRAIL`].
@@ -84,6 +86,7 @@ impl BoatState {
             "perception/features" => self.features = dec::<topic::LidarFeatures>(b)?,
             "tracking/obstacles" => self.obstacles = dec::<topic::Obstacles>(b)?,
             "tracking/gates" => self.gates = dec::<topic::Gates>(b)?,
+            "mission/briefing" => self.briefing = Some(dec::<topic::Briefing>(b)?),
             "acoustic/pinger" => self.pinger = Some(dec::<topic::Pinger>(b)?),
             "acoustic/bearing" => {
                 if self.bearings.len() == BEARINGS {

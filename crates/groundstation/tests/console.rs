@@ -111,14 +111,29 @@ fn the_boats_messages_build_the_picture_and_junk_is_counted() {
         <topic::NavState as FixedFormat>::encode(&n, &mut b).unwrap();
         h.state_mut().state.apply("nav/state", &b);
     }
+    let brief = robotx_msgs::Briefing {
+        course: robotx_msgs::FixedStr::truncated("robotx2014"),
+        boundary: robotx_msgs::FixedVec::try_from_slice(&[
+            robotx_msgs::Point2 { x: -20.0, y: -80.0 },
+            robotx_msgs::Point2 { x: 200.0, y: -80.0 },
+            robotx_msgs::Point2 { x: 200.0, y: 80.0 },
+        ])
+        .unwrap(),
+        ..Default::default()
+    };
+    let mut b = Vec::new();
+    <topic::Briefing as FixedFormat>::encode(&brief, &mut b).unwrap();
+    h.state_mut().state.apply("mission/briefing", &b);
     h.state_mut().state.apply("nav/state", b"{not json");
     h.state_mut().state.apply("no/such/topic", b"{}");
     h.run_steps(2);
     let s = &h.state().state;
-    assert_eq!((s.messages, s.ignored, s.refused, s.trail.len()), (50, 1, 1, 50));
+    assert_eq!((s.messages, s.ignored, s.refused, s.trail.len()), (51, 1, 1, 50));
+    assert_eq!(s.briefing.map(|b| b.boundary.len()), Some(3));
+    assert!(h.query_by_label("course robotx2014").is_some(), "the course's name on screen");
     assert_eq!(s.trail.back(), Some(&[49.0, 98.0]));
     assert!(h.query_by_label_contains("x 49.0 y 98.0 m").is_some(), "the boat's position on screen");
-    assert!(h.query_by_label_contains("50 messages, 1 not drawn, 1 refused").is_some());
+    assert!(h.query_by_label_contains("51 messages, 1 not drawn, 1 refused").is_some());
 }
 
 #[test]

@@ -48,6 +48,7 @@ pub fn console_topics() -> Vec<OutTopic> {
         t("helm/decision", 5.0),
         t("helm/grid", 2.0),
         t("control/thrust", 10.0),
+        t("mission/briefing", 0.0),
         t("mission/status", 0.0),
         t("mission/report", 0.0),
         t("system/estop", 0.0),
