@@ -53,40 +53,41 @@ fn busy_console() -> Console<Nowhere> {
 }
 
 fn frame(cr: &mut Criterion) {
-    let ctx = egui::Context::default();
-    let mut console = busy_console();
-    let raw = |t: f64| egui::RawInput {
-        screen_rect: Some(egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(1280.0, 800.0))),
-        time: Some(t),
-        ..Default::default()
-    };
-    // Warm the fonts and the plot's memory.
-    let mut t = 0.0;
-    for _ in 0..3 {
-        t += 0.016;
-        let out = ctx.run_ui(raw(t), |ui| console.ui(ui));
-        let _ = ctx.tessellate(out.shapes, out.pixels_per_point);
-    }
-    let counts = {
+    // Side by side: the trail drawn point by point, and at the screen's resolution (1.5 px).
+    for (label, trail_px) in [("trail point by point", 0.0), ("trail at 1.5 px", 1.5)] {
+        let ctx = egui::Context::default();
+        let mut console = busy_console();
+        console.trail_px = trail_px;
+        let raw = |t: f64| egui::RawInput {
+            screen_rect: Some(egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(1280.0, 800.0))),
+            time: Some(t),
+            ..Default::default()
+        };
+        // Warm the fonts and the plot's memory.
+        let mut t = 0.0;
+        for _ in 0..3 {
+            t += 0.016;
+            let out = ctx.run_ui(raw(t), |ui| console.ui(ui));
+            let _ = ctx.tessellate(out.shapes, out.pixels_per_point);
+        }
         let out = ctx.run_ui(raw(t + 0.016), |ui| console.ui(ui));
         let meshes = ctx.tessellate(out.shapes, out.pixels_per_point);
-        let v: usize = meshes
+        let vertices: usize = meshes
             .iter()
             .map(|m| match &m.primitive {
                 egui::epaint::Primitive::Mesh(m) => m.vertices.len(),
                 _ => 0,
             })
             .sum();
-        (meshes.len(), v)
-    };
-    eprintln!("one frame: {} meshes, {} vertices", counts.0, counts.1);
-    cr.bench_function("console frame: 500 features, 100k trail, 20 hulls", |b| {
-        b.iter(|| {
-            t += 0.016;
-            let out = ctx.run_ui(raw(t), |ui| console.ui(ui));
-            black_box(ctx.tessellate(out.shapes, out.pixels_per_point))
-        })
-    });
+        eprintln!("{label}: one frame, {} meshes, {vertices} vertices", meshes.len());
+        cr.bench_function(&format!("console frame, 500 features, 100k trail, 20 hulls: {label}"), |b| {
+            b.iter(|| {
+                t += 0.016;
+                let out = ctx.run_ui(raw(t), |ui| console.ui(ui));
+                black_box(ctx.tessellate(out.shapes, out.pixels_per_point))
+            })
+        });
+    }
 }
 
 criterion_group!(benches, frame);

@@ -34,6 +34,9 @@ pub struct Console<S: CommandSink> {
     pub thrust: (f32, f32),
     /// The operator pressed E-STOP and has not released it.
     pub estop_pressed: bool,
+    /// The trail's drawing resolution, px: points closer than this to the last one drawn are
+    /// skipped (0: every point is drawn).
+    pub trail_px: f64,
     /// A log being replayed (then nothing is sent: the console only watches).
     pub replay: Option<crate::replay::Replay>,
     last_frame_s: Option<f64>,
@@ -160,6 +163,7 @@ impl<S: CommandSink> Console<S> {
             mode: ShoreMode::Auto,
             thrust: (0.0, 0.0),
             estop_pressed: false,
+            trail_px: 1.5,
             replay: None,
             last_frame_s: None,
             next_send_s: f64::NEG_INFINITY,
@@ -341,7 +345,7 @@ impl<S: CommandSink> Console<S> {
     }
 
     fn map(&mut self, ui: &mut egui::Ui) {
-        let s = &self.state;
+        let (s, trail_px) = (&self.state, self.trail_px);
         Plot::new("map").data_aspect(1.0).show(ui, |p| {
             // The course boundary, closed.
             if let Some(b) = s.briefing.as_ref().filter(|b| b.boundary.len() >= 3) {
@@ -352,10 +356,10 @@ impl<S: CommandSink> Console<S> {
                 );
             }
             if !s.trail.is_empty() {
-                // Points closer than a pixel and a half draw nothing new: a 100,000-point trail
-                // becomes what the screen can show at this zoom.
+                // Points closer than `trail_px` (a pixel and a half) draw nothing new: a
+                // 100,000-point trail becomes what the screen can show at this zoom.
                 let px_per_m = p.transform().dpos_dvalue_x().abs();
-                let pts = decimate(s.trail.iter().copied(), 1.5 / px_per_m.max(1e-9));
+                let pts = decimate(s.trail.iter().copied(), trail_px / px_per_m.max(1e-9));
                 p.line(Line::new("trail", PlotPoints::from(pts)).color(Color32::from_rgb(90, 140, 255)));
             }
             for o in s.obstacles.obstacles.iter() {

@@ -4,8 +4,10 @@
 
 use crate::app::CommandSink;
 use crossbeam_channel::Receiver;
-use robotx_link::zenoh::Wait;
+use robotx_link::bridge::BridgeError;
 use robotx_link::{CommandKind, ShoreLink, Signer};
+use std::sync::Arc;
+use std::sync::atomic::AtomicU64;
 
 /// Signs and sends.
 pub struct LinkSink {
@@ -37,22 +39,16 @@ pub struct Feed {
     _sub: robotx_link::zenoh::pubsub::Subscriber<()>,
     /// The messages.
     pub rx: Receiver<(String, Vec<u8>)>,
+    /// Messages dropped because the screen fell 8,192 behind.
+    pub dropped: Arc<AtomicU64>,
 }
 
 impl Feed {
     /// Subscribes to every topic `vehicle`'s gateway sends on `session`.
-    pub fn start(session: &robotx_link::zenoh::Session, vehicle: &str) -> Result<Self, String> {
+    pub fn start(session: &robotx_link::zenoh::Session, vehicle: &str) -> Result<Self, BridgeError> {
         let (tx, rx) = crossbeam_channel::bounded(8192);
-        let prefix = format!("robotx/{vehicle}/bus/");
-        let p = prefix.clone();
-        let sub = session
-            .declare_subscriber(format!("{prefix}**"))
-            .callback(move |s| {
-                let topic = s.key_expr().as_str().strip_prefix(p.as_str()).unwrap_or_default().to_owned();
-                let _ = tx.try_send((topic, s.payload().to_bytes().into_owned()));
-            })
-            .wait()
-            .map_err(|e| e.to_string())?;
-        Ok(Self { _sub: sub, rx })
+        let dropped = Arc::new(AtomicU64::new(0));
+        let sub = robotx_link::bridge::subscribe(session, vehicle, "**", tx, dropped.clone())?;
+        Ok(Self { _sub: sub, rx, dropped })
     }
 }

@@ -81,7 +81,7 @@ fn main() -> Result<()> {
     let key = Key::from_file(cfg.key_id, &cfg.key_file)?;
     let session = transport::open(&Endpoints { listen: vec![], connect: vec![connect.clone()] })
         .with_context(|| format!("connecting to {connect}"))?;
-    let feed = Feed::start(&session, &cfg.vehicle).map_err(anyhow::Error::msg)?;
+    let feed = Feed::start(&session, &cfg.vehicle)?;
     let shore = ShoreLink::start(session, &cfg.vehicle)?;
     // Sequence numbers from the clock's microseconds: a restarted console keeps counting up.
     let first = (robotx_link::boat::utc_ns() / 1_000).max(0) as u64;

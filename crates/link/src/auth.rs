@@ -154,13 +154,20 @@ impl Verifier {
         r
     }
 
-    fn check(&mut self, bytes: &[u8], now_ns: i64) -> Result<ShoreCommand, Refusal> {
+    /// The command in `bytes` if it is well formed and signed by a key held, whatever its
+    /// freshness; nothing is remembered. The gate uses it to obey a late e-stop.
+    pub fn authentic(&self, bytes: &[u8]) -> Result<ShoreCommand, Refusal> {
         let c = ShoreCommand::parse(bytes)?;
         let key = self.keys.iter().find(|k| k.id == c.key_id).ok_or(Refusal::UnknownKey(c.key_id))?;
         debug_assert_eq!(bytes.len(), LEN);
         if !command::tag_matches(key.bytes(), &bytes[..SIGNED], &bytes[SIGNED..]) {
             return Err(Refusal::BadSignature);
         }
+        Ok(c)
+    }
+
+    fn check(&mut self, bytes: &[u8], now_ns: i64) -> Result<ShoreCommand, Refusal> {
+        let c = self.authentic(bytes)?;
         if self.nonces.contains(&c.nonce) {
             return Err(Refusal::Replayed(c.nonce));
         }

@@ -50,45 +50,44 @@ impl BoatEnd {
         let (link, commands) = BoatLink::start(session.clone(), &cfg.vehicle)?;
         let params = VerifierParams { max_age_s: cfg.max_age_s, ..Default::default() };
         let node = ShoreGateNode::new(ShoreGate::new(vec![key], params, cfg.link_timeout_s), commands, utc_ns);
-        let stop = Arc::new(AtomicBool::new(false));
-        let stats = Arc::new(BridgeStats::default());
-        let mut threads = Vec::new();
-        let spawn = |name: &str, f: Box<dyn FnOnce() + Send>| {
-            std::thread::Builder::new().name(name.into()).spawn(f).map_err(BoatEndError::Thread)
+        let mut end = Self {
+            _link: link,
+            stop: Arc::new(AtomicBool::new(false)),
+            threads: Vec::new(),
+            stats: Arc::new(BridgeStats::default()),
         };
-        {
-            let (b, s, st, sp, v, out) =
-                (bus.clone(), session.clone(), stats.clone(), stop.clone(), cfg.vehicle.clone(), cfg.out_topics());
-            threads.push(spawn(
-                "gateway-out",
-                Box::new(move || match Bus::new(&b, "gateway_out") {
-                    Ok(bus) => {
-                        if let Err(e) = run_outbound(&bus, &s, &v, &out, &st, &sp) {
-                            tracing::error!(error = %e, "gateway out stopped");
-                        }
-                    }
-                    Err(e) => tracing::error!(error = %e, "gateway out: joining the bus"),
-                }),
-            )?);
-        }
+        // On an error below, `end` drops: the threads already started stop and are joined.
+        let (s, st, sp, v, out) =
+            (session.clone(), end.stats.clone(), end.stop.clone(), cfg.vehicle.clone(), cfg.out_topics());
+        end.threads.push(gateway_thread("gateway_out", bus, move |b| run_outbound(b, &s, &v, &out, &st, &sp))?);
         if !cfg.inbound.is_empty() {
-            let (b, s, st, sp, v, inb) =
-                (bus.clone(), session, stats.clone(), stop.clone(), cfg.vehicle.clone(), cfg.inbound.clone());
-            threads.push(spawn(
-                "gateway-in",
-                Box::new(move || match Bus::new(&b, "gateway_in") {
-                    Ok(bus) => {
-                        if let Err(e) = run_inbound(&bus, &s, &v, &inb, &st, &sp) {
-                            tracing::error!(error = %e, "gateway in stopped");
-                        }
-                    }
-                    Err(e) => tracing::error!(error = %e, "gateway in: joining the bus"),
-                }),
-            )?);
+            let (st, sp, v, inb) = (end.stats.clone(), end.stop.clone(), cfg.vehicle.clone(), cfg.inbound.clone());
+            end.threads.push(gateway_thread("gateway_in", bus, move |b| run_inbound(b, &session, &v, &inb, &st, &sp))?);
         }
         tracing::info!(vehicle = cfg.vehicle.as_str(), listen = ?cfg.listen, connect = ?cfg.connect, "shore link up");
-        Ok((Self { _link: link, stop, threads, stats }, node))
+        Ok((end, node))
     }
+}
+
+/// A gateway thread named `name`: its own bus handle (iceoryx2 ports are not `Send`), then
+/// `run` until the stop flag it holds is set; a failure is logged.
+fn gateway_thread(
+    name: &'static str,
+    bus: &BusConfig,
+    run: impl FnOnce(&Bus) -> Result<(), crate::bridge::BridgeError> + Send + 'static,
+) -> Result<JoinHandle<()>, BoatEndError> {
+    let bus = bus.clone();
+    std::thread::Builder::new()
+        .name(name.into())
+        .spawn(move || match Bus::new(&bus, name) {
+            Ok(b) => {
+                if let Err(e) = run(&b) {
+                    tracing::error!(thread = name, error = %e, "gateway stopped");
+                }
+            }
+            Err(e) => tracing::error!(thread = name, error = %e, "gateway: joining the bus"),
+        })
+        .map_err(BoatEndError::Thread)
 }
 
 impl Drop for BoatEnd {

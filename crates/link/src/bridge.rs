@@ -224,6 +224,28 @@ pub fn run_outbound(
 
 type Emit = Box<dyn FnMut(&[u8]) -> Result<(), BusError>>;
 
+/// Subscribes to `pattern` (a topic, or `**` for all) of `vehicle`'s gateway: each message goes
+/// to `tx` as (topic, bytes); one that finds `tx` full is counted in `dropped`.
+pub fn subscribe(
+    session: &zenoh::Session,
+    vehicle: &str,
+    pattern: &str,
+    tx: crossbeam_channel::Sender<(String, Vec<u8>)>,
+    dropped: Arc<AtomicU64>,
+) -> Result<zenoh::pubsub::Subscriber<()>, BridgeError> {
+    let prefix = topic_key(vehicle, "");
+    session
+        .declare_subscriber(topic_key(vehicle, pattern))
+        .callback(move |s| {
+            let topic = s.key_expr().as_str().strip_prefix(prefix.as_str()).unwrap_or_default().to_owned();
+            if tx.try_send((topic, s.payload().to_bytes().into_owned())).is_err() {
+                dropped.fetch_add(1, Ordering::Relaxed);
+            }
+        })
+        .wait()
+        .map_err(|e| BridgeError::Zenoh(e.to_string()))
+}
+
 /// Publishes on `bus` what arrives from zenoh on `topics` until `stop` is set. Runs on the
 /// calling thread; zenoh's callback only queues the bytes.
 pub fn run_inbound(
@@ -264,27 +286,11 @@ pub fn run_inbound(
         }};
     }
     for_each_topic!(inb);
-    let prefix = format!("robotx/{vehicle}/bus/");
     let (tx, rx) = crossbeam_channel::bounded::<(String, Vec<u8>)>(1024);
     let dropped = Arc::new(AtomicU64::new(0));
-    let d = dropped.clone();
     let _subs = topics
         .iter()
-        .map(|t| {
-            let tx = tx.clone();
-            let d = d.clone();
-            let p = prefix.clone();
-            session
-                .declare_subscriber(topic_key(vehicle, t))
-                .callback(move |s| {
-                    let topic = s.key_expr().as_str().strip_prefix(p.as_str()).unwrap_or_default().to_owned();
-                    if tx.try_send((topic, s.payload().to_bytes().into_owned())).is_err() {
-                        d.fetch_add(1, Ordering::Relaxed);
-                    }
-                })
-                .wait()
-                .map_err(|e| BridgeError::Zenoh(e.to_string()))
-        })
+        .map(|t| subscribe(session, vehicle, t, tx.clone(), dropped.clone()))
         .collect::<Result<Vec<_>, _>>()?;
     tracing::info!(topics = emit.len(), vehicle, "gateway in: bridging");
     while !stop.load(Ordering::Relaxed) {

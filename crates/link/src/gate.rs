@@ -9,7 +9,7 @@
 //!   hands it back to the autonomy; a lost link in auto mode only marks the link lost.
 
 use crate::auth::{Refusal, Verifier};
-use crate::command::{self, CommandKind, SIGNED, ShoreCommand};
+use crate::command::CommandKind;
 use crate::key::Key;
 
 /// Who drives.
@@ -39,7 +39,6 @@ pub struct GateOutput {
 /// The gate.
 pub struct ShoreGate {
     verifier: Verifier,
-    keys: Vec<Key>,
     link_timeout_s: f64,
     mode: ShoreMode,
     estop: bool,
@@ -52,8 +51,7 @@ impl ShoreGate {
     /// A gate over `verifier` (holding `keys`); `link_timeout_s` is the manual mode's limit.
     pub fn new(keys: Vec<Key>, params: crate::VerifierParams, link_timeout_s: f64) -> Self {
         Self {
-            verifier: Verifier::new(keys.clone(), params),
-            keys,
+            verifier: Verifier::new(keys, params),
             link_timeout_s,
             mode: ShoreMode::Auto,
             estop: false,
@@ -71,12 +69,6 @@ impl ShoreGate {
     /// Authentic e-stops obeyed though refused as stale, replayed or out of sequence.
     pub fn obeyed_late_estops(&self) -> u64 {
         self.obeyed_late_estops
-    }
-
-    fn authentic(&self, bytes: &[u8]) -> Option<ShoreCommand> {
-        let c = ShoreCommand::parse(bytes).ok()?;
-        let k = self.keys.iter().find(|k| k.id == c.key_id)?;
-        command::tag_matches(k.bytes(), &bytes[..SIGNED], &bytes[SIGNED..]).then_some(c)
     }
 
     /// Takes one command received at the boat's time `now_ns`.
@@ -104,7 +96,7 @@ impl ShoreGate {
                 r
                 @ (Refusal::Replayed(_) | Refusal::OldSequence { .. } | Refusal::Stale { .. } | Refusal::Ahead { .. }),
             ) => {
-                if self.authentic(bytes).is_some_and(|c| c.kind == CommandKind::EStop) {
+                if self.verifier.authentic(bytes).is_ok_and(|c| c.kind == CommandKind::EStop) {
                     self.estop = true;
                     self.obeyed_late_estops += 1;
                     tracing::warn!(refusal = %r, "an authentic shore e-stop obeyed though refused");

@@ -66,7 +66,7 @@ impl FileCounts {
 }
 
 /// Decodes the PNG `reader` into `out` as RGB8 (`width * height * 3` bytes), refusing any
-/// other size before a pixel is decoded. `scratch` holds the decoder's rows when they are not
+/// other size (or an `out` too short for it) before a pixel is decoded. `scratch` holds the decoder's rows when they are not
 /// RGB8 already.
 pub fn decode_png_rgb8<R: io::Read>(
     reader: R,
@@ -90,7 +90,7 @@ pub fn decode_png_rgb8<R: io::Read>(
         return Err(PngRefusal::Size(w, h));
     }
     let n = width as usize * height as usize;
-    let out = &mut out[..n * 3];
+    let Some(out) = out.get_mut(..n * 3) else { return Err(PngRefusal::Size(w, h)) };
     let (colour, _) = r.output_color_type();
     if colour == png::ColorType::Rgb {
         r.next_frame(out).map_err(PngRefusal::Decode)?;
