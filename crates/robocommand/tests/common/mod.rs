@@ -34,11 +34,18 @@ impl Broker {
         let port =
             TcpListener::bind("127.0.0.1:0").and_then(|l| l.local_addr()).map(|a| a.port()).expect("a free port");
         let dir = tempfile::tempdir().expect("temp dir");
-        let conf = format!(
+        let mut conf = format!(
             "listener {port} 127.0.0.1\nallow_anonymous true\npersistence true\npersistence_location {}/\nlog_dest file {}/mosquitto.log\nmax_queued_messages 100000\n",
             dir.path().display(),
             dir.path().display()
         );
+        // Started as root (CI is), mosquitto drops to user `mosquitto`, which cannot write the
+        // temp dir: no log and no saved sessions, so a restart would forget the judges'
+        // subscription. Stay the user who owns the dir.
+        // SAFETY: geteuid(2) has no preconditions and cannot fail.
+        if unsafe { libc::geteuid() } == 0 {
+            conf.push_str("user root\n");
+        }
         std::fs::write(dir.path().join("mosquitto.conf"), conf).expect("writing the config");
         let mut b = Broker { port, dir, child: None };
         b.restart();
@@ -61,6 +68,12 @@ impl Broker {
             assert!(Instant::now() < end, "mosquitto did not listen on {} within 10 s: {}", self.port, self.log());
             std::thread::sleep(Duration::from_millis(20));
         }
+        // A broker that cannot write its dir keeps running but saves no session.
+        assert!(
+            self.dir.path().join("mosquitto.log").exists(),
+            "mosquitto cannot write {}: its sessions would not survive a restart",
+            self.dir.path().display()
+        );
     }
 
     /// Stops the broker as a restart would (SIGTERM: it saves its sessions) and waits.
