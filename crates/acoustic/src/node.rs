@@ -7,7 +7,7 @@ use crate::detect::{DetectorParams, Ping, PingDetector};
 use crate::fusion::{BearingObs, FusionError, FusionParams, ParticleFilter, gauss_newton};
 use robotx_bus::{BusError, Context, Input, Node, NodeError, Output, Setup, SliceInput, Trigger};
 use robotx_calib::HydrophoneArrayCalib;
-use robotx_msgs::{Bearing, PingerEstimate, Point2, Pose2, Stamp, topic, wrap_pi};
+use robotx_msgs::{Bearing, FixedVec, PingerEstimate, PingerParticles, Point2, Pose2, Stamp, topic, wrap_pi};
 use robotx_nav::{NavPorts, NavSource};
 
 /// What the bearing node needs besides the array.
@@ -159,7 +159,7 @@ pub struct PingerNode {
     filter: ParticleFilter,
     min_quality: f32,
     obs: Vec<BearingObs>,
-    ports: Option<(Input<topic::Bearing>, Output<topic::Pinger>)>,
+    ports: Option<(Input<topic::Bearing>, Output<topic::Pinger>, Output<topic::PingerParticles>)>,
     counts: PingerCounts,
 }
 
@@ -199,12 +199,16 @@ impl Node for PingerNode {
     }
 
     fn setup(&mut self, s: &mut Setup<'_>) -> Result<(), BusError> {
-        self.ports = Some((s.subscribe::<topic::Bearing>(Trigger::Wake)?, s.publish::<topic::Pinger>()?));
+        self.ports = Some((
+            s.subscribe::<topic::Bearing>(Trigger::Wake)?,
+            s.publish::<topic::Pinger>()?,
+            s.publish::<topic::PingerParticles>()?,
+        ));
         Ok(())
     }
 
     fn tick(&mut self, ctx: &mut Context<'_>) -> Result<(), NodeError> {
-        let Some((bearings, out)) = self.ports else { return Err("acoustic pinger node not set up".into()) };
+        let Some((bearings, out, cloud)) = self.ports else { return Err("acoustic pinger node not set up".into()) };
         let mut batch = Vec::new();
         ctx.read(&bearings, |b| batch.push(*b));
         let mut last = None;
@@ -241,6 +245,35 @@ impl Node for PingerNode {
                 cross_check: Point2 { x: cross[0], y: cross[1] },
             },
         );
+        let (x, y, w) = self.filter.particles();
+        ctx.publish(&cloud, &PingerParticles { stamp, total: x.len() as u32, particles: systematic_draw(x, y, w) });
         Ok(())
     }
+}
+
+/// [`PingerParticles::DRAW`] particles drawn by weight with one evenly spaced comb (systematic
+/// resampling, offset half a step): the k-th pick is the particle whose cumulative weight
+/// first passes `(k + 0.5) / DRAW` of the total. No random numbers, so a run repeats bit for
+/// bit. Weights that are not finite or sum to zero give every particle the same weight.
+pub fn systematic_draw(x: &[f64], y: &[f64], w: &[f64]) -> FixedVec<Point2, { PingerParticles::DRAW }> {
+    let mut out = FixedVec::new();
+    let n = x.len().min(y.len()).min(w.len());
+    if n == 0 {
+        return out;
+    }
+    let total: f64 = w[..n].iter().filter(|v| v.is_finite() && **v > 0.0).sum();
+    let weight = |i: usize| if total > 0.0 { if w[i].is_finite() { w[i].max(0.0) } else { 0.0 } } else { 1.0 };
+    let sum = if total > 0.0 { total } else { n as f64 };
+    let step = sum / PingerParticles::DRAW as f64;
+    let (mut i, mut acc) = (0, weight(0));
+    for k in 0..PingerParticles::DRAW {
+        let target = (k as f64 + 0.5) * step;
+        while acc < target && i + 1 < n {
+            i += 1;
+            acc += weight(i);
+        }
+        // Capacity is DRAW: the push cannot fail.
+        let _ = out.push(Point2 { x: x[i], y: y[i] });
+    }
+    out
 }

@@ -39,6 +39,9 @@ pub struct Console<S: CommandSink> {
     pub trail_px: f64,
     /// A log being replayed (then nothing is sent: the console only watches).
     pub replay: Option<crate::replay::Replay>,
+    /// The console's UTC clock, ns: what topic rates and link latencies are measured on.
+    pub clock: fn() -> i64,
+    camera_tex: Option<(robotx_msgs::Stamp, egui::TextureHandle)>,
     last_frame_s: Option<f64>,
     next_send_s: f64,
 }
@@ -165,6 +168,8 @@ impl<S: CommandSink> Console<S> {
             estop_pressed: false,
             trail_px: 1.5,
             replay: None,
+            clock: robotx_link::boat::utc_ns,
+            camera_tex: None,
             last_frame_s: None,
             next_send_s: f64::NEG_INFINITY,
         }
@@ -206,6 +211,7 @@ impl<S: CommandSink> Console<S> {
             // A replay only watches: the timeline at the bottom, no command goes anywhere.
             r.advance(dt, &mut self.state);
             egui::Panel::bottom("timeline").show(ui, |ui| r.ui(ui, &mut self.state));
+            egui::Panel::bottom("camera").resizable(true).default_size(240.0).show(ui, |ui| self.camera(ui));
             egui::Panel::right("side").default_size(280.0).show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| self.side(ui));
             });
@@ -215,6 +221,7 @@ impl<S: CommandSink> Console<S> {
         }
         self.keys(ui);
         egui::Panel::top("mode").show(ui, |ui| self.top_bar(ui));
+        egui::Panel::bottom("camera").resizable(true).default_size(240.0).show(ui, |ui| self.camera(ui));
         egui::Panel::right("side").default_size(280.0).show(ui, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| self.side(ui));
         });
@@ -328,8 +335,10 @@ impl<S: CommandSink> Console<S> {
         ui.label(format!("{} reports", self.state.reports.len()));
         ui.separator();
         ui.heading("Health");
+        // Per node: its tick's p99, drops, deadline misses, inputs gone silent, and the age of
+        // the data behind its output (for the e-stop chain: scan-to-thrust).
         egui::Grid::new("health").striped(true).show(ui, |ui| {
-            for h in ["node", "ticks", "p99 ms", "drops", "misses"] {
+            for h in ["node", "ticks", "p99 ms", "drops", "misses", "silent", "age p99 ms"] {
                 ui.strong(h);
             }
             ui.end_row();
@@ -339,8 +348,120 @@ impl<S: CommandSink> Console<S> {
                 ui.label(format!("{:.2}", h.tick_p99_ns as f64 * 1e-6));
                 ui.label(h.dropped.to_string());
                 ui.label(h.deadline_misses.to_string());
+                ui.label(h.input_timeouts.to_string());
+                ui.label(if h.ages > 0 { format!("{:.1}", h.age_p99_ns as f64 * 1e-6) } else { "-".into() });
                 ui.end_row();
             }
+        });
+        if !self.state.link.is_empty() {
+            ui.separator();
+            ui.heading("Link");
+            let now = (self.clock)();
+            egui::Grid::new("link").striped(true).show(ui, |ui| {
+                for h in ["topic", "Hz", "latency ms", "max ms", "count"] {
+                    ui.strong(h);
+                }
+                ui.end_row();
+                for (name, l) in &self.state.link {
+                    ui.label(name);
+                    ui.label(format!("{:.1}", l.rate_hz(now)));
+                    match l.latency_s() {
+                        Some((p50, max)) => {
+                            ui.label(format!("{:.1}", p50 * 1e3));
+                            ui.label(format!("{:.1}", max * 1e3));
+                        }
+                        None => {
+                            ui.label("-");
+                            ui.label("-");
+                        }
+                    }
+                    ui.label(l.count.to_string());
+                    ui.end_row();
+                }
+            });
+        }
+    }
+
+    /// The newest camera frame that crossed, with what the detectors found in that very frame
+    /// (matched by stamp): placard boxes with their symbol, colour votes at the projected
+    /// buoy; the light buoy's sequence beside it.
+    fn camera(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            ui.vertical(|ui| {
+                let Some((m, px)) = &self.state.camera else {
+                    ui.label("no camera frame yet");
+                    return;
+                };
+                let tex = match &self.camera_tex {
+                    Some((stamp, t)) if *stamp == m.stamp => t.clone(),
+                    _ => {
+                        let img = egui::ColorImage::from_rgb([m.width as usize, m.height as usize], px);
+                        let t = ui.ctx().load_texture("camera", img, egui::TextureOptions::LINEAR);
+                        self.camera_tex = Some((m.stamp, t.clone()));
+                        t
+                    }
+                };
+                let h = (ui.available_height() - 24.0).max(60.0);
+                let w = h * m.width as f32 / m.height.max(1) as f32;
+                let r = ui.add(egui::Image::new(&tex).fit_to_exact_size(egui::vec2(w, h))).rect;
+                let k = r.width() / m.width.max(1) as f32;
+                let painter = ui.painter_at(r);
+                let (placards, colours) = self.state.frame_detections();
+                let mut found = Vec::new();
+                for d in placards.iter().flat_map(|p| p.detections.iter()) {
+                    let [x, y, bw, bh] = d.bbox.map(|v| v as f32 * k);
+                    let b = egui::Rect::from_min_size(r.min + egui::vec2(x, y), egui::vec2(bw, bh));
+                    painter.rect_stroke(b, 0.0, egui::Stroke::new(2.0, Color32::YELLOW), egui::StrokeKind::Outside);
+                    let label = format!("{:?} {:.2}", d.shape, d.confidence);
+                    painter.text(
+                        b.left_top(),
+                        egui::Align2::LEFT_BOTTOM,
+                        &label,
+                        egui::FontId::proportional(12.0),
+                        Color32::YELLOW,
+                    );
+                    found.push(label);
+                }
+                let votes = colours.map_or(0, |c| c.votes.len());
+                for v in colours.iter().flat_map(|c| c.votes.iter()) {
+                    let at = r.min + egui::vec2(v.u * k, v.v * k);
+                    painter.circle_stroke(at, 8.0, egui::Stroke::new(2.0, colour32(v.colour)));
+                    painter.text(
+                        at + egui::vec2(9.0, -9.0),
+                        egui::Align2::LEFT_BOTTOM,
+                        v.feature_id.to_string(),
+                        egui::FontId::proportional(11.0),
+                        colour32(v.colour),
+                    );
+                }
+                ui.label(format!(
+                    "frame {} ({}x{}): {} placards{}{}, {votes} colour votes",
+                    m.seq,
+                    m.width,
+                    m.height,
+                    found.len(),
+                    if found.is_empty() { "" } else { ": " },
+                    found.join(", ")
+                ));
+            });
+            ui.vertical(|ui| {
+                ui.strong("Light buoy");
+                match &self.state.light {
+                    Some(l) => {
+                        ui.label(format!(
+                            "{:?} {:?} {:?}{} ({:.2})",
+                            l.colours[0],
+                            l.colours[1],
+                            l.colours[2],
+                            if l.complete { ", complete" } else { "" },
+                            l.confidence
+                        ));
+                    }
+                    None => {
+                        ui.label("no sequence yet");
+                    }
+                }
+            });
         });
     }
 
@@ -410,6 +531,50 @@ impl<S: CommandSink> Console<S> {
                         .color(Color32::from_rgb(255, 0, 255).gamma_multiply(alpha))
                         .width(1.0),
                 );
+            }
+            // The particles under the ellipse: the belief's own shape.
+            if let Some(c) = s.particles.as_ref().filter(|c| !c.particles.is_empty()) {
+                let pts: Vec<[f64; 2]> = c.particles.iter().map(|q| [q.x, q.y]).collect();
+                p.points(
+                    Points::new("pinger particles", PlotPoints::from(pts))
+                        .radius(1.0)
+                        .color(Color32::from_rgb(255, 120, 255).gamma_multiply(0.6)),
+                );
+            }
+            // The helm's order: the waypoints from the boat on, or the point it holds or faces.
+            if let Some(c) = &s.command {
+                use robotx_msgs::HelmGoal;
+                let wps: Vec<[f64; 2]> = c.waypoints.iter().map(|q| [q.x, q.y]).collect();
+                if !wps.is_empty() && matches!(c.goal, HelmGoal::Waypoints | HelmGoal::Dock) {
+                    p.line(
+                        Line::new("waypoints", PlotPoints::from(wps.clone()))
+                            .color(Color32::from_rgb(0, 230, 120))
+                            .style(egui_plot::LineStyle::dashed_loose()),
+                    );
+                    p.points(
+                        Points::new("waypoints", PlotPoints::from(wps))
+                            .radius(3.5)
+                            .shape(MarkerShape::Cross)
+                            .color(Color32::from_rgb(0, 230, 120)),
+                    );
+                }
+                if matches!(c.goal, HelmGoal::StationKeep | HelmGoal::Observe | HelmGoal::Dock | HelmGoal::Undock)
+                    && c.point.x.is_finite()
+                    && c.point.y.is_finite()
+                {
+                    p.points(
+                        Points::new("helm point", PlotPoints::from(vec![[c.point.x, c.point.y]]))
+                            .radius(6.0)
+                            .shape(MarkerShape::Asterisk)
+                            .color(Color32::from_rgb(0, 230, 120)),
+                    );
+                }
+                if c.goal == HelmGoal::GatePass {
+                    let g = vec![[c.gate_left.x, c.gate_left.y], [c.gate_right.x, c.gate_right.y]];
+                    p.line(
+                        Line::new("helm gate", PlotPoints::from(g)).color(Color32::from_rgb(0, 230, 120)).width(3.0),
+                    );
+                }
             }
             if let Some(e) = &s.pinger {
                 let ring = ellipse95(e.position.x, e.position.y, e.covariance);

@@ -34,11 +34,11 @@ impl CommandSink for LinkSink {
     }
 }
 
-/// The boat's topics as they arrive: (topic, JSON bytes).
+/// The boat's topics as they arrive.
 pub struct Feed {
     _sub: robotx_link::zenoh::pubsub::Subscriber<()>,
-    /// The messages.
-    pub rx: Receiver<(String, Vec<u8>)>,
+    /// The messages, with the gateway's send time.
+    pub rx: Receiver<robotx_link::bridge::Received>,
     /// Messages dropped because the screen fell 8,192 behind.
     pub dropped: Arc<AtomicU64>,
 }

@@ -43,8 +43,8 @@ struct Live {
 
 impl eframe::App for Live {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
-        while let Ok((topic, bytes)) = self.feed.rx.try_recv() {
-            self.console.state.apply(&topic, &bytes);
+        while let Ok(r) = self.feed.rx.try_recv() {
+            self.console.state.receive(&r, robotx_link::boat::utc_ns());
         }
         self.console.ui(ui);
     }

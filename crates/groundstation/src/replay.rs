@@ -3,7 +3,8 @@
 //! are the link's bytes (the same JSON), so the picture is built by the same [`BoatState`].
 //!
 //! Scrubbing forward applies the messages up to the new time; scrubbing back rebuilds from the
-//! start (a few hundred thousand messages decode in well under a second).
+//! start (a few hundred thousand messages decode in well under a second; of the camera frames
+//! passed, only the newest is decoded).
 
 use crate::state::BoatState;
 use robotx_bus::log::Log;
@@ -59,12 +60,22 @@ impl Replay {
             *state = BoatState::default();
             self.applied = 0;
         }
+        // Camera frames are megabytes each and only the newest is shown: of those passed,
+        // only the last is decoded.
+        let mut frame = None;
         while let Some((at, topic, bytes)) = self.messages.get(self.applied) {
             if *at > t {
                 break;
             }
-            state.apply(topic, bytes);
+            if topic == "sensors/camera" {
+                frame = Some(bytes);
+            } else {
+                state.apply(topic, bytes);
+            }
             self.applied += 1;
+        }
+        if let Some(b) = frame {
+            state.apply("sensors/camera", b);
         }
         self.cursor_ns = t;
     }

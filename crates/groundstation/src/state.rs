@@ -3,9 +3,11 @@
 //! so the same state is built from a live link or a replayed log.
 
 use robotx_bus::log::{FixedFormat, SliceFormat};
+use robotx_link::bridge::Received;
 use robotx_msgs::{
-    Bearing, Briefing, DockEstimate, EStop, FeatureList, GateList, HelmDecision, HelmGridMeta, NavState, NodeHealth,
-    ObstacleList, PingerEstimate, TaskReport, TaskStatus, ThrustCommand, TrackList, topic,
+    Bearing, Briefing, CameraFrameMeta, ColourVotes, DockEstimate, EStop, FeatureList, GateList, HelmCommand,
+    HelmDecision, HelmGridMeta, LightSequence, NavState, NodeHealth, ObstacleList, PingerEstimate, PingerParticles,
+    PlacardDetections, TaskReport, TaskStatus, ThrustCommand, TrackList, topic,
 };
 use std::collections::{BTreeMap, VecDeque};
 
@@ -13,6 +15,67 @@ use std::collections::{BTreeMap, VecDeque};
 pub const TRAIL: usize = 100_000;
 /// Bearing lines kept on the map.
 pub const BEARINGS: usize = 20;
+/// Detection messages kept to find the crossing camera frame's own (15 Hz: four seconds).
+pub const DETECTIONS: usize = 64;
+/// The window a topic's rate is measured over, s.
+pub const RATE_WINDOW_S: f64 = 5.0;
+/// Link latencies kept per topic.
+const LATENCIES: usize = 100;
+
+/// How one topic arrives over the link.
+#[derive(Clone, Debug, Default)]
+pub struct TopicLink {
+    /// Messages received.
+    pub count: u64,
+    /// Arrival times within the last [`RATE_WINDOW_S`], console UTC ns.
+    arrivals: VecDeque<i64>,
+    /// The first arrival, ns.
+    first_ns: Option<i64>,
+    /// The newest link latencies (arrival minus the gateway's send time), ns.
+    latencies: VecDeque<i64>,
+}
+
+impl TopicLink {
+    fn note(&mut self, now_ns: i64, sent_ns: Option<i64>) {
+        self.count += 1;
+        self.first_ns.get_or_insert(now_ns);
+        self.arrivals.push_back(now_ns);
+        self.forget(now_ns);
+        if let Some(s) = sent_ns {
+            if self.latencies.len() == LATENCIES {
+                self.latencies.pop_front();
+            }
+            self.latencies.push_back(now_ns - s);
+        }
+    }
+
+    fn forget(&mut self, now_ns: i64) {
+        let from = now_ns - (RATE_WINDOW_S * 1e9) as i64;
+        while self.arrivals.front().is_some_and(|&t| t <= from) {
+            self.arrivals.pop_front();
+        }
+    }
+
+    /// Messages a second over the last [`RATE_WINDOW_S`] (or since the first, if later): falls
+    /// to zero when the topic stops.
+    pub fn rate_hz(&self, now_ns: i64) -> f64 {
+        let Some(first) = self.first_ns else { return 0.0 };
+        let from = now_ns - (RATE_WINDOW_S * 1e9) as i64;
+        let n = self.arrivals.iter().filter(|&&t| t > from && t <= now_ns).count();
+        let span_s = (now_ns - first.max(from)) as f64 * 1e-9;
+        if span_s <= 0.0 { 0.0 } else { n as f64 / span_s }
+    }
+
+    /// Median and largest of the newest link latencies, s (`None`: no send times came).
+    pub fn latency_s(&self) -> Option<(f64, f64)> {
+        let mut v: Vec<i64> = self.latencies.iter().copied().collect();
+        if v.is_empty() {
+            return None;
+        }
+        v.sort_unstable();
+        Some((v[v.len() / 2] as f64 * 1e-9, v[v.len() - 1] as f64 * 1e-9))
+    }
+}
 
 /// The console's picture of the boat.
 #[derive(Clone, Debug, Default)]
@@ -53,6 +116,20 @@ pub struct BoatState {
     pub reports: Vec<TaskReport>,
     /// Health, by node.
     pub health: BTreeMap<String, NodeHealth>,
+    /// The mission's order to the helm: its waypoints, station point, gate.
+    pub command: Option<HelmCommand>,
+    /// A draw of the pinger filter's particles.
+    pub particles: Option<PingerParticles>,
+    /// The newest camera frame that crossed (the gateway thins it to 1 Hz).
+    pub camera: Option<(CameraFrameMeta, Vec<u8>)>,
+    /// The newest placard detections, at most [`DETECTIONS`], oldest first.
+    pub placards: VecDeque<PlacardDetections>,
+    /// The newest colour votes, at most [`DETECTIONS`], oldest first.
+    pub colours: VecDeque<ColourVotes>,
+    /// The light buoy's sequence.
+    pub light: Option<LightSequence>,
+    /// How each topic arrives over the link.
+    pub link: BTreeMap<String, TopicLink>,
     /// Messages taken.
     pub messages: u64,
     /// Messages of topics the console does not draw (yet): counted, not decoded.
@@ -62,6 +139,13 @@ pub struct BoatState {
 }
 
 impl BoatState {
+    /// Takes one message off the link at `now_ns` (the console's UTC clock), noting its rate
+    /// and latency.
+    pub fn receive(&mut self, r: &Received, now_ns: i64) {
+        self.link.entry(r.topic.clone()).or_default().note(now_ns, r.sent_ns);
+        self.apply(&r.topic, &r.bytes);
+    }
+
     /// Takes one message of `topic` (JSON bytes).
     pub fn apply(&mut self, topic_name: &str, bytes: &[u8]) {
         match self.apply_inner(topic_name, bytes) {
@@ -95,6 +179,21 @@ impl BoatState {
                 self.bearings.push_back(dec::<topic::Bearing>(b)?);
             }
             "perception/dock" => self.dock = Some(dec::<topic::Dock>(b)?),
+            "helm/command" => self.command = Some(dec::<topic::HelmCommand>(b)?),
+            "acoustic/particles" => self.particles = Some(dec::<topic::PingerParticles>(b)?),
+            "sensors/camera" => {
+                let (m, px) = <topic::CameraFrame as SliceFormat>::decode(b).map_err(|_| ())?;
+                if m.format != robotx_msgs::PixelFormat::Rgb8
+                    || m.stride != m.width * 3
+                    || px.len() != m.stride as usize * m.height as usize
+                {
+                    return Err(());
+                }
+                self.camera = Some((m, px));
+            }
+            "perception/placards" => push_capped(&mut self.placards, dec::<topic::Placards>(b)?),
+            "perception/colours" => push_capped(&mut self.colours, dec::<topic::Colours>(b)?),
+            "perception/light_sequence" => self.light = Some(dec::<topic::LightSequence>(b)?),
             "helm/decision" => self.decision = Some(dec::<topic::HelmDecision>(b)?),
             "helm/grid" => {
                 let (m, g) = <topic::HelmGrid as SliceFormat>::decode(b).map_err(|_| ())?;
@@ -130,8 +229,24 @@ impl BoatState {
         self.trail.push_back(p);
     }
 
+    /// The placard detections and colour votes made on the camera frame shown (same stamp).
+    pub fn frame_detections(&self) -> (Option<&PlacardDetections>, Option<&ColourVotes>) {
+        let Some((m, _)) = &self.camera else { return (None, None) };
+        (
+            self.placards.iter().rev().find(|p| p.stamp == m.stamp),
+            self.colours.iter().rev().find(|c| c.stamp == m.stamp),
+        )
+    }
+
     /// True when either e-stop is engaged.
     pub fn estopped(&self) -> bool {
         self.estop.is_some_and(|e| e.engaged) || self.shore_estop.is_some_and(|e| e.engaged)
     }
+}
+
+fn push_capped<T>(q: &mut VecDeque<T>, v: T) {
+    if q.len() == DETECTIONS {
+        q.pop_front();
+    }
+    q.push_back(v);
 }

@@ -262,3 +262,169 @@ fn the_pingers_ellipse_is_its_95_percent_contour_and_bearings_are_capped() {
     assert_eq!(s.bearings.len(), 20);
     assert_eq!(s.bearings.front().map(|b| b.stamp), Some(Stamp(10)), "the newest 20");
 }
+
+#[test]
+fn the_camera_shows_the_detections_of_its_own_frame() {
+    use robotx_bus::log::SliceFormat;
+    use robotx_msgs::{
+        CameraFrameMeta, Colour, ColourVote, ColourVotes, FixedStr, FixedVec, PixelFormat, PlacardDetection,
+        PlacardDetections, Shape,
+    };
+    let (mut h, _) = harness();
+    let (w, hgt) = (640u32, 360u32);
+    let px: Vec<u8> = (0..w * hgt * 3).map(|i| (i % 251) as u8).collect();
+    let meta = CameraFrameMeta {
+        stamp: Stamp(3_000_000_000),
+        seq: 45,
+        width: w,
+        height: hgt,
+        stride: w * 3,
+        format: PixelFormat::Rgb8,
+        camera: FixedStr::truncated("front"),
+        ..Default::default()
+    };
+    let enc = |t: &str, f: &dyn Fn(&mut Vec<u8>)| {
+        let mut b = Vec::new();
+        f(&mut b);
+        (t.to_string(), b)
+    };
+    let placard = |stamp, shape| PlacardDetections {
+        stamp: Stamp(stamp),
+        frame_seq: 0,
+        detections: FixedVec::try_from_slice(&[PlacardDetection {
+            shape,
+            confidence: 0.93,
+            bbox: [100, 80, 60, 60],
+            bearing: 0.1,
+        }])
+        .unwrap(),
+    };
+    let votes = ColourVotes {
+        stamp: meta.stamp,
+        votes: FixedVec::try_from_slice(&[
+            ColourVote { feature_id: 7, colour: Colour::Red, confidence: 0.9, u: 300.0, v: 200.0 },
+            ColourVote { feature_id: 9, colour: Colour::Green, confidence: 0.8, u: 420.0, v: 210.0 },
+        ])
+        .unwrap(),
+    };
+    let msgs = [
+        // The frame before (another stamp): its detection must not be drawn on this one.
+        enc("perception/placards", &|b| {
+            <topic::Placards as FixedFormat>::encode(&placard(2_933_333_333, Shape::Circle), b).unwrap()
+        }),
+        enc("sensors/camera", &|b| <topic::CameraFrame as SliceFormat>::encode(&meta, &px, b).unwrap()),
+        // The detectors' output comes after the frame it was made on.
+        enc("perception/placards", &|b| {
+            <topic::Placards as FixedFormat>::encode(&placard(3_000_000_000, Shape::Triangle), b).unwrap()
+        }),
+        enc("perception/colours", &|b| <topic::Colours as FixedFormat>::encode(&votes, b).unwrap()),
+        // A frame whose pixels do not fill its size is refused, the last good one stays.
+        enc("sensors/camera", &|b| {
+            <topic::CameraFrame as SliceFormat>::encode(&CameraFrameMeta { seq: 46, ..meta }, &px[..1000], b).unwrap()
+        }),
+    ];
+    for (t, b) in &msgs {
+        h.state_mut().state.apply(t, b);
+    }
+    h.run_steps(3);
+    let s = &h.state().state;
+    assert_eq!((s.messages, s.refused), (4, 1));
+    let (p, c) = s.frame_detections();
+    assert_eq!(
+        p.and_then(|p| p.detections.iter().next().map(|d| d.shape)),
+        Some(Shape::Triangle),
+        "the frame's own placard"
+    );
+    assert_eq!(c.map(|c| c.votes.len()), Some(2));
+    assert!(
+        h.query_by_label("frame 45 (640x360): 1 placards: Triangle 0.93, 2 colour votes").is_some(),
+        "the overlay's caption"
+    );
+}
+
+static NOW_NS: std::sync::atomic::AtomicI64 = std::sync::atomic::AtomicI64::new(0);
+
+fn test_clock() -> i64 {
+    NOW_NS.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+#[test]
+fn the_link_panel_gives_each_topics_rate_and_latency() {
+    use robotx_link::bridge::Received;
+    use std::sync::atomic::Ordering;
+    let (mut h, _) = harness();
+    h.state_mut().clock = test_clock;
+    let t0 = 1_766_000_000_000_000_000i64;
+    let nav = |k: i64| {
+        let mut b = Vec::new();
+        <topic::NavState as FixedFormat>::encode(&NavState { stamp: Stamp(k), ..Default::default() }, &mut b).unwrap();
+        b
+    };
+    // 4 s of nav at 10 Hz, 25 ms (then one 80 ms) on the way; health at 1 Hz with no send time.
+    for k in 0..40i64 {
+        let at = t0 + k * 100_000_000;
+        let lat = if k == 20 { 80_000_000 } else { 25_000_000 };
+        let r = Received { topic: "nav/state".into(), bytes: nav(k), sent_ns: Some(at - lat) };
+        h.state_mut().state.receive(&r, at);
+        if k % 10 == 0 {
+            let mut b = Vec::new();
+            let hl = robotx_msgs::NodeHealth {
+                node: robotx_msgs::FixedStr::truncated("estop_chain"),
+                ticks: 10,
+                ages: 5,
+                age_p99_ns: 61_400_000,
+                ..Default::default()
+            };
+            <topic::Health as FixedFormat>::encode(&hl, &mut b).unwrap();
+            h.state_mut().state.receive(&Received { topic: "system/health".into(), bytes: b, sent_ns: None }, at);
+        }
+    }
+    let end = t0 + 39 * 100_000_000;
+    NOW_NS.store(end, Ordering::Relaxed);
+    let s = &h.state().state;
+    let navl = &s.link["nav/state"];
+    assert_eq!(navl.count, 40);
+    let rate = navl.rate_hz(end);
+    assert!((9.5..=10.5).contains(&rate), "{rate} Hz");
+    let (p50, max) = navl.latency_s().unwrap();
+    assert!((p50 - 0.025).abs() < 1e-9 && (max - 0.080).abs() < 1e-9, "{p50} {max}");
+    assert!(s.link["system/health"].latency_s().is_none(), "no send time, no latency");
+    assert!((0.9..=1.1).contains(&s.link["system/health"].rate_hz(end)));
+    h.run_steps(2);
+    assert!(h.query_by_label("Link").is_some());
+    assert!(h.query_by_label("61.4").is_some(), "the chain's scan-to-thrust age p99 on screen");
+    assert!(h.query_by_label("25.0").is_some() && h.query_by_label("80.0").is_some(), "latency p50 and max");
+    // The link goes quiet: 6 s later the rates are zero.
+    NOW_NS.store(end + 6_000_000_000, Ordering::Relaxed);
+    assert_eq!(h.state().state.link["nav/state"].rate_hz(end + 6_000_000_000), 0.0);
+    h.run_steps(2);
+    assert_eq!(h.query_all_by_label("0.0").count(), 2, "both topics read 0.0 Hz");
+}
+
+#[test]
+fn the_helms_order_and_the_pingers_particles_reach_the_map() {
+    use robotx_msgs::{FixedVec, HelmCommand, HelmGoal, PingerParticles, Point2};
+    let (mut h, _) = harness();
+    let cmd = HelmCommand {
+        seq: 3,
+        goal: HelmGoal::Waypoints,
+        waypoints: FixedVec::try_from_slice(&[Point2 { x: 10.0, y: 0.0 }, Point2 { x: 40.0, y: 20.0 }]).unwrap(),
+        speed: 1.5,
+        ..Default::default()
+    };
+    let mut b = Vec::new();
+    <topic::HelmCommand as FixedFormat>::encode(&cmd, &mut b).unwrap();
+    h.state_mut().state.apply("helm/command", &b);
+    let mut cloud = PingerParticles { total: 5000, ..Default::default() };
+    for k in 0..PingerParticles::DRAW {
+        cloud.particles.push(Point2 { x: 60.0 + (k % 23) as f64 * 0.1, y: 30.0 + (k % 17) as f64 * 0.1 }).unwrap();
+    }
+    let mut b = Vec::new();
+    <topic::PingerParticles as FixedFormat>::encode(&cloud, &mut b).unwrap();
+    h.state_mut().state.apply("acoustic/particles", &b);
+    h.run_steps(2);
+    let s = &h.state().state;
+    assert_eq!((s.messages, s.ignored, s.refused), (2, 0, 0));
+    assert_eq!(s.command.map(|c| c.waypoints.len()), Some(2));
+    assert_eq!(s.particles.map(|c| c.particles.len()), Some(PingerParticles::DRAW));
+}

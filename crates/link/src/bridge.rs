@@ -39,11 +39,13 @@ pub fn console_topics() -> Vec<OutTopic> {
     vec![
         t("nav/state", 10.0),
         t("tracking/features", 5.0),
+        t("perception/features", 2.0),
         t("tracking/obstacles", 5.0),
         t("tracking/gates", 2.0),
         t("perception/dock", 2.0),
         t("acoustic/bearing", 0.0),
         t("acoustic/pinger", 2.0),
+        t("acoustic/particles", 1.0),
         t("helm/command", 0.0),
         t("helm/decision", 5.0),
         t("helm/grid", 2.0),
@@ -55,6 +57,10 @@ pub fn console_topics() -> Vec<OutTopic> {
         t("shore/estop", 0.0),
         t("system/health", 0.0),
         t("sensors/camera", 1.0),
+        // Every detection, so the frame that crosses finds its own (matched by stamp).
+        t("perception/placards", 0.0),
+        t("perception/colours", 0.0),
+        t("perception/light_sequence", 2.0),
     ]
 }
 
@@ -135,8 +141,11 @@ pub fn run_outbound(
         }
         want.insert(o.topic.as_str(), o.rate_hz);
     }
+    // Each message carries the gateway's UTC clock at sending (8 bytes, little-endian ns):
+    // the console's link latency.
     let put = |topic: &str, bytes: Vec<u8>| {
-        match session.put(topic_key(vehicle, topic), bytes).wait() {
+        let sent = crate::boat::utc_ns().to_le_bytes().to_vec();
+        match session.put(topic_key(vehicle, topic), bytes).attachment(sent).wait() {
             Ok(()) => stats.sent.fetch_add(1, Ordering::Relaxed),
             Err(e) => {
                 tracing::debug!(topic, error = %e, "zenoh put failed");
@@ -224,13 +233,25 @@ pub fn run_outbound(
 
 type Emit = Box<dyn FnMut(&[u8]) -> Result<(), BusError>>;
 
+/// One message off the link.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Received {
+    /// The bus topic.
+    pub topic: String,
+    /// The log's JSON.
+    pub bytes: Vec<u8>,
+    /// The sending gateway's UTC clock when it sent the message, ns (`None`: nothing attached,
+    /// or not 8 bytes).
+    pub sent_ns: Option<i64>,
+}
+
 /// Subscribes to `pattern` (a topic, or `**` for all) of `vehicle`'s gateway: each message goes
-/// to `tx` as (topic, bytes); one that finds `tx` full is counted in `dropped`.
+/// to `tx`; one that finds `tx` full is counted in `dropped`.
 pub fn subscribe(
     session: &zenoh::Session,
     vehicle: &str,
     pattern: &str,
-    tx: crossbeam_channel::Sender<(String, Vec<u8>)>,
+    tx: crossbeam_channel::Sender<Received>,
     dropped: Arc<AtomicU64>,
 ) -> Result<zenoh::pubsub::Subscriber<()>, BridgeError> {
     let prefix = topic_key(vehicle, "");
@@ -238,7 +259,9 @@ pub fn subscribe(
         .declare_subscriber(topic_key(vehicle, pattern))
         .callback(move |s| {
             let topic = s.key_expr().as_str().strip_prefix(prefix.as_str()).unwrap_or_default().to_owned();
-            if tx.try_send((topic, s.payload().to_bytes().into_owned())).is_err() {
+            let sent_ns =
+                s.attachment().and_then(|a| <[u8; 8]>::try_from(a.to_bytes().as_ref()).ok()).map(i64::from_le_bytes);
+            if tx.try_send(Received { topic, bytes: s.payload().to_bytes().into_owned(), sent_ns }).is_err() {
                 dropped.fetch_add(1, Ordering::Relaxed);
             }
         })
@@ -286,7 +309,7 @@ pub fn run_inbound(
         }};
     }
     for_each_topic!(inb);
-    let (tx, rx) = crossbeam_channel::bounded::<(String, Vec<u8>)>(1024);
+    let (tx, rx) = crossbeam_channel::bounded::<Received>(1024);
     let dropped = Arc::new(AtomicU64::new(0));
     let _subs = topics
         .iter()
@@ -294,7 +317,7 @@ pub fn run_inbound(
         .collect::<Result<Vec<_>, _>>()?;
     tracing::info!(topics = emit.len(), vehicle, "gateway in: bridging");
     while !stop.load(Ordering::Relaxed) {
-        let Ok((topic, bytes)) = rx.recv_timeout(Duration::from_millis(20)) else { continue };
+        let Ok(Received { topic, bytes, .. }) = rx.recv_timeout(Duration::from_millis(20)) else { continue };
         match emit.get_mut(topic.as_str()).map(|e| e(&bytes)) {
             Some(Ok(())) => {
                 stats.received.fetch_add(1, Ordering::Relaxed);

@@ -145,3 +145,46 @@ fn chosen_topics_cross_at_their_rates_and_nothing_else_does() {
     assert!(seen > sent * 3, "thinned: {seen} seen, {sent} sent");
     assert_eq!(in_stats.refused.load(Ordering::Relaxed), 0);
 }
+
+#[test]
+fn each_message_carries_the_gateways_send_time() {
+    let port = free_port();
+    let boat_session =
+        transport::open(&Endpoints { listen: vec![format!("tcp/127.0.0.1:{port}")], connect: vec![] }).unwrap();
+    let shore_session =
+        transport::open(&Endpoints { listen: vec![], connect: vec![format!("tcp/127.0.0.1:{port}")] }).unwrap();
+    let cfg = BusConfig::unique();
+    let _c = CleanupGuard(cfg.clone());
+    let stop = Arc::new(AtomicBool::new(false));
+    let stats = Arc::new(BridgeStats::default());
+    let out = vec![OutTopic { topic: "nav/state".into(), rate_hz: 0.0 }];
+    let gw = {
+        let (cfg, s, st, stop) = (cfg.clone(), boat_session.clone(), stats.clone(), stop.clone());
+        std::thread::spawn(move || run_outbound(&Bus::new(&cfg, "gateway").unwrap(), &s, "wamv", &out, &st, &stop))
+    };
+    let (tx, rx) = crossbeam_channel::bounded(64);
+    let dropped = Arc::new(std::sync::atomic::AtomicU64::new(0));
+    let _sub = robotx_link::bridge::subscribe(&shore_session, "wamv", "**", tx, dropped.clone()).unwrap();
+    let boat = Bus::new(&cfg, "boat").unwrap();
+    let mut nav_pub = boat.publisher::<topic::NavState>(false).unwrap();
+    let t0 = Instant::now();
+    let got = loop {
+        let before = robotx_link::boat::utc_ns();
+        nav_pub.send(Stamp(7), &NavState { stamp: Stamp(7), ..Default::default() }).unwrap();
+        if let Ok(r) = rx.recv_timeout(Duration::from_millis(50)) {
+            break (before, r, robotx_link::boat::utc_ns());
+        }
+        assert!(t0.elapsed() < Duration::from_secs(10), "nothing crossed");
+    };
+    stop.store(true, Ordering::Relaxed);
+    gw.join().unwrap().unwrap();
+    let (before, r, after) = got;
+    assert_eq!(r.topic, "nav/state");
+    let sent = r.sent_ns.expect("a send time attached");
+    // The message may be an earlier attempt's: sent after the first attempt began, before it
+    // arrived here.
+    assert!(sent <= after && sent >= before - 10_000_000_000, "sent {sent}, window {before}..{after}");
+    assert_eq!(<topic::NavState as robotx_bus::log::FixedFormat>::decode(&r.bytes).unwrap().stamp, Stamp(7));
+    eprintln!("link latency on loopback: {:.3} ms", (after - sent) as f64 * 1e-6);
+    assert_eq!(dropped.load(Ordering::Relaxed), 0);
+}

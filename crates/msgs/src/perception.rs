@@ -310,6 +310,25 @@ pub struct PingerEstimate {
     pub cross_check: Point2,
 }
 
+/// Particles drawn from the pinger filter's posterior, on `acoustic/particles`: for the console's
+/// map, to show the shape of the belief the 95 % ellipse summarises (a two-mode belief, a
+/// ridge along a bearing). A systematic draw by weight, so density is probability.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub struct PingerParticles {
+    /// Time of the last bearing fused, ns.
+    pub stamp: Stamp,
+    /// The filter's particle count.
+    pub total: u32,
+    /// The draw, ENU m.
+    pub particles: FixedVec<Point2, { PingerParticles::DRAW }>,
+}
+
+impl PingerParticles {
+    /// Particles in one message (8 KiB of positions).
+    pub const DRAW: usize = 512;
+}
+
 /// The dock as the lidar fits it, on `perception/dock`: the pose of the dock's own frame (its
 /// origin at the bays' mouth on the middle bay's axis, +x into the bays), and each bay's
 /// centre and placard, numbered from the right as the boat enters.

@@ -163,6 +163,8 @@ topic_table! {
     Bearing: crate::Bearing = "acoustic/bearing", depth 64, writer "acoustic_bearing";
     /// The pinger estimate.
     Pinger: crate::PingerEstimate = "acoustic/pinger", depth 64, writer "acoustic_pinger";
+    /// A draw of the pinger filter's particles (for the console).
+    PingerParticles: crate::PingerParticles = "acoustic/particles", depth 16, writer "acoustic_pinger";
     /// Tracked objects (ids are the tracker's, not the lidar's).
     Tracks: crate::TrackList = "tracking/features", depth 16, writer "tracking";
     /// Obstacles (buffered hulls).
