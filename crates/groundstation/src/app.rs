@@ -386,6 +386,8 @@ impl<S: CommandSink> Console<S> {
     /// (matched by stamp): placard boxes with their symbol, colour votes at the projected
     /// buoy; the light buoy's sequence beside it.
     fn camera(&mut self, ui: &mut egui::Ui) {
+        // The panel's height, taken before the row (a row's own height is one line).
+        let h = (ui.available_height() - 24.0).max(60.0);
         ui.horizontal(|ui| {
             ui.vertical(|ui| {
                 let Some((m, px)) = &self.state.camera else {
@@ -401,7 +403,6 @@ impl<S: CommandSink> Console<S> {
                         t
                     }
                 };
-                let h = (ui.available_height() - 24.0).max(60.0);
                 let w = h * m.width as f32 / m.height.max(1) as f32;
                 let r = ui.add(egui::Image::new(&tex).fit_to_exact_size(egui::vec2(w, h))).rect;
                 let k = r.width() / m.width.max(1) as f32;
