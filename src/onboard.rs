@@ -283,8 +283,9 @@ pub fn run_onboard(
     let follower_stop = Arc::new(AtomicBool::new(false));
     let follower = (!clock.is_wall()).then(|| follow_clock(o.bus.clone(), clock.clone(), follower_stop.clone()));
     let mut rt = Realtime::new(o.bus.clone(), o.exec.clone()).with_clock(clock.clone());
-    for n in stack::nodes(&brief, &o.stack)? {
-        rt.add_boxed(n);
+    // Restartable: a node whose tick panics comes back fresh (the supervisor's policy).
+    for f in stack::factories(&brief, &o.stack)? {
+        rt.add_restartable(f)?;
     }
     if let Some(b) = &o.boat {
         for n in robotx_drivers::boat::nodes(b, &clock)? {

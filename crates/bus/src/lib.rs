@@ -30,4 +30,4 @@ pub use exec_config::ExecConfig;
 pub use ipc::{Bus, Envelope, Publisher, SlicePublisher, SliceSubscriber, Subscriber};
 pub use lockstep::LockStep;
 pub use node::{Context, Input, Node, NodeSpec, NodeStats, Output, Setup, SliceInput, SliceOutput, TickCause, Trigger};
-pub use realtime::{Realtime, RealtimeHandle};
+pub use realtime::{DEFAULT_STALL, NodeFactory, Realtime, RealtimeHandle, RestartPolicy};

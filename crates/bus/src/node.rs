@@ -207,6 +207,10 @@ pub struct NodeStats {
     pub dropped: u64,
     /// Scheduling settings (`cpus`, `rt_priority`) the OS refused (Realtime).
     pub sched_refused: u64,
+    /// Restarts after a panic (Realtime's supervisor).
+    pub restarts: u64,
+    /// Ticks that ran past the stall limit (Realtime's supervisor).
+    pub stalls: u64,
 }
 
 fn port_of<'p, P: ?Sized + 'static>(ports: &'p mut [Box<dyn Any>], idx: usize, node: &str) -> &'p mut Box<P> {

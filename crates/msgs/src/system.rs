@@ -105,4 +105,47 @@ pub struct NodeHealth {
     /// Scheduling settings of the executor's config (`cpus`, `rt_priority`) the OS refused:
     /// the node runs, with the default affinity or policy.
     pub sched_refused: u64,
+    /// Times the supervisor restarted the node after a panic.
+    pub restarts: u64,
+    /// Ticks that ran past the node's stall limit (detected while still running).
+    pub stalls: u64,
+}
+
+/// What the supervisor saw happen to a node.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub enum NodeEventKind {
+    /// Nothing (the default of an empty message).
+    #[default]
+    None,
+    /// A tick panicked; the node's instance is gone.
+    Panicked,
+    /// A fresh instance was set up and runs again.
+    Restarted,
+    /// Too many restarts within the window, or no way to make a fresh instance: the node
+    /// stays down and its consumers go on without it.
+    GaveUp,
+    /// A tick has run past the node's stall limit and is still running.
+    Stalled,
+    /// A stalled tick returned.
+    Recovered,
+}
+
+/// A supervision event, on `system/events`: logged and published the moment it happens.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[repr(C)]
+pub struct NodeEvent {
+    /// Time, ns (the run's clock).
+    pub stamp: Stamp,
+    /// The node.
+    pub node: FixedStr<32>,
+    /// What happened.
+    pub kind: NodeEventKind,
+    /// Restarts of this node so far.
+    pub restarts: u32,
+    /// How long the tick had run (`Stalled`, `Recovered`), or the back-off before the restart
+    /// (`Panicked`), ns.
+    pub duration_ns: u64,
+    /// The panic's message, or why the supervisor gave up.
+    pub detail: FixedStr<96>,
 }

@@ -203,6 +203,8 @@ topic_table! {
     ShoreThrust: crate::ThrustCommand = "shore/thrust", depth 64, writer "shore_gate";
     /// Executor statistics per node.
     Health: crate::NodeHealth = "system/health", depth 64, writer "executor";
+    /// Supervision events: a node panicked, restarted, stalled, recovered, was given up.
+    Events: crate::NodeEvent = "system/events", depth 64, writer "supervisor";
     /// Simulator ground truth: the boat's true state.
     TruthNav: crate::NavState = "sim/truth_nav", depth 64, writer "sim";
     /// Simulator ground truth: every course object.
