@@ -338,7 +338,7 @@ impl<S: CommandSink> Console<S> {
         // Per node: its tick's p99, drops, deadline misses, inputs gone silent, and the age of
         // the data behind its output (for the e-stop chain: scan-to-thrust).
         egui::Grid::new("health").striped(true).show(ui, |ui| {
-            for h in ["node", "ticks", "p99 ms", "drops", "misses", "silent", "age p99 ms"] {
+            for h in ["node", "ticks", "p99 ms", "drops", "misses", "silent", "restarts", "age p99 ms"] {
                 ui.strong(h);
             }
             ui.end_row();
@@ -349,10 +349,31 @@ impl<S: CommandSink> Console<S> {
                 ui.label(h.dropped.to_string());
                 ui.label(h.deadline_misses.to_string());
                 ui.label(h.input_timeouts.to_string());
+                ui.label(h.restarts.to_string());
                 ui.label(if h.ages > 0 { format!("{:.1}", h.age_p99_ns as f64 * 1e-6) } else { "-".into() });
                 ui.end_row();
             }
         });
+        if !self.state.events.is_empty() {
+            ui.separator();
+            ui.heading("Supervisor");
+            for e in self.state.events.iter().rev() {
+                let text = format!(
+                    "{:.1} s {} {:?}{}",
+                    e.stamp.0 as f64 * 1e-9,
+                    e.node.as_str(),
+                    e.kind,
+                    if e.detail.as_str().is_empty() { String::new() } else { format!(": {}", e.detail.as_str()) }
+                );
+                let bad = matches!(
+                    e.kind,
+                    robotx_msgs::NodeEventKind::Panicked
+                        | robotx_msgs::NodeEventKind::GaveUp
+                        | robotx_msgs::NodeEventKind::Stalled
+                );
+                ui.colored_label(if bad { Color32::from_rgb(230, 90, 60) } else { Color32::LIGHT_GRAY }, text);
+            }
+        }
         if !self.state.link.is_empty() {
             ui.separator();
             ui.heading("Link");

@@ -6,8 +6,8 @@ use robotx_bus::log::{FixedFormat, SliceFormat};
 use robotx_link::bridge::Received;
 use robotx_msgs::{
     Bearing, Briefing, CameraFrameMeta, ColourVotes, DockEstimate, EStop, FeatureList, GateList, HelmCommand,
-    HelmDecision, HelmGridMeta, LightSequence, NavState, NodeHealth, ObstacleList, PingerEstimate, PingerParticles,
-    PlacardDetections, TaskReport, TaskStatus, ThrustCommand, TrackList, topic,
+    HelmDecision, HelmGridMeta, LightSequence, NavState, NodeEvent, NodeHealth, ObstacleList, PingerEstimate,
+    PingerParticles, PlacardDetections, TaskReport, TaskStatus, ThrustCommand, TrackList, topic,
 };
 use std::collections::{BTreeMap, VecDeque};
 
@@ -17,6 +17,8 @@ pub const TRAIL: usize = 100_000;
 pub const BEARINGS: usize = 20;
 /// Detection messages kept to find the crossing camera frame's own (15 Hz: four seconds).
 pub const DETECTIONS: usize = 64;
+/// Supervision events kept.
+pub const EVENTS: usize = 20;
 /// The window a topic's rate is measured over, s.
 pub const RATE_WINDOW_S: f64 = 5.0;
 /// Link latencies kept per topic.
@@ -130,6 +132,8 @@ pub struct BoatState {
     pub light: Option<LightSequence>,
     /// How each topic arrives over the link.
     pub link: BTreeMap<String, TopicLink>,
+    /// The supervisor's newest events (a node panicked, restarted, stalled), at most [`EVENTS`].
+    pub events: VecDeque<NodeEvent>,
     /// Messages taken.
     pub messages: u64,
     /// Messages of topics the console does not draw (yet): counted, not decoded.
@@ -194,6 +198,12 @@ impl BoatState {
             "perception/placards" => push_capped(&mut self.placards, dec::<topic::Placards>(b)?),
             "perception/colours" => push_capped(&mut self.colours, dec::<topic::Colours>(b)?),
             "perception/light_sequence" => self.light = Some(dec::<topic::LightSequence>(b)?),
+            "system/events" => {
+                if self.events.len() == EVENTS {
+                    self.events.pop_front();
+                }
+                self.events.push_back(dec::<topic::Events>(b)?);
+            }
             "helm/decision" => self.decision = Some(dec::<topic::HelmDecision>(b)?),
             "helm/grid" => {
                 let (m, g) = <topic::HelmGrid as SliceFormat>::decode(b).map_err(|_| ())?;

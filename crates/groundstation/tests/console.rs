@@ -428,3 +428,27 @@ fn the_helms_order_and_the_pingers_particles_reach_the_map() {
     assert_eq!(s.command.map(|c| c.waypoints.len()), Some(2));
     assert_eq!(s.particles.map(|c| c.particles.len()), Some(PingerParticles::DRAW));
 }
+
+#[test]
+fn the_supervisors_events_are_listed_newest_first_and_capped() {
+    use robotx_msgs::{FixedStr, NodeEvent, NodeEventKind};
+    let (mut h, _) = harness();
+    for k in 0..25i64 {
+        let e = NodeEvent {
+            stamp: Stamp(12_000_000_000 + k * 100_000_000),
+            node: FixedStr::truncated("lidar"),
+            kind: if k % 2 == 0 { NodeEventKind::Panicked } else { NodeEventKind::Restarted },
+            restarts: (k / 2) as u32,
+            detail: FixedStr::truncated(if k % 2 == 0 { "injected fault" } else { "" }),
+            ..Default::default()
+        };
+        let mut b = Vec::new();
+        <topic::Events as FixedFormat>::encode(&e, &mut b).unwrap();
+        h.state_mut().state.apply("system/events", &b);
+    }
+    h.run_steps(2);
+    assert_eq!(h.state().state.events.len(), 20, "the newest 20");
+    assert!(h.query_by_label("Supervisor").is_some());
+    assert!(h.query_by_label("14.4 s lidar Panicked: injected fault").is_some(), "the newest on screen");
+    assert!(h.query_by_label("14.3 s lidar Restarted").is_some());
+}

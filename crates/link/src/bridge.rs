@@ -56,6 +56,7 @@ pub fn console_topics() -> Vec<OutTopic> {
         t("system/estop", 0.0),
         t("shore/estop", 0.0),
         t("system/health", 0.0),
+        t("system/events", 0.0),
         t("sensors/camera", 1.0),
         // Every detection, so the frame that crosses finds its own (matched by stamp).
         t("perception/placards", 0.0),
