@@ -59,10 +59,16 @@ impl BoatEnd {
         // On an error below, `end` drops: the threads already started stop and are joined.
         let (s, st, sp, v, out) =
             (session.clone(), end.stats.clone(), end.stop.clone(), cfg.vehicle.clone(), cfg.out_topics());
-        end.threads.push(gateway_thread("gateway_out", bus, move |b| run_outbound(b, &s, &v, &out, &st, &sp))?);
+        end.threads.push(
+            gateway_thread("gateway_out", bus, move |b| run_outbound(b, &s, &v, &out, &st, &sp))
+                .map_err(BoatEndError::Thread)?,
+        );
         if !cfg.inbound.is_empty() {
             let (st, sp, v, inb) = (end.stats.clone(), end.stop.clone(), cfg.vehicle.clone(), cfg.inbound.clone());
-            end.threads.push(gateway_thread("gateway_in", bus, move |b| run_inbound(b, &session, &v, &inb, &st, &sp))?);
+            end.threads.push(
+                gateway_thread("gateway_in", bus, move |b| run_inbound(b, &session, &v, &inb, &st, &sp))
+                    .map_err(BoatEndError::Thread)?,
+            );
         }
         tracing::info!(vehicle = cfg.vehicle.as_str(), listen = ?cfg.listen, connect = ?cfg.connect, "shore link up");
         Ok((end, node))
@@ -71,23 +77,20 @@ impl BoatEnd {
 
 /// A gateway thread named `name`: its own bus handle (iceoryx2 ports are not `Send`), then
 /// `run` until the stop flag it holds is set; a failure is logged.
-fn gateway_thread(
+pub(crate) fn gateway_thread(
     name: &'static str,
     bus: &BusConfig,
     run: impl FnOnce(&Bus) -> Result<(), crate::bridge::BridgeError> + Send + 'static,
-) -> Result<JoinHandle<()>, BoatEndError> {
+) -> std::io::Result<JoinHandle<()>> {
     let bus = bus.clone();
-    std::thread::Builder::new()
-        .name(name.into())
-        .spawn(move || match Bus::new(&bus, name) {
-            Ok(b) => {
-                if let Err(e) = run(&b) {
-                    tracing::error!(thread = name, error = %e, "gateway stopped");
-                }
+    std::thread::Builder::new().name(name.into()).spawn(move || match Bus::new(&bus, name) {
+        Ok(b) => {
+            if let Err(e) = run(&b) {
+                tracing::error!(thread = name, error = %e, "gateway stopped");
             }
-            Err(e) => tracing::error!(thread = name, error = %e, "gateway: joining the bus"),
-        })
-        .map_err(BoatEndError::Thread)
+        }
+        Err(e) => tracing::error!(thread = name, error = %e, "gateway: joining the bus"),
+    })
 }
 
 impl Drop for BoatEnd {

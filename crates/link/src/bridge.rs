@@ -12,7 +12,7 @@
 
 use robotx_bus::log::{FixedFormat, SliceFormat};
 use robotx_bus::{Bus, BusError};
-use robotx_msgs::{SliceTopic, Topic, for_each_topic, topic::*};
+use robotx_msgs::{SliceTopic, Stamp, Topic, for_each_topic, topic::*};
 use std::collections::HashMap;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -98,9 +98,39 @@ pub enum BridgeError {
     /// Zenoh.
     #[error("zenoh: {0}")]
     Zenoh(String),
+    /// The Foxglove server.
+    #[error("foxglove: {0}")]
+    Foxglove(String),
 }
 
 type Poll<'a> = Box<dyn FnMut(Instant) -> Result<(), BusError> + 'a>;
+
+/// Where [`pump`] puts the messages it sends: zenoh for the gateway, the Foxglove server's
+/// channels for it.
+pub(crate) trait Sink {
+    /// False while nobody listens to `topic`: its messages are counted, not encoded.
+    fn wants(&self, _topic: &'static str) -> bool {
+        true
+    }
+    /// Sends one message (the logs' JSON) with its log time (the publisher's stamp); false when it
+    /// could not go.
+    fn put(&self, topic: &'static str, log_time: Stamp, bytes: Vec<u8>) -> bool;
+}
+
+/// `out` checked against the table, as topic → rate.
+pub(crate) fn out_rates(out: &[OutTopic]) -> Result<HashMap<&str, f64>, BridgeError> {
+    let mut want = HashMap::new();
+    for o in out {
+        if robotx_msgs::topic::info(&o.topic).is_none() {
+            return Err(BridgeError::UnknownTopic(o.topic.clone()));
+        }
+        if !(o.rate_hz.is_finite() && o.rate_hz >= 0.0) {
+            return Err(BridgeError::Rate { topic: o.topic.clone(), rate: o.rate_hz });
+        }
+        want.insert(o.topic.as_str(), o.rate_hz);
+    }
+    Ok(want)
+}
 
 struct Limiter {
     every: Option<Duration>,
@@ -132,84 +162,100 @@ pub fn run_outbound(
     stats: &BridgeStats,
     stop: &AtomicBool,
 ) -> Result<(), BridgeError> {
-    let mut want: HashMap<&str, f64> = HashMap::new();
-    for o in out {
-        if robotx_msgs::topic::info(&o.topic).is_none() {
-            return Err(BridgeError::UnknownTopic(o.topic.clone()));
+    struct Zenoh<'a>(&'a zenoh::Session, &'a str);
+    impl Sink for Zenoh<'_> {
+        fn put(&self, topic: &'static str, _log_time: Stamp, bytes: Vec<u8>) -> bool {
+            // Each message carries the gateway's UTC clock at sending (8 bytes, little-endian ns):
+            // the console's link latency.
+            let sent = crate::boat::utc_ns().to_le_bytes().to_vec();
+            self.0
+                .put(topic_key(self.1, topic), bytes)
+                .attachment(sent)
+                .wait()
+                .map_err(|e| tracing::debug!(topic, error = %e, "zenoh put failed"))
+                .is_ok()
         }
-        if !(o.rate_hz.is_finite() && o.rate_hz >= 0.0) {
-            return Err(BridgeError::Rate { topic: o.topic.clone(), rate: o.rate_hz });
-        }
-        want.insert(o.topic.as_str(), o.rate_hz);
     }
-    // Each message carries the gateway's UTC clock at sending (8 bytes, little-endian ns):
-    // the console's link latency.
-    let put = |topic: &str, bytes: Vec<u8>| {
-        let sent = crate::boat::utc_ns().to_le_bytes().to_vec();
-        match session.put(topic_key(vehicle, topic), bytes).attachment(sent).wait() {
-            Ok(()) => stats.sent.fetch_add(1, Ordering::Relaxed),
-            Err(e) => {
-                tracing::debug!(topic, error = %e, "zenoh put failed");
-                stats.refused.fetch_add(1, Ordering::Relaxed)
-            }
-        };
+    tracing::info!(vehicle, "gateway out: bridging");
+    pump(bus, out, &Zenoh(session, vehicle), stats, stop, "gateway out")
+}
+
+/// Sends `out` from `bus` to `sink`, each topic at most at its rate and always the newest, until
+/// `stop` is set; `what` names the loop in the log. Runs on the calling thread.
+pub(crate) fn pump(
+    bus: &Bus,
+    out: &[OutTopic],
+    sink: &dyn Sink,
+    stats: &BridgeStats,
+    stop: &AtomicBool,
+    what: &str,
+) -> Result<(), BridgeError> {
+    let want = out_rates(out)?;
+    let put = |topic: &'static str, log_time: Stamp, bytes: Vec<u8>| {
+        let counter = if sink.put(topic, log_time, bytes) { &stats.sent } else { &stats.refused };
+        counter.fetch_add(1, Ordering::Relaxed);
     };
     let mut polls: Vec<Poll<'_>> = Vec::new();
     macro_rules! out {
         (fixed $t:ident) => {{
-            if let Some(&rate) = want.get(<$t as Topic>::NAME) {
+            let name = <$t as Topic>::NAME;
+            if let Some(&rate) = want.get(name) {
                 let mut sub = bus.subscriber::<$t>()?;
                 let mut lim = Limiter::new(rate);
-                let mut pending: Option<<$t as Topic>::Msg> = None;
+                let mut pending: Option<(Stamp, <$t as Topic>::Msg)> = None;
                 let put = &put;
                 polls.push(Box::new(move |now| {
                     // Every message when the rate is 0; else the newest, once per period.
                     let every = lim.every.is_none();
+                    let wanted = sink.wants(name);
                     let mut err = None;
-                    let n = sub.drain(|m| {
-                        if every {
+                    let n = sub.drain_with_envelope(|e, m| {
+                        if !every {
+                            pending = Some((e.stamp, *m));
+                        } else if wanted {
                             let mut b = Vec::new();
                             match <$t as FixedFormat>::encode(m, &mut b) {
-                                Ok(()) => put(<$t as Topic>::NAME, b),
+                                Ok(()) => put(name, e.stamp, b),
                                 Err(e) => err = Some(e),
                             }
-                        } else {
-                            pending = Some(*m);
                         }
                     })?;
                     stats.seen.fetch_add(n as u64, Ordering::Relaxed);
                     if let Some(e) = err {
                         return Err(e);
                     }
-                    if let Some(m) = pending.filter(|_| lim.due(now)) {
+                    if wanted
+                        && lim.due(now)
+                        && let Some((stamp, m)) = pending.take()
+                    {
                         let mut b = Vec::new();
                         <$t as FixedFormat>::encode(&m, &mut b)?;
-                        put(<$t as Topic>::NAME, b);
+                        put(name, stamp, b);
                         lim.sent(now);
-                        pending = None;
                     }
                     Ok(())
                 }));
             }
         }};
         (slice $t:ident) => {{
-            if let Some(&rate) = want.get(<$t as SliceTopic>::NAME) {
+            let name = <$t as SliceTopic>::NAME;
+            if let Some(&rate) = want.get(name) {
                 let mut sub = bus.slice_subscriber::<$t>()?;
                 let mut lim = Limiter::new(rate);
                 let put = &put;
                 polls.push(Box::new(move |now| {
                     // Encoded only when due: a camera frame costs milliseconds to write.
-                    let due = lim.due(now);
-                    let mut latest: Option<Result<Vec<u8>, BusError>> = None;
-                    let n = sub.drain(|h, d| {
+                    let due = lim.due(now) && sink.wants(name);
+                    let mut latest: Option<(Stamp, Result<Vec<u8>, BusError>)> = None;
+                    let n = sub.drain_with_envelope(|e, h, d| {
                         if due {
                             let mut b = Vec::new();
-                            latest = Some(<$t as SliceFormat>::encode(h, d, &mut b).map(|()| b));
+                            latest = Some((e.stamp, <$t as SliceFormat>::encode(h, d, &mut b).map(|()| b)));
                         }
                     })?;
                     stats.seen.fetch_add(n as u64, Ordering::Relaxed);
-                    if let Some(b) = latest {
-                        put(<$t as SliceTopic>::NAME, b?);
+                    if let Some((stamp, b)) = latest {
+                        put(name, stamp, b?);
                         lim.sent(now);
                     }
                     Ok(())
@@ -218,13 +264,13 @@ pub fn run_outbound(
         }};
     }
     for_each_topic!(out);
-    tracing::info!(topics = polls.len(), vehicle, "gateway out: bridging");
+    tracing::info!(topics = polls.len(), "{what}: sending");
     while !stop.load(Ordering::Relaxed) {
         let now = Instant::now();
         for p in &mut polls {
             if let Err(e) = p(now) {
                 stats.refused.fetch_add(1, Ordering::Relaxed);
-                tracing::warn!(error = %e, "gateway out: a topic failed");
+                tracing::warn!(error = %e, "{what}: a topic failed");
             }
         }
         std::thread::sleep(Duration::from_millis(2));
