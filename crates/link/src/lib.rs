@@ -16,7 +16,9 @@
 //! - [`node`]: [`ShoreGateNode`], the gate on the bus (`shore/estop`, `shore/thrust`, for the
 //!   e-stop chain);
 //! - [`transport`]: zenoh peers over TCP: [`BoatLink`] receives the commands, [`ShoreLink`]
-//!   sends them.
+//!   sends them;
+//! - [`foxglove`] (feature `foxglove`): the gateway's topics served over Foxglove's WebSocket
+//!   protocol, for the Foxglove app.
 //!
 //! The rules are transport-free: the gate decides from the bytes alone.
 
@@ -25,6 +27,8 @@ pub mod boat;
 pub mod bridge;
 pub mod command;
 pub mod config;
+#[cfg(feature = "foxglove")]
+pub mod foxglove;
 pub mod gate;
 pub mod key;
 
