@@ -1,6 +1,7 @@
-//! The live run for Foxglove: chosen bus topics served over Foxglove's WebSocket protocol
-//! (`foxglove.websocket.v1`, the official SDK's server), for teams that watch in the Foxglove app
-//! (Open connection → Foxglove WebSocket → `ws://HOST:PORT`) rather than in our console.
+//! The live run for Foxglove: chosen bus topics served over Foxglove's WebSocket protocol (the
+//! official SDK's server, subprotocol `foxglove.sdk.v1`: `foxglove.websocket.v1` renamed), for
+//! teams that watch in the Foxglove app (Open connection → Foxglove WebSocket → `ws://HOST:PORT`)
+//! rather than in our console.
 //!
 //! It is the gateway's loop ([`crate::bridge`]) with the SDK's channels in place of zenoh, so what
 //! a client sees is what the logs hold:
@@ -10,8 +11,8 @@
 //!   Foxglove's own `LocationFix`, `SceneUpdate`, `PointCloud` and `RawImage` where it has them);
 //! - each topic at most at its rate and always the newest (the camera at 1 Hz by default), and a
 //!   topic no client subscribes to is not encoded;
-//! - the log time is the publisher's stamp, as in the logs: the simulator's clock in a simulated
-//!   run, the wall clock on the boat.
+//! - the log time is the publisher's stamp on the bus (its clock when it sent, the logs' publish
+//!   time): the simulator's clock in a simulated run, the wall clock on the boat.
 
 use crate::bridge::{BridgeError, BridgeStats, OutTopic, Sink, out_rates, pump};
 use foxglove::{ChannelBuilder, Context, PartialMetadata, RawChannel, Schema, WebSocketServer, WebSocketServerHandle};

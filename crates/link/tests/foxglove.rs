@@ -5,7 +5,7 @@
 //! old name alone is refused), against a server fed from an iceoryx2 bus: the console's topics
 //! advertised with the logs' schemas and nothing else, navigation at its 10 Hz decoding to the
 //! very messages published, the camera thinned to 1 Hz and bit for bit, log times the
-//! publishers' stamps.
+//! publishers' stamps (when they sent, not the measurement's stamp).
 
 use robotx_bus::log::{FixedFormat, SliceFormat};
 use robotx_bus::{Bus, BusConfig, CleanupGuard};
@@ -34,6 +34,9 @@ fn codec_schemas() -> HashMap<&'static str, (String, String)> {
     for_each_topic!(schema);
     m
 }
+
+/// How long after its measurement each message is published.
+const LATE_NS: i64 = 3_000_000;
 
 /// One `messageData` frame: (subscription id, log time, payload).
 fn message_data(b: &[u8]) -> (u32, u64, &[u8]) {
@@ -189,8 +192,8 @@ fn the_console_topics_reach_a_foxglove_client_at_their_rates_with_the_logs_schem
     }
     got.clear();
 
-    // 3 s: navigation and the simulator's truth at 50 Hz, tracks (chosen, not subscribed) and
-    // 1280x720 frames at 10 Hz, on stamps of a run's clock (the simulator's: from 5 s).
+    // 3 s: navigation and the simulator's truth each 20 ms tick, tracks (chosen, not subscribed) and
+    // 1280x720 frames each 5th tick, on stamps of a run's clock (the simulator's: from 5 s).
     let (w, h) = (1280u32, 720u32);
     let mut x = 0x1234_5678_9abc_def0u64;
     let (mut sent_nav, mut sent_frames) = (Vec::new(), Vec::new());
@@ -203,13 +206,15 @@ fn the_console_topics_reach_a_foxglove_client_at_their_rates_with_the_logs_schem
             pose: robotx_msgs::Pose2 { x: 0.1 + k as f64 * 0.013, y: -7.3 / (k + 1) as f64, yaw: 1.0 / 3.0 },
             ..Default::default()
         };
-        nav_pub.send(stamp, &nav).unwrap();
-        truth_pub.send(stamp, &nav).unwrap();
+        // Sent 3 ms after its measurement: the log time is when it was sent.
+        let sent_at = Stamp(stamp.0 + LATE_NS);
+        nav_pub.send(sent_at, &nav).unwrap();
+        truth_pub.send(sent_at, &nav).unwrap();
         sent_nav.push(nav);
         if k.is_multiple_of(5) {
             let (mut meta, px) = frame(k / 5, &mut x, w, h);
             meta.stamp = stamp;
-            cam_pub.send(stamp, &meta, &px).unwrap();
+            cam_pub.send(sent_at, &meta, &px).unwrap();
             sent_frames.push(px);
             tracks_pub.send(stamp, &Default::default()).unwrap();
         }
@@ -247,7 +252,7 @@ fn the_console_topics_reach_a_foxglove_client_at_their_rates_with_the_logs_schem
             [m.pose.x, m.pose.y, m.pose.yaw].map(f64::to_bits),
             [s.pose.x, s.pose.y, s.pose.yaw].map(f64::to_bits)
         );
-        assert_eq!(*t, m.stamp.0 as u64, "log time is the stamp");
+        assert_eq!(*t, (m.stamp.0 + LATE_NS) as u64, "log time is the publisher's stamp");
     }
     assert!(navs.windows(2).all(|p| p[1].1.stamp > p[0].1.stamp), "in order");
     // The camera at 1 Hz, bit for bit.
@@ -255,7 +260,7 @@ fn the_console_topics_reach_a_foxglove_client_at_their_rates_with_the_logs_schem
     for (t, (m, px)) in &frames {
         assert!(px == &sent_frames[m.seq as usize], "frame {} differs", m.seq);
         assert_eq!((m.width, m.height, m.format), (w, h, PixelFormat::Rgb8));
-        assert_eq!(*t, m.stamp.0 as u64, "log time is the stamp");
+        assert_eq!(*t, (m.stamp.0 + LATE_NS) as u64, "log time is the publisher's stamp");
     }
     let (seen, sent, refused) =
         (stats.seen.load(Ordering::Relaxed), stats.sent.load(Ordering::Relaxed), stats.refused.load(Ordering::Relaxed));
