@@ -81,6 +81,10 @@ struct SimArgs {
     /// the course there and score the task reports received there.
     #[arg(long, requires = "serve", value_name = "HOST:PORT")]
     robocommand: Option<String>,
+    /// With --serve: serve the live run over Foxglove's WebSocket protocol on HOST:PORT (e.g.
+    /// 127.0.0.1:8765; 0.0.0.0:8765 for other computers): the console's topics, never `sim/*`.
+    #[arg(long, requires = "serve", value_name = "HOST:PORT", value_parser = robotx_link::foxglove::parse_addr)]
+    foxglove: Option<std::net::SocketAddr>,
 }
 
 /// The stack's configuration files, the same for `robotx sim` and `robotx run`.
@@ -141,6 +145,10 @@ struct RunArgs {
     /// file, the topics that cross. Default: none.
     #[arg(long, value_name = "LINK.toml")]
     shore_link: Option<PathBuf>,
+    /// Serve the live run over Foxglove's WebSocket protocol on HOST:PORT (e.g. 0.0.0.0:8765):
+    /// the console's topics, as the logs carry them. Default: none.
+    #[arg(long, value_name = "HOST:PORT", value_parser = robotx_link::foxglove::parse_addr)]
+    foxglove: Option<std::net::SocketAddr>,
     /// With --config: open every device, report what each gives, and exit (no motor moves:
     /// the motor controller gets its set-up and zeros only). Exits non-zero if one fails.
     #[arg(long, requires = "config")]
@@ -158,6 +166,35 @@ fn broker(s: &str) -> Result<(String, u16)> {
         bail!("--robocommand must be HOST:PORT with a host and a port > 0, got {s:?}");
     }
     Ok((h.to_owned(), port))
+}
+
+/// `--foxglove`: the server on a thread of its own (a bad or busy address fails here), its URL
+/// printed; the console's topics (`sim/*` never: the stack does not see the simulator's truth).
+fn start_foxglove(
+    bus: &BusConfig,
+    addr: Option<std::net::SocketAddr>,
+) -> Result<Option<robotx_link::foxglove::FoxgloveThread>> {
+    let Some(addr) = addr else { return Ok(None) };
+    let topics = robotx_link::bridge::console_topics();
+    let f = robotx_link::foxglove::FoxgloveThread::start(bus, addr, &topics)
+        .with_context(|| format!("--foxglove {addr}"))?;
+    let any = if addr.ip().is_unspecified() { " (or this computer's address)" } else { "" };
+    println!("foxglove: open connection {}{any} in Foxglove (Foxglove WebSocket), {} topics", f.url(), topics.len());
+    Ok(Some(f))
+}
+
+/// Stops the Foxglove server and prints its counts.
+fn stop_foxglove(f: Option<robotx_link::foxglove::FoxgloveThread>) {
+    if let Some(f) = f {
+        let s = f.stats.clone();
+        drop(f);
+        println!(
+            "foxglove: {} messages seen, {} sent, {} refused",
+            s.seen.load(Ordering::Relaxed),
+            s.sent.load(Ordering::Relaxed),
+            s.refused.load(Ordering::Relaxed)
+        );
+    }
 }
 
 #[derive(Subcommand)]
@@ -380,9 +417,12 @@ fn run_onboard(a: RunArgs, prefix: &Option<String>) -> Result<()> {
             None => None,
         },
     };
+    let fox = start_foxglove(&o.bus, a.foxglove)?;
     let r = robotx::onboard::run_onboard(&o, &stop, |t, board| {
         println!("[{t:7.1} s] health\n{}", board.table());
-    })?;
+    });
+    stop_foxglove(fox);
+    let r = r?;
     println!(
         "course {}: ran {:.1} s on the {} clock",
         r.course,
@@ -451,7 +491,10 @@ fn sim(a: SimArgs, prefix: &Option<String>) -> Result<()> {
             "serving on bus prefix {} at {}x real time; start the stack with `robotx run`",
             serve.bus.prefix, a.speed
         );
-        let (report, pacing) = robotx::serve::serve(&serve, &stop, progress)?;
+        let fox = start_foxglove(&serve.bus, a.foxglove)?;
+        let served = robotx::serve::serve(&serve, &stop, progress);
+        stop_foxglove(fox);
+        let (report, pacing) = served?;
         println!(
             "pacing: {} thrust commands from the stack, {} samples dropped, at most {:.2} s behind",
             pacing.thrust_received, pacing.dropped, pacing.max_behind_s
