@@ -183,11 +183,13 @@ fn start_foxglove(
     Ok(Some(f))
 }
 
-/// Stops the Foxglove server and prints its counts.
-fn stop_foxglove(f: Option<robotx_link::foxglove::FoxgloveThread>) {
+/// Stops the Foxglove server and prints its counts; then, its bus handle gone, removes the run's
+/// files if this process was the last on the bus (the run's own cleanup saw the server alive).
+fn stop_foxglove(f: Option<robotx_link::foxglove::FoxgloveThread>, bus: &BusConfig) {
     if let Some(f) = f {
         let s = f.stats.clone();
         drop(f);
+        bus.cleanup_if_unused();
         println!(
             "foxglove: {} messages seen, {} sent, {} refused",
             s.seen.load(Ordering::Relaxed),
@@ -421,7 +423,7 @@ fn run_onboard(a: RunArgs, prefix: &Option<String>) -> Result<()> {
     let r = robotx::onboard::run_onboard(&o, &stop, |t, board| {
         println!("[{t:7.1} s] health\n{}", board.table());
     });
-    stop_foxglove(fox);
+    stop_foxglove(fox, &o.bus);
     let r = r?;
     println!(
         "course {}: ran {:.1} s on the {} clock",
@@ -493,7 +495,7 @@ fn sim(a: SimArgs, prefix: &Option<String>) -> Result<()> {
         );
         let fox = start_foxglove(&serve.bus, a.foxglove)?;
         let served = robotx::serve::serve(&serve, &stop, progress);
-        stop_foxglove(fox);
+        stop_foxglove(fox, &serve.bus);
         let (report, pacing) = served?;
         println!(
             "pacing: {} thrust commands from the stack, {} samples dropped, at most {:.2} s behind",
