@@ -14,13 +14,17 @@ fn free_port() -> u16 {
     std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
 }
 
+/// The boat's peer listening on a free loopback port, and the shore's connected to it.
+fn peers() -> (robotx_link::zenoh::Session, robotx_link::zenoh::Session) {
+    let port = free_port();
+    let boat = transport::open(&Endpoints { listen: vec![format!("tcp/127.0.0.1:{port}")], connect: vec![] }).unwrap();
+    let shore = transport::open(&Endpoints { listen: vec![], connect: vec![format!("tcp/127.0.0.1:{port}")] }).unwrap();
+    (boat, shore)
+}
+
 #[test]
 fn chosen_topics_cross_at_their_rates_and_nothing_else_does() {
-    let port = free_port();
-    let boat_session =
-        transport::open(&Endpoints { listen: vec![format!("tcp/127.0.0.1:{port}")], connect: vec![] }).unwrap();
-    let shore_session =
-        transport::open(&Endpoints { listen: vec![], connect: vec![format!("tcp/127.0.0.1:{port}")] }).unwrap();
+    let (boat_session, shore_session) = peers();
     let (boat_cfg, shore_cfg) = (BusConfig::unique(), BusConfig::unique());
     let _c1 = CleanupGuard(boat_cfg.clone());
     let _c2 = CleanupGuard(shore_cfg.clone());
@@ -148,11 +152,7 @@ fn chosen_topics_cross_at_their_rates_and_nothing_else_does() {
 
 #[test]
 fn each_message_carries_the_gateways_send_time() {
-    let port = free_port();
-    let boat_session =
-        transport::open(&Endpoints { listen: vec![format!("tcp/127.0.0.1:{port}")], connect: vec![] }).unwrap();
-    let shore_session =
-        transport::open(&Endpoints { listen: vec![], connect: vec![format!("tcp/127.0.0.1:{port}")] }).unwrap();
+    let (boat_session, shore_session) = peers();
     let cfg = BusConfig::unique();
     let _c = CleanupGuard(cfg.clone());
     let stop = Arc::new(AtomicBool::new(false));
