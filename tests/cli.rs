@@ -77,6 +77,43 @@ fn record_info_and_replay_a_live_run() {
     assert_eq!(count("nav/state"), Some(sent), "{v}");
     assert_eq!(count("nav/heading"), Some(sent));
 
+    // The same log cut short and with bytes changed: `info` and `replay` read what is whole and
+    // say the rest is not, or refuse with a message; never a panic (exit 101) or a signal.
+    let bytes = std::fs::read(&file).unwrap();
+    let dir2 = tempfile::tempdir().unwrap();
+    for (k, (cut, flip)) in [
+        (bytes.len() / 2, None),
+        (bytes.len() - 3, None),
+        (bytes.len(), Some(bytes.len() / 3)),
+        (bytes.len(), Some(40)),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let mut b = bytes[..cut].to_vec();
+        if let Some(at) = flip {
+            b[at] ^= 0x5a;
+        }
+        let damaged = dir2.path().join(format!("damaged{k}.mcap"));
+        std::fs::write(&damaged, &b).unwrap();
+        for args in [vec!["info"], vec!["--prefix", cfg.prefix.as_str(), "replay", "--fast"]] {
+            let out = robotx().args(&args).arg(&damaged).output().unwrap();
+            let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+            let code = out.status.code();
+            assert!(code.is_some() && code != Some(101), "{args:?} on damaged{k}: {:?}\n{stderr}", out.status);
+            if args[0] == "info" {
+                // Every message there (the damage was after the data), or it says so.
+                let whole = format!("{}: {} messages\n", damaged.display(), v["messages"]);
+                assert!(
+                    stdout.starts_with(&whole)
+                        || stdout.contains("(ends early)")
+                        || (!out.status.success() && stderr.contains("Error")),
+                    "info on damaged{k} says nothing of the damage: {stdout}{stderr}"
+                );
+            }
+        }
+    }
+
     // Replay only nav/state, four times as fast as recorded, to a subscriber.
     let mut sub = bus.subscriber::<topic::NavState>().unwrap();
     let mut hsub = bus.subscriber::<topic::Heading>().unwrap();

@@ -5,6 +5,8 @@ use super::codec::{FixedFormat, SliceFormat};
 use super::recorder::RecordSink;
 use crate::node::{Context, Node, Setup};
 use crate::{Bus, BusError, LockStep, NodeError};
+use mcap::records::Record;
+use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use robotx_msgs::{SliceTopic, Stamp, Topic, for_each_topic, topic::*};
 use std::collections::HashMap;
 use std::path::Path;
@@ -49,26 +51,69 @@ impl Log {
             return Err("not an MCAP file (bad magic)".into());
         }
         let mut log = Log::default();
-        let stream = mcap::MessageStream::new_with_options(bytes, mcap::read::Options::IgnoreEndMagic.into())
-            .map_err(|e| e.to_string())?;
-        for m in stream {
-            match m {
-                Ok(m) => {
-                    if let Some(s) = &m.channel.schema {
-                        log.schemas.entry(m.channel.topic.clone()).or_insert_with(|| s.name.clone());
-                    }
-                    log.messages.push(LogMessage {
-                        topic: m.channel.topic.clone(),
-                        log_time: m.log_time,
-                        publish_time: m.publish_time,
-                        data: m.data.into_owned(),
-                    });
-                }
-                Err(e) => {
+        // The sans-io reader with every chunk's CRC checked before any of its records is read,
+        // and a limit on what a length may claim: it allocates what a record's length says, so
+        // one flipped bit in a chunk would otherwise abort the process, or give wrong messages.
+        let options = LinearReaderOptions::default()
+            .with_skip_end_magic(true)
+            .with_prevalidate_chunk_crcs(true)
+            .with_record_length_limit(MAX_RECORD);
+        let mut reader = LinearReader::new_with_options(options);
+        let (mut fed, mut schemas, mut channels) = (0usize, HashMap::new(), HashMap::new());
+        loop {
+            let want = match reader.next_event() {
+                None => break,
+                Some(Err(e)) => {
                     log.truncated = Some(e.to_string());
                     break;
                 }
-            }
+                Some(Ok(LinearReadEvent::ReadRequest(n))) => n,
+                Some(Ok(LinearReadEvent::Record { data, opcode })) => {
+                    match mcap::parse_record(opcode, data) {
+                        Ok(Record::Schema { header, .. }) => {
+                            schemas.insert(header.id, header.name);
+                        }
+                        Ok(Record::Channel(c)) => {
+                            channels.insert(c.id, (c.topic, c.schema_id));
+                        }
+                        Ok(Record::Message { header, data }) => {
+                            let Some((topic, schema)) = channels.get(&header.channel_id) else {
+                                log.truncated =
+                                    Some(format!("a message on channel {}, never defined", header.channel_id));
+                                break;
+                            };
+                            if let Some(name) = schemas.get(schema) {
+                                log.schemas.entry(topic.clone()).or_insert_with(|| name.clone());
+                            }
+                            log.messages.push(LogMessage {
+                                topic: topic.clone(),
+                                log_time: header.log_time,
+                                publish_time: header.publish_time,
+                                data: data.into_owned(),
+                            });
+                        }
+                        // The summary after it repeats what was read.
+                        Ok(Record::DataEnd(_)) => break,
+                        // The format says to skip a record of a kind it does not know; robotx
+                        // writes none, so one here is a damaged opcode, and what follows a
+                        // skipped chunk would silently miss its messages.
+                        Ok(Record::Unknown { opcode, .. }) => {
+                            log.truncated = Some(format!("a record of unknown kind (opcode {opcode:#04x}): damaged"));
+                            break;
+                        }
+                        Ok(_) => {}
+                        Err(e) => {
+                            log.truncated = Some(e.to_string());
+                            break;
+                        }
+                    }
+                    continue;
+                }
+            };
+            let n = want.min(bytes.len() - fed);
+            reader.insert(n).copy_from_slice(&bytes[fed..fed + n]);
+            reader.notify_read(n);
+            fed += n;
         }
         Ok(log)
     }
@@ -89,6 +134,10 @@ impl Log {
         self.topic(T::NAME).map(|m| T::decode(&m.data).map(|(h, d)| (m.log_time, h, d))).collect()
     }
 }
+
+/// The longest record a log may claim, uncompressed (the recorder's chunks are 4 MiB plus at
+/// most one message: a camera frame is 3.7 MB of JSON).
+const MAX_RECORD: usize = 512 << 20;
 
 /// True when `name` is a topic of the stack.
 pub fn is_known_topic(name: &str) -> bool {
