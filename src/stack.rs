@@ -70,43 +70,49 @@ pub fn nodes(brief: &Briefing, cfg: &StackConfig) -> Result<Vec<Box<dyn Node>>> 
 
 /// Every onboard node as a factory, in the order they should be added: Realtime's supervisor
 /// calls one again for a fresh instance after its node panics
-/// ([`robotx_bus::Realtime::add_restartable`]). Everything a factory needs is checked here,
-/// so a configuration that cannot make a node fails before the run, not at a restart.
+/// ([`robotx_bus::Realtime::add_restartable`]). Each node's first instance is made here, so a
+/// configuration that cannot make one fails before the run, not at a restart; a factory's first
+/// call hands that instance over, later calls make fresh ones.
 pub fn factories(brief: &Briefing, cfg: &StackConfig) -> Result<Vec<NodeFactory>> {
-    fn make<N: Node + 'static>(mut f: impl FnMut() -> Result<N> + Send + 'static) -> NodeFactory {
-        Box::new(move || f().map(|n| Box::new(n) as Box<dyn Node>).map_err(|e| format!("{e:#}")))
+    fn make<N: Node + 'static>(mut f: impl FnMut() -> Result<N> + Send + 'static) -> Result<NodeFactory> {
+        let mut first = Some(f()?);
+        Ok(Box::new(move || {
+            let n = match first.take() {
+                Some(n) => n,
+                None => f().map_err(|e| format!("{e:#}"))?,
+            };
+            Ok(Box::new(n) as Box<dyn Node>)
+        }))
     }
     let origin = brief.origin;
     let boundary = brief.boundary_m();
     let mut v: Vec<NodeFactory> = Vec::new();
     // Fixes made local with the origin the judges announce.
-    v.push(make(move || Ok(robotx_nav::NavNode::new(origin))));
+    v.push(make(move || Ok(robotx_nav::NavNode::new(origin)))?);
     let s = cfg.sensors;
     if s.lidar {
         let mut lidar = cfg.lidar.clone();
         if lidar.boundary_enu_m.is_empty() {
             lidar.boundary_enu_m = boundary.clone();
         }
-        robotx_lidar::LidarNode::new(lidar.clone())?;
-        v.push(make(move || Ok(robotx_lidar::LidarNode::new(lidar.clone())?)));
+        v.push(make(move || Ok(robotx_lidar::LidarNode::new(lidar.clone())?))?);
         let dock = cfg.dock.clone();
-        robotx_lidar::DockNode::new(dock.clone())?;
-        v.push(make(move || Ok(robotx_lidar::DockNode::new(dock.clone())?)));
+        v.push(make(move || Ok(robotx_lidar::DockNode::new(dock.clone())?))?);
         v.push(make(|| {
             Ok(robotx_tracking::TrackingNode::new(Default::default(), Default::default(), Default::default()))
-        }));
+        })?);
     }
     if s.camera {
         let camera = cfg.calib.camera("front").context("the front camera's calibration")?.clone();
         if s.lidar {
             let c = camera.clone();
-            v.push(make(move || Ok(robotx_vision::ColourNode::new(c.clone()))));
+            v.push(make(move || Ok(robotx_vision::ColourNode::new(c.clone())))?);
         }
         let (c, rate) = (camera.clone(), cfg.placard_rate_hz);
         v.push(make(move || {
             Ok(robotx_vision::PlacardNode::new(c.clone(), robotx_vision::PlacardParams::default(), rate))
-        }));
-        v.push(make(move || Ok(robotx_vision::LightNode::new(camera.clone(), robotx_vision::PanelDesign::default()))));
+        })?);
+        v.push(make(move || Ok(robotx_vision::LightNode::new(camera.clone(), robotx_vision::PanelDesign::default())))?);
     }
     if s.hydrophones {
         let array = cfg.calib.hydrophone_array("t_array")?.clone();
@@ -116,18 +122,15 @@ pub fn factories(brief: &Briefing, cfg: &StackConfig) -> Result<Vec<NodeFactory>
         if acoustic.bearing.detector.frequency_hz.is_none() && !cfg.acoustic_from_file && brief.pinger_hz > 0.0 {
             acoustic.bearing.detector.frequency_hz = Some(brief.pinger_hz);
         }
-        robotx_acoustic::BearingNode::new(&array, acoustic.bearing.clone()).map_err(anyhow::Error::msg)?;
-        robotx_acoustic::PingerNode::new(acoustic.fusion, &boundary, acoustic.min_quality)?;
         let bearing = acoustic.bearing.clone();
-        v.push(make(move || robotx_acoustic::BearingNode::new(&array, bearing.clone()).map_err(anyhow::Error::msg)));
+        v.push(make(move || robotx_acoustic::BearingNode::new(&array, bearing.clone()).map_err(anyhow::Error::msg))?);
         let (fusion, q) = (acoustic.fusion, acoustic.min_quality);
-        v.push(make(move || Ok(robotx_acoustic::PingerNode::new(fusion, &boundary, q)?)));
+        v.push(make(move || Ok(robotx_acoustic::PingerNode::new(fusion, &boundary, q)?))?);
     }
     let plan = cfg.plan.clone();
-    v.push(make(move || Ok(robotx_mission::MissionNode::new(plan.clone(), Duration::from_millis(100)))));
+    v.push(make(move || Ok(robotx_mission::MissionNode::new(plan.clone(), Duration::from_millis(100))))?);
     let helm = cfg.helm;
-    robotx_helm::HelmNode::new(helm, Duration::from_millis(100))?;
-    v.push(make(move || Ok(robotx_helm::HelmNode::new(helm, Duration::from_millis(100))?)));
-    v.push(make(|| Ok(robotx_drivers::estop::EStopChain::new(Default::default()))));
+    v.push(make(move || Ok(robotx_helm::HelmNode::new(helm, Duration::from_millis(100))?))?);
+    v.push(make(|| Ok(robotx_drivers::estop::EStopChain::new(Default::default())))?);
     Ok(v)
 }

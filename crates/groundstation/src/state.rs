@@ -44,10 +44,7 @@ impl TopicLink {
         self.arrivals.push_back(now_ns);
         self.forget(now_ns);
         if let Some(s) = sent_ns {
-            if self.latencies.len() == LATENCIES {
-                self.latencies.pop_front();
-            }
-            self.latencies.push_back(now_ns - s);
+            push_capped(&mut self.latencies, now_ns - s, LATENCIES);
         }
     }
 
@@ -176,12 +173,7 @@ impl BoatState {
             "tracking/gates" => self.gates = dec::<topic::Gates>(b)?,
             "mission/briefing" => self.briefing = Some(dec::<topic::Briefing>(b)?),
             "acoustic/pinger" => self.pinger = Some(dec::<topic::Pinger>(b)?),
-            "acoustic/bearing" => {
-                if self.bearings.len() == BEARINGS {
-                    self.bearings.pop_front();
-                }
-                self.bearings.push_back(dec::<topic::Bearing>(b)?);
-            }
+            "acoustic/bearing" => push_capped(&mut self.bearings, dec::<topic::Bearing>(b)?, BEARINGS),
             "perception/dock" => self.dock = Some(dec::<topic::Dock>(b)?),
             "helm/command" => self.command = Some(dec::<topic::HelmCommand>(b)?),
             "acoustic/particles" => self.particles = Some(dec::<topic::PingerParticles>(b)?),
@@ -195,15 +187,10 @@ impl BoatState {
                 }
                 self.camera = Some((m, px));
             }
-            "perception/placards" => push_capped(&mut self.placards, dec::<topic::Placards>(b)?),
-            "perception/colours" => push_capped(&mut self.colours, dec::<topic::Colours>(b)?),
+            "perception/placards" => push_capped(&mut self.placards, dec::<topic::Placards>(b)?, DETECTIONS),
+            "perception/colours" => push_capped(&mut self.colours, dec::<topic::Colours>(b)?, DETECTIONS),
             "perception/light_sequence" => self.light = Some(dec::<topic::LightSequence>(b)?),
-            "system/events" => {
-                if self.events.len() == EVENTS {
-                    self.events.pop_front();
-                }
-                self.events.push_back(dec::<topic::Events>(b)?);
-            }
+            "system/events" => push_capped(&mut self.events, dec::<topic::Events>(b)?, EVENTS),
             "helm/decision" => self.decision = Some(dec::<topic::HelmDecision>(b)?),
             "helm/grid" => {
                 let (m, g) = <topic::HelmGrid as SliceFormat>::decode(b).map_err(|_| ())?;
@@ -233,10 +220,7 @@ impl BoatState {
 
     /// Adds a point to the trail, dropping the oldest beyond [`TRAIL`].
     pub fn push_trail(&mut self, p: [f64; 2]) {
-        if self.trail.len() == TRAIL {
-            self.trail.pop_front();
-        }
-        self.trail.push_back(p);
+        push_capped(&mut self.trail, p, TRAIL);
     }
 
     /// The placard detections and colour votes made on the camera frame shown (same stamp).
@@ -254,8 +238,9 @@ impl BoatState {
     }
 }
 
-fn push_capped<T>(q: &mut VecDeque<T>, v: T) {
-    if q.len() == DETECTIONS {
+/// Appends `v`, dropping the oldest so that at most `cap` stay.
+fn push_capped<T>(q: &mut VecDeque<T>, v: T, cap: usize) {
+    while q.len() >= cap {
         q.pop_front();
     }
     q.push_back(v);
