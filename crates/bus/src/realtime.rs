@@ -608,7 +608,8 @@ fn serve(
         let r = std::panic::catch_unwind(AssertUnwindSafe(|| node.tick(&mut ctx)));
         sup.watch.started.store(0, Ordering::Release);
         last_ns = t0.elapsed().as_nanos() as u64;
-        if sup.watch.flagged.swap(false, Ordering::AcqRel) {
+        // A stalled tick that returned has recovered; one that panicked is reported as that.
+        if sup.watch.flagged.swap(false, Ordering::AcqRel) && r.is_ok() {
             sup.event(clock.now(), NodeEventKind::Recovered, stats.restarts, t0.elapsed(), "");
         }
         match r {
